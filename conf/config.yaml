@@ -1,0 +1,41 @@
+# Root configuration. Every stage config includes it; DVC composes it into params.yaml.
+defaults:
+  - profile: default
+  - scene: reference
+  - _self_
+
+seed: 0
+data_root: data
+categories: [mug, bowl, bottle, rack, container]
+
+objects:
+  out_dir: ${data_root}/objects
+  test_fraction: 0.2
+  import:                  # user meshes (make_objects source_dir=...)
+    shell: 0.003           # metres: thickness given to open or single-sided surfaces
+    coacd: {threshold: 0.05, max_convex_hull: 32, resolution: 1000, mcts_iterations: 100}
+
+sdf:
+  out_dir: ${data_root}/sdf
+  near_sigmas: [0.005, 0.02]   # std of the near-surface offsets, in normalised (unit box) units
+
+ndf_data:
+  out_dir: ${data_root}/ndf_data
+  n_cameras: [1, 4]
+  camera_distance: [0.6, 1.2]  # metres from the object
+  camera_pitch_deg: [-70, -10]
+  upright_fraction: 0.5        # the rest are arbitrary SO(3) poses held in the air
+  scale: [0.8, 1.2]            # uniform scale factor range
+  anisotropic_fraction: 0.3    # samples with an independent scale per axis
+  anisotropic_spread: 0.15     # per-axis factor drawn in [1 - s, 1 + s] around the uniform scale
+  depth_noise_std: 0.0005      # metres, per pixel
+  position_jitter: 0.08        # metres, object position around the table centre
+
+hydra:
+  run:
+    dir: outputs/hydra/${hydra.job.name}/${now:%Y-%m-%d_%H-%M-%S}
+  sweep:
+    dir: outputs/hydra/${hydra.job.name}/multirun_${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}
+  job:
+    chdir: false

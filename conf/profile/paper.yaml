@@ -1,0 +1,5 @@
+# The paper's sizes (spec A1): ~200 instances, M = 200k SDF samples, ~100k training samples.
+name: paper
+objects: {n_train: 200, n_test: 50, visual_segments: 64, collision_segments: 20}
+sdf: {n_points: 200000, near_fraction: 0.5}
+ndf_data: {n_samples: 100000, n_test_samples: 2000, shard_size: 1000, n_points: 1000, n_query: 1500, image_width: 640, image_height: 480}

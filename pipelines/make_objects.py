@@ -1,0 +1,35 @@
+"""Stage 1, objects: procedural instances (or imported user meshes) for one category."""
+
+from __future__ import annotations
+
+import hydra
+from omegaconf import DictConfig
+
+from pipelines._run import run_stage
+
+
+def make_objects(cfg: DictConfig) -> dict:
+    from rndf.objects.dataset import make_procedural, split_counts
+
+    prof = cfg.profile.objects
+    n_train, n_test = split_counts(cfg.n, prof.n_train, prof.n_test, cfg.objects.test_fraction)
+    if cfg.source_dir is not None:
+        from rndf.objects.importer import import_directory
+
+        return import_directory(cfg.category.name, cfg.source_dir, cfg.out_dir, up_axis=cfg.up_axis,
+                                mesh_scale=cfg.mesh_scale, height_range=cfg.category.import_height,
+                                test_fraction=cfg.objects.test_fraction, seed=cfg.seed,
+                                max_instances=cfg.n, coacd_cfg=cfg.objects["import"].coacd,
+                                shell=cfg.objects["import"].shell)
+    return make_procedural(cfg.category.name, cfg.category.generator, cfg.out_dir, n_train, n_test,
+                           cfg.seed, prof.visual_segments, prof.collision_segments)
+
+
+@hydra.main(config_path="../conf", config_name="make_objects", version_base="1.3")
+def main(cfg: DictConfig) -> None:
+    manifest = run_stage("make_objects", make_objects, cfg)
+    print(f"objects: {manifest['category']} {manifest['counts']} -> {cfg.out_dir}/{manifest['category']}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Stage outputs derived from object instances: SDF samples and NDF training shards."""

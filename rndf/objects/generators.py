@@ -1,0 +1,198 @@
+"""Procedural generators for the five categories.
+
+Each generator draws its parameters from `ranges` (a mapping name -> [low, high], from
+`conf/category/<name>.yaml`) and returns a `Shape`: the visual solid is a boolean union of solids
+(manifold3d), the collision parts are convex pieces whose union is that solid up to the coarser
+angular resolution of revolved surfaces.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Mapping
+
+import numpy as np
+
+from rndf.errors import ConfigError
+from rndf.objects.shape import (Frame, Shape, drop_slivers, frustum, hull, revolve_cell_parts,
+                                tube_along_curve, union)
+from manifold3d import CrossSection, Manifold
+
+
+class ParamDraw:
+    """Draws named parameters uniformly from their configured ranges and records them."""
+
+    def __init__(self, ranges: Mapping, rng: np.random.Generator, category: str):
+        self.ranges, self.rng, self.category, self.values = ranges, rng, category, {}
+
+    def __call__(self, name: str) -> float:
+        if name not in self.ranges:
+            raise ConfigError(f"category {self.category}: generator range '{name}' missing from config")
+        lo, hi = (float(v) for v in self.ranges[name])
+        if hi < lo:
+            raise ConfigError(f"category {self.category}: range '{name}' has low {lo} > high {hi}")
+        value = float(self.rng.uniform(lo, hi))
+        self.values[name] = value
+        return value
+
+
+def _revolve(profile_rz, segments: int) -> Manifold:
+    return Manifold.revolve(CrossSection([np.asarray(profile_rz, float)]), segments)
+
+
+def make_mug(p: ParamDraw, visual_segments: int, collision_segments: int) -> Shape:
+    h = p("height")
+    r_top = p("radius_top")
+    r_bot = r_top * p("bottom_ratio")
+    t = p("wall")
+    tb = p("bottom")
+    a_x = p("handle_reach")        # centre-line ellipse semi-axis, outward from the wall
+    a_z = p("handle_half_height")  # centre-line ellipse semi-axis, vertical
+    r_h = p("handle_radius")       # tube radius
+    z_frac = p("handle_height")    # where the handle centre sits, as a fraction of the free span
+
+    def r_out(z):
+        return r_bot + (r_top - r_bot) * z / h
+
+    body_profile = [(0, 0), (r_bot, 0), (r_top, h), (r_top - t, h), (r_out(tb) - t, tb), (0, tb)]
+    cavity = [(0, tb), (r_out(tb) - t, tb), (r_out(h + 0.01) - t, h + 0.01), (0, h + 0.01)]
+    lo, hi = a_z + r_h + 0.003, h - a_z - r_h - 0.003
+    z_c = lo + z_frac * max(hi - lo, 0.0)
+    x_c = r_out(z_c)
+    # the arc ends where the centre line reaches the middle of the wall
+    end = np.pi / 2 + np.arcsin(min(t / (2 * a_x), 0.9))
+    theta = np.linspace(-end, end, 13)
+    centre_line = np.stack([x_c + a_x * np.cos(theta), np.zeros_like(theta), z_c + a_z * np.sin(theta)], 1)
+    handle = tube_along_curve(centre_line, r_h)
+
+    visual = union([_revolve(body_profile, visual_segments), *handle]) - _revolve(cavity, visual_segments)
+    wall_cell = [(r_out(tb) - t, tb), (r_out(tb), tb), (r_top, h), (r_top - t, h)]
+    parts = [frustum(0.0, tb, r_bot, r_out(tb), collision_segments),
+             *revolve_cell_parts(wall_cell, collision_segments), *handle]
+    hole_x = x_c + (a_x - r_h) / 2
+    frames = {
+        "handle": Frame(np.array([hole_x, 0.0, z_c]), np.array([0.0, 1.0, 0.0])),
+        "rim": Frame(np.array([0.0, 0.0, h]), np.array([0.0, 0.0, 1.0])),
+        "bottom": Frame(np.zeros(3), np.array([0.0, 0.0, -1.0])),
+    }
+    derived = {"handle_hole_width": a_x - r_h, "handle_hole_height": 2 * (a_z - r_h), "handle_z": z_c}
+    return Shape("mug", visual, parts, frames, {**p.values, **derived})
+
+
+def make_bowl(p: ParamDraw, visual_segments: int, collision_segments: int) -> Shape:
+    R = p("radius")
+    h = R * p("depth_ratio")
+    r_foot = R * p("foot_ratio")
+    t = p("wall")
+    tb = p("bottom")
+    k = p("curvature")
+    n_levels = 5
+
+    def r_out(z):
+        return r_foot + (R - r_foot) * (z / h) ** k
+
+    zs = tb + (h - tb) * np.linspace(0.0, 1.0, n_levels + 1)
+    outer = [(r_out(z), z) for z in zs]
+    inner = [(r_out(z) - t, z) for z in zs]
+    profile = [(0, 0), (r_foot, 0), *outer, *reversed(inner), (0, tb)]
+    visual = _revolve(profile, visual_segments)
+    parts = [frustum(0.0, tb, r_foot, r_out(tb), collision_segments)]
+    for j in range(n_levels):
+        cell = [inner[j], outer[j], outer[j + 1], inner[j + 1]]
+        parts.extend(revolve_cell_parts(cell, collision_segments))
+    frames = {"rim": Frame(np.array([0.0, 0.0, h]), np.array([0.0, 0.0, 1.0])),
+              "bottom": Frame(np.zeros(3), np.array([0.0, 0.0, -1.0]))}
+    return Shape("bowl", visual, parts, frames, {**p.values, "height": h})
+
+
+def make_bottle(p: ParamDraw, visual_segments: int, collision_segments: int) -> Shape:
+    r_b = p("radius")
+    h_b = p("body_height")
+    h_s = p("shoulder_height")
+    r_n = r_b * p("neck_ratio")
+    h_n = p("neck_height")
+    lip = p("lip")
+    # a rounded shoulder: radius follows a quarter cosine from the body to the neck
+    s = np.linspace(0.0, 1.0, 5)
+    shoulder = [(r_n + (r_b - r_n) * np.cos(np.pi / 2 * u), h_b + h_s * u) for u in s]
+    z_neck = h_b + h_s
+    z_top = z_neck + h_n
+    profile = [(0, 0), (r_b, 0), *shoulder, (r_n, z_top - 0.004), (r_n + lip, z_top - 0.004),
+               (r_n + lip, z_top), (0, z_top)]
+    visual = _revolve(profile, visual_segments)
+    parts = [frustum(0.0, h_b, r_b, r_b, collision_segments)]
+    for (ra, za), (rb_, zb) in zip(shoulder[:-1], shoulder[1:]):
+        parts.append(frustum(za, zb, ra, rb_, collision_segments))
+    parts.append(frustum(z_neck, z_top - 0.004, r_n, r_n, collision_segments))
+    parts.append(frustum(z_top - 0.004, z_top, r_n + lip, r_n + lip, collision_segments))
+    frames = {"top": Frame(np.array([0.0, 0.0, z_top]), np.array([0.0, 0.0, 1.0])),
+              "bottom": Frame(np.zeros(3), np.array([0.0, 0.0, -1.0]))}
+    return Shape("bottle", visual, parts, frames, {**p.values, "height": z_top})
+
+
+def make_rack(p: ParamDraw, visual_segments: int, collision_segments: int) -> Shape:
+    r_base = p("base_radius")
+    t_base = p("base_thickness")
+    r_pole = p("pole_radius")
+    L = p("pole_length")
+    r_peg = p("peg_radius")
+    L_peg = p("peg_length")
+    tilt = np.deg2rad(p("peg_tilt_deg"))
+    z_peg = t_base + L * p("peg_height")
+    d = np.array([np.sin(tilt), 0.0, np.cos(tilt)])
+    root = np.array([0.0, 0.0, z_peg])
+    base_pt = root + d * (r_pole / np.sin(tilt))  # where the peg's axis leaves the pole surface
+    tip = base_pt + d * L_peg
+
+    base = frustum(0.0, t_base, r_base, r_base, visual_segments)
+    pole = frustum(t_base - 1e-4, t_base + L, r_pole, r_pole, visual_segments)
+    peg = tube_along_curve(np.stack([root, tip]), r_peg, segments=max(12, visual_segments // 3))
+    visual = union([base, pole, *peg])
+    parts = [frustum(0.0, t_base, r_base, r_base, collision_segments),
+             frustum(t_base - 1e-4, t_base + L, r_pole, r_pole, collision_segments), *peg]
+    frames = {"peg_base": Frame(base_pt, d), "peg_tip": Frame(tip, d)}
+    return Shape("rack", visual, parts, frames, p.values)
+
+
+def make_container(p: ParamDraw, visual_segments: int, collision_segments: int) -> Shape:
+    X = p("length")
+    Y = p("width")
+    H = p("wall_height")
+    t = p("wall")
+    tf = p("floor")
+    lean = np.tan(np.deg2rad(p("wall_tilt_deg")))
+
+    def wall(axis: int, sign: float) -> Manifold:
+        half = (X / 2, Y / 2)
+        other = 1 - axis
+        pts = []
+        for z in (0.0, H):
+            out = half[axis] + z * lean
+            span = half[other] + z * lean
+            for n in (out - t, out):
+                for m in (-span, span):
+                    q = [0.0, 0.0, z]
+                    q[axis], q[other] = sign * n, m
+                    pts.append(q)
+        return hull(pts)
+
+    floor = Manifold.cube((X, Y, tf), center=True).translate((0.0, 0.0, tf / 2))
+    walls = [wall(a, s) for a in (0, 1) for s in (-1.0, 1.0)]
+    parts = [floor, *walls]
+    visual = union(parts)
+    frames = {"floor": Frame(np.array([0.0, 0.0, tf]), np.array([0.0, 0.0, 1.0]))}
+    return Shape("container", visual, parts, frames, p.values)
+
+
+GENERATORS: dict[str, Callable[[ParamDraw, int, int], Shape]] = {
+    "mug": make_mug, "bowl": make_bowl, "bottle": make_bottle, "rack": make_rack,
+    "container": make_container,
+}
+
+
+def generate(category: str, ranges: Mapping, rng: np.random.Generator,
+             visual_segments: int = 48, collision_segments: int = 16) -> Shape:
+    if category not in GENERATORS:
+        raise ConfigError(f"unknown category '{category}'; choose one of {', '.join(GENERATORS)}")
+    shape = GENERATORS[category](ParamDraw(ranges, rng, category), visual_segments, collision_segments)
+    shape.visual = drop_slivers(shape.visual)
+    return shape
