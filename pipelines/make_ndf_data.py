@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import time
 
-import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from pipelines._run import run_stage
+from pipelines._run import stage_main
 
 
 def make_ndf_data(cfg: DictConfig) -> dict:
@@ -21,10 +20,10 @@ def make_ndf_data(cfg: DictConfig) -> dict:
                             cfg.n_workers)
 
 
-@hydra.main(config_path="../conf", config_name="make_ndf_data", version_base="1.3")
+@stage_main("make_ndf_data")
 def main(cfg: DictConfig) -> None:
     t0 = time.perf_counter()
-    manifest = run_stage("make_ndf_data", make_ndf_data, cfg)
+    manifest = make_ndf_data(cfg)
     n = sum(manifest["counts"].values())
     dt = time.perf_counter() - t0
     print(f"ndf_data: {manifest['category']} {manifest['counts']} samples in {dt:.1f} s "

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import hydra
 from omegaconf import DictConfig
 
-from pipelines._run import run_stage
+from pipelines._run import stage_main
 
 
 def make_objects(cfg: DictConfig) -> dict:
@@ -25,9 +24,9 @@ def make_objects(cfg: DictConfig) -> dict:
                            cfg.seed, prof.visual_segments, prof.collision_segments)
 
 
-@hydra.main(config_path="../conf", config_name="make_objects", version_base="1.3")
+@stage_main("make_objects")
 def main(cfg: DictConfig) -> None:
-    manifest = run_stage("make_objects", make_objects, cfg)
+    manifest = make_objects(cfg)
     print(f"objects: {manifest['category']} {manifest['counts']} -> {cfg.out_dir}/{manifest['category']}")
 
 

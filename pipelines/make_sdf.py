@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import hydra
 from omegaconf import DictConfig
 
-from pipelines._run import run_stage
+from pipelines._run import stage_main
 
 
 def make_sdf(cfg: DictConfig) -> dict:
@@ -16,9 +15,9 @@ def make_sdf(cfg: DictConfig) -> dict:
                             prof.near_fraction, list(cfg.sdf.near_sigmas), cfg.seed)
 
 
-@hydra.main(config_path="../conf", config_name="make_sdf", version_base="1.3")
+@stage_main("make_sdf")
 def main(cfg: DictConfig) -> None:
-    manifest = run_stage("make_sdf", make_sdf, cfg)
+    manifest = make_sdf(cfg)
     print(f"sdf: {manifest['category']} {manifest['n_instances']} shapes x {manifest['n_points']} "
           f"points -> {cfg.out_dir}/{manifest['category']}")
 

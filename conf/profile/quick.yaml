@@ -1,5 +1,5 @@
 # Seconds per stage: for tests, CI and a first look.
 name: quick
-objects: {n_train: 4, n_test: 2, visual_segments: 32, collision_segments: 12}
+objects: {n_train: 4, n_test: 2, visual_segments: 48, collision_segments: 16}
 sdf: {n_points: 20000, near_fraction: 0.5}
 ndf_data: {n_samples: 8, n_test_samples: 4, shard_size: 4, n_points: 512, n_query: 500, image_width: 160, image_height: 120}

@@ -13,8 +13,8 @@ from typing import Callable, Mapping
 import numpy as np
 
 from rndf.errors import ConfigError
-from rndf.objects.shape import (Frame, Shape, drop_slivers, frustum, hull, revolve_cell_parts,
-                                tube_along_curve, union)
+from rndf.objects.shape import (Frame, Shape, drop_slivers, frustum, hull, radial_match,
+                                revolve_cell_parts, tube_along_curve, union)
 from manifold3d import CrossSection, Manifold
 
 
@@ -65,9 +65,10 @@ def make_mug(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sha
     handle = tube_along_curve(centre_line, r_h)
 
     visual = union([_revolve(body_profile, visual_segments), *handle]) - _revolve(cavity, visual_segments)
+    k = radial_match(visual_segments, collision_segments)
     wall_cell = [(r_out(tb) - t, tb), (r_out(tb), tb), (r_top, h), (r_top - t, h)]
-    parts = [frustum(0.0, tb, r_bot, r_out(tb), collision_segments),
-             *revolve_cell_parts(wall_cell, collision_segments), *handle]
+    parts = [frustum(0.0, tb, k * r_bot, k * r_out(tb), collision_segments),
+             *revolve_cell_parts(wall_cell, collision_segments, k), *handle]
     hole_x = x_c + (a_x - r_h) / 2
     frames = {
         "handle": Frame(np.array([hole_x, 0.0, z_c]), np.array([0.0, 1.0, 0.0])),
@@ -83,22 +84,24 @@ def make_bowl(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sh
     h = R * p("depth_ratio")
     r_foot = R * p("foot_ratio")
     t = p("wall")
-    tb = p("bottom")
-    k = p("curvature")
-    n_levels = 5
+    k_curve = p("curvature")
+    n_levels = 6
 
-    def r_out(z):
-        return r_foot + (R - r_foot) * (z / h) ** k
-
-    zs = tb + (h - tb) * np.linspace(0.0, 1.0, n_levels + 1)
-    outer = [(r_out(z), z) for z in zs]
-    inner = [(r_out(z) - t, z) for z in zs]
-    profile = [(0, 0), (r_foot, 0), *outer, *reversed(inner), (0, tb)]
+    zs = h * np.linspace(0.0, 1.0, n_levels + 1) ** 1.5   # denser near the bottom, where it bends
+    outer = np.stack([r_foot + (R - r_foot) * (zs / h) ** k_curve, zs], 1)
+    # the inner surface is the outer one offset by t along its normal (constant wall thickness)
+    tangent = np.gradient(outer, axis=0)
+    tangent[0] = (1.0, 0.0)   # r(z) has a horizontal tangent at the foot for curvature < 1
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    inner = outer + t * np.stack([-tangent[:, 1], tangent[:, 0]], 1)
+    inner[-1] = (outer[-1, 0] - t / tangent[-1, 1], h)    # a level rim at z = h
+    profile = [(0, 0), *outer, *inner[::-1], (0, inner[0, 1])]
     visual = _revolve(profile, visual_segments)
-    parts = [frustum(0.0, tb, r_foot, r_out(tb), collision_segments)]
+    k = radial_match(visual_segments, collision_segments)
+    parts = [frustum(0.0, inner[0, 1], k * r_foot, k * inner[0, 0], collision_segments)]
     for j in range(n_levels):
         cell = [inner[j], outer[j], outer[j + 1], inner[j + 1]]
-        parts.extend(revolve_cell_parts(cell, collision_segments))
+        parts.extend(revolve_cell_parts(cell, collision_segments, k))
     frames = {"rim": Frame(np.array([0.0, 0.0, h]), np.array([0.0, 0.0, 1.0])),
               "bottom": Frame(np.zeros(3), np.array([0.0, 0.0, -1.0]))}
     return Shape("bowl", visual, parts, frames, {**p.values, "height": h})
@@ -119,11 +122,12 @@ def make_bottle(p: ParamDraw, visual_segments: int, collision_segments: int) -> 
     profile = [(0, 0), (r_b, 0), *shoulder, (r_n, z_top - 0.004), (r_n + lip, z_top - 0.004),
                (r_n + lip, z_top), (0, z_top)]
     visual = _revolve(profile, visual_segments)
-    parts = [frustum(0.0, h_b, r_b, r_b, collision_segments)]
+    k = radial_match(visual_segments, collision_segments)
+    parts = [frustum(0.0, h_b, k * r_b, k * r_b, collision_segments)]
     for (ra, za), (rb_, zb) in zip(shoulder[:-1], shoulder[1:]):
-        parts.append(frustum(za, zb, ra, rb_, collision_segments))
-    parts.append(frustum(z_neck, z_top - 0.004, r_n, r_n, collision_segments))
-    parts.append(frustum(z_top - 0.004, z_top, r_n + lip, r_n + lip, collision_segments))
+        parts.append(frustum(za, zb, k * ra, k * rb_, collision_segments))
+    parts.append(frustum(z_neck, z_top - 0.004, k * r_n, k * r_n, collision_segments))
+    parts.append(frustum(z_top - 0.004, z_top, k * (r_n + lip), k * (r_n + lip), collision_segments))
     frames = {"top": Frame(np.array([0.0, 0.0, z_top]), np.array([0.0, 0.0, 1.0])),
               "bottom": Frame(np.zeros(3), np.array([0.0, 0.0, -1.0]))}
     return Shape("bottle", visual, parts, frames, {**p.values, "height": z_top})
@@ -147,8 +151,9 @@ def make_rack(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sh
     pole = frustum(t_base - 1e-4, t_base + L, r_pole, r_pole, visual_segments)
     peg = tube_along_curve(np.stack([root, tip]), r_peg, segments=max(12, visual_segments // 3))
     visual = union([base, pole, *peg])
-    parts = [frustum(0.0, t_base, r_base, r_base, collision_segments),
-             frustum(t_base - 1e-4, t_base + L, r_pole, r_pole, collision_segments), *peg]
+    k = radial_match(visual_segments, collision_segments)
+    parts = [frustum(0.0, t_base, k * r_base, k * r_base, collision_segments),
+             frustum(t_base - 1e-4, t_base + L, k * r_pole, k * r_pole, collision_segments), *peg]
     frames = {"peg_base": Frame(base_pt, d), "peg_tip": Frame(tip, d)}
     return Shape("rack", visual, parts, frames, p.values)
 

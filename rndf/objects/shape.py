@@ -47,13 +47,23 @@ def hull(points) -> Manifold:
     return Manifold.hull_points(np.asarray(points, dtype=np.float64))
 
 
-def revolve_cell_parts(cell_rz: np.ndarray, n_sectors: int) -> list[Manifold]:
+def radial_match(fine_segments: int, coarse_segments: int) -> float:
+    """Radius factor that gives a coarse polygon the mean radius of a fine one.
+
+    Both are inscribed in the same circle; without this, thin revolved walls modelled with fewer
+    collision segments sit visibly inside the visual wall.
+    """
+    return (1 + np.cos(np.pi / fine_segments)) / (1 + np.cos(np.pi / coarse_segments))
+
+
+def revolve_cell_parts(cell_rz: np.ndarray, n_sectors: int, radial_scale: float = 1.0
+                       ) -> list[Manifold]:
     """Sweep a convex (r, z) polygon around the z axis as `n_sectors` convex wedges.
 
     The swept faces between two sector angles are planar (segments rotated about an axis stay
     parallel), so each hull is exactly that sector of the solid of revolution.
     """
-    cell_rz = np.asarray(cell_rz, float)
+    cell_rz = np.asarray(cell_rz, float) * [radial_scale, 1.0]
     parts = []
     angles = np.linspace(0.0, 2 * np.pi, n_sectors + 1)
     for a0, a1 in zip(angles[:-1], angles[1:]):

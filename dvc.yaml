@@ -1,0 +1,56 @@
+# Data stages per category. Commands run with the project's virtual environment active
+# (`source .venv/bin/activate`). params.yaml is generated from conf/ (pipelines.export_params);
+# `dvc exp run -S profile=quick` recomposes it through DVC's Hydra integration.
+stages:
+  objects:
+    foreach: ${categories}
+    do:
+      cmd: >-
+        python -m pipelines.make_objects category=${item} profile=${profile.name} seed=${seed}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/objects/${item}
+      deps:
+        - rndf/objects
+        - pipelines/make_objects.py
+        - conf/category/${item}.yaml
+      params:
+        - seed
+        - profile.objects
+        - objects
+      outs:
+        - ${data_root}/objects/${item}
+  sdf:
+    foreach: ${categories}
+    do:
+      cmd: >-
+        python -m pipelines.make_sdf category=${item} profile=${profile.name} seed=${seed}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/sdf/${item}
+      deps:
+        - rndf/sdf.py
+        - rndf/data/sdf_samples.py
+        - pipelines/make_sdf.py
+        - ${data_root}/objects/${item}
+      params:
+        - seed
+        - profile.sdf
+        - sdf
+      outs:
+        - ${data_root}/sdf/${item}
+  ndf_data:
+    foreach: ${categories}
+    do:
+      cmd: >-
+        python -m pipelines.make_ndf_data category=${item} profile=${profile.name} seed=${seed}
+        data_root=${data_root} n_workers=2 hydra.run.dir=outputs/hydra/dvc/ndf_data/${item}
+      deps:
+        - rndf/data/ndf_samples.py
+        - rndf/sim
+        - pipelines/make_ndf_data.py
+        - ${data_root}/objects/${item}
+        - ${data_root}/sdf/${item}
+      params:
+        - seed
+        - profile.ndf_data
+        - ndf_data
+        - scene
+      outs:
+        - ${data_root}/ndf_data/${item}

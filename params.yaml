@@ -1,0 +1,93 @@
+# Generated from conf/ by `python -m pipelines.export_params`; edit conf/, not this file.
+profile:
+  name: default
+  objects:
+    n_train: 40
+    n_test: 10
+    visual_segments: 48
+    collision_segments: 16
+  sdf:
+    n_points: 100000
+    near_fraction: 0.5
+  ndf_data:
+    n_samples: 1500
+    n_test_samples: 100
+    shard_size: 250
+    n_points: 1000
+    n_query: 1500
+    image_width: 320
+    image_height: 240
+scene:
+  table:
+    top_height: 1.0
+    center:
+    - 0.5
+    - 0.0
+    size:
+    - 1.0
+    - 1.2
+    - 0.05
+  cameras:
+    focus:
+    - 0.5
+    - 0.0
+    - 1.1
+    distance: 0.9
+    pitch_deg: -25.0
+    yaws_deg:
+    - 20.0
+    - 160.0
+    - 210.0
+    - 330.0
+    width: 640
+    height: 480
+    fov_deg: 60.0
+    near: 0.05
+    far: 4.0
+  max_dist_from_mean: 0.2
+  physics:
+    time_step: 0.004166666666666667
+    gravity: -9.81
+    solver_iterations: 50
+seed: 0
+data_root: data
+categories:
+- mug
+- bowl
+- bottle
+- rack
+- container
+objects:
+  out_dir: data/objects
+  test_fraction: 0.2
+  import:
+    shell: 0.003
+    coacd:
+      threshold: 0.05
+      max_convex_hull: 32
+      resolution: 1000
+      mcts_iterations: 100
+sdf:
+  out_dir: data/sdf
+  near_sigmas:
+  - 0.005
+  - 0.02
+ndf_data:
+  out_dir: data/ndf_data
+  n_cameras:
+  - 1
+  - 4
+  camera_distance:
+  - 0.6
+  - 1.2
+  camera_pitch_deg:
+  - -70
+  - -10
+  upright_fraction: 0.5
+  scale:
+  - 0.8
+  - 1.2
+  anisotropic_fraction: 0.3
+  anisotropic_spread: 0.15
+  depth_noise_std: 0.0005
+  position_jitter: 0.08

@@ -1,0 +1,45 @@
+"""Shared fixtures: configs composed from conf/, and a small procedural object world."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from rndf import CATEGORIES
+
+REPO = Path(__file__).resolve().parents[1]
+CONF = REPO / "conf"
+
+
+def compose_config(name: str = "config", overrides: list[str] | None = None):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return compose(config_name=name, overrides=overrides or [])
+
+
+@pytest.fixture(scope="session")
+def quick_cfg():
+    return compose_config("config", ["profile=quick"])
+
+
+@pytest.fixture(scope="session")
+def scene_cfg(quick_cfg):
+    return OmegaConf.to_container(quick_cfg.scene, resolve=True)
+
+
+@pytest.fixture(scope="session")
+def ranges():
+    return {c: OmegaConf.load(CONF / "category" / f"{c}.yaml").generator for c in CATEGORIES}
+
+
+@pytest.fixture(scope="session")
+def objects_dir(tmp_path_factory, ranges):
+    """Three instances per category (2 train, 1 test), seed 0."""
+    from rndf.objects.dataset import make_procedural
+
+    root = tmp_path_factory.mktemp("objects")
+    for c in CATEGORIES:
+        make_procedural(c, ranges[c], root, 2, 1, seed=0, visual_segments=48, collision_segments=16)
+    return root
