@@ -1,0 +1,106 @@
+"""The stage entry points as users run them: layout, errors, sweeps, DVC reproduction."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from rndf.io import sha256_tree
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def run(args: list[str], cwd: Path, check: bool = True) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    proc = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"{args} failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+def stage(name: str, *overrides: str, cwd: Path, check: bool = True) -> subprocess.CompletedProcess:
+    return run([sys.executable, "-m", f"pipelines.{name}", *overrides,
+                f"hydra.run.dir={cwd}/hydra", f"hydra.sweep.dir={cwd}/hydra_multi"], cwd, check)
+
+
+def test_make_objects_writes_exactly_the_documented_layout(tmp_path):
+    stage("make_objects", "category=mug", f"out_dir={tmp_path}/objs", "n=5", "seed=3", cwd=tmp_path)
+    files = sorted(p.name for p in (tmp_path / "objs" / "mug").iterdir())
+    expected = sorted([f"mug_{i:04d}{s}" for i in range(5) for s in (".obj", "_collision.obj", ".json")]
+                      + ["manifest.json"])
+    assert files == expected
+    assert [p.name for p in (tmp_path / "objs").iterdir()] == ["mug"]
+
+
+def test_same_seed_same_bytes_different_seed_different_instances(tmp_path):
+    for out, seed in (("a", 1), ("b", 1), ("c", 2)):
+        stage("make_objects", "category=bottle", f"out_dir={tmp_path}/{out}", "n=3", f"seed={seed}",
+              cwd=tmp_path)
+        stage("make_sdf", "category=bottle", "profile=quick", f"objects_dir={tmp_path}/{out}",
+              f"out_dir={tmp_path}/{out}_sdf", f"seed={seed}", cwd=tmp_path)
+    h = {k: sha256_tree(tmp_path / k / "bottle") for k in "abc"}
+    assert h["a"] == h["b"] and h["a"] != h["c"]
+    assert sha256_tree(tmp_path / "a_sdf") == sha256_tree(tmp_path / "b_sdf")
+    a, c = ((tmp_path / k / "bottle" / "bottle_0000.obj").read_bytes() for k in "ac")
+    assert a != c
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["category=teapot"], "unknown category 'teapot'; choose one of"),
+    (["profile=huge"], "unknown profile 'huge'"),
+])
+def test_unknown_choices_are_one_line_errors(tmp_path, overrides, message):
+    proc = stage("make_objects", *overrides, f"out_dir={tmp_path}/o", cwd=tmp_path, check=False)
+    assert proc.returncode == 2
+    assert message in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_output_directory_that_is_a_file_is_a_one_line_error(tmp_path):
+    (tmp_path / "taken").write_text("a file")
+    proc = stage("make_objects", "category=bowl", f"out_dir={tmp_path}/taken", "n=2", cwd=tmp_path,
+                 check=False)
+    assert proc.returncode == 2 and "is a file" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+    assert (tmp_path / "taken").read_text() == "a file"
+
+
+def test_multirun_sweeps_over_categories(tmp_path):
+    stage("make_objects", "--multirun", "category=mug,rack", f"out_dir={tmp_path}/objs", "n=2",
+          cwd=tmp_path)
+    assert sorted(p.name for p in (tmp_path / "objs").iterdir()) == ["mug", "rack"]
+
+
+def test_params_yaml_matches_conf():
+    from pipelines.export_params import composed_params
+
+    committed = yaml.safe_load((REPO / "params.yaml").read_text())
+    assert committed == yaml.safe_load(composed_params()), \
+        "params.yaml drifted from conf/: run `python -m pipelines.export_params`"
+
+
+def test_dvc_repro_offline_is_reproducible(tmp_path):
+    work = tmp_path / "proj"
+    work.mkdir()
+    for name in ("conf", "pipelines", "rndf"):
+        shutil.copytree(REPO / name, work / name, ignore=shutil.ignore_patterns("__pycache__"))
+    for name in ("dvc.yaml", ".dvcignore"):
+        shutil.copy(REPO / name, work / name)
+    dvc = str(Path(sys.executable).parent / "dvc")
+    run([dvc, "init", "--no-scm", "-q"], work)
+    run([sys.executable, "-m", "pipelines.export_params", "profile=quick", "categories=[mug,container]"],
+        work)
+    run([dvc, "repro", "-q"], work)
+    lock = yaml.safe_load((work / "dvc.lock").read_text())
+    assert set(lock["stages"]) == {f"{s}@{c}" for s in ("objects", "sdf", "ndf_data")
+                                   for c in ("mug", "container")}
+    first = {k: [o["md5"] for o in v["outs"]] for k, v in lock["stages"].items()}
+    run([dvc, "repro", "-f", "-q", "ndf_data@mug", "sdf@container"], work)
+    lock = yaml.safe_load((work / "dvc.lock").read_text())
+    assert {k: [o["md5"] for o in v["outs"]] for k, v in lock["stages"].items()} == first
+    assert "up to date" in run([dvc, "status"], work).stdout
