@@ -1,0 +1,8 @@
+# CPU default: a quarter of the paper's widths, kNN edge features, size-normalised input.
+encoder_width: 64
+latent_dim: 128
+decoder_width: 128
+n_blocks: 5
+knn: 16
+normalize_scale: true
+input_scale: 10.0

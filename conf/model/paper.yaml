@@ -1,0 +1,8 @@
+# The reference sizes (DESIGN.md section 2): descriptors of 2049 dimensions.
+encoder_width: 128
+latent_dim: 256
+decoder_width: 256
+n_blocks: 5
+knn: 20
+normalize_scale: false
+input_scale: 10.0

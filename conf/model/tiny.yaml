@@ -1,0 +1,8 @@
+# For tests: seconds to train, same structure.
+encoder_width: 16
+latent_dim: 32
+decoder_width: 32
+n_blocks: 2
+knn: 8
+normalize_scale: true
+input_scale: 10.0

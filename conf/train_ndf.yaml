@@ -1,0 +1,12 @@
+# python -m pipelines.train_ndf category=mug [model=paper profile=paper]
+defaults:
+  - config
+  - category: mug
+  - model: default
+  - _self_
+
+data_dir: ${ndf_data.out_dir}/${category.name}
+run_dir: outputs/train_ndf/${category.name}   # Lightning checkpoints (resume) and CSV logs
+release_path: models/ndf_${category.name}.ckpt
+resume: true    # continue from run_dir/checkpoints/last.ckpt when it exists
+threads: 2

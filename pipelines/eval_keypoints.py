@@ -1,0 +1,42 @@
+"""Keypoint-transfer gate for one category's NDF: writes a metrics JSON and prints a table.
+
+    python -m pipelines.eval_keypoints category=mug [gate.n_pairs=50] [checkpoint=models/ndf_mug.ckpt]
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from pipelines._run import stage_main
+
+
+@stage_main("eval_keypoints")
+def main(cfg: DictConfig) -> None:
+    import torch
+
+    from rndf.evaluation.keypoints import GATE_FRAMES, TransferConfig, transfer_errors
+    from rndf.io import sha256_file, write_json
+    from rndf.models import load_ndf
+    from rndf.objects.instance import list_instances
+
+    torch.set_num_threads(int(cfg.threads))
+    ndf = load_ndf(cfg.checkpoint, category=cfg.category.name)
+    instances = list_instances(Path(cfg.objects_dir) / cfg.category.name, "test")
+    tcfg = TransferConfig(**OmegaConf.to_container(cfg.gate, resolve=True))
+    scene = OmegaConf.to_container(cfg.scene, resolve=True)
+    results = [transfer_errors(ndf, instances, f, scene, tcfg) for f in GATE_FRAMES[cfg.category.name]]
+    out = {"category": cfg.category.name, "checkpoint": cfg.checkpoint,
+           "checkpoint_sha256": sha256_file(cfg.checkpoint), "gate": OmegaConf.to_container(cfg.gate),
+           "frames": results}
+    write_json(cfg.out_path, out)
+    print("| category | frame | pairs | median (cm) | p90 (cm) | within 2.5 cm | s / pair |")
+    print("|---|---|---|---|---|---|---|")
+    for r in results:
+        print(f"| {cfg.category.name} | {r['frame']} | {r['n_pairs']} | {100 * r['median_m']:.2f} | "
+              f"{100 * r['p90_m']:.2f} | {r['within_2.5cm']:.0%} | {r['seconds_per_pair']:.1f} |")
+
+
+if __name__ == "__main__":
+    main()

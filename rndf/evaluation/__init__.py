@@ -1,0 +1,1 @@
+"""Evaluations of learned components (descriptor quality) and of whole tasks."""

@@ -1,0 +1,87 @@
+"""Semantic keypoint transfer between unseen instances: the NDF descriptor-quality gate.
+
+Instance A stands upright; a Gaussian query set around one of its semantic frames gives target
+descriptors. Instance B is held in a uniformly random orientation in the air; both are observed
+as rendered, segmented clouds. Localising the query set on B maps A's semantic point onto B;
+the error is its distance to B's own semantic point.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+import torch
+
+from rndf.geometry import make_pose, random_rotation, transform_points, yaw_rotation
+from rndf.inference.localize import localize_frame, procrustes_init
+from rndf.models.ndf import NDF
+from rndf.objects.instance import ObjectInstance
+from rndf.sim import Scene, cameras_from_config
+
+GATE_FRAMES = {"mug": ["handle", "rim"], "bowl": ["rim"], "bottle": ["bottom"], "rack": ["peg_tip"],
+               "container": ["floor"]}
+
+
+@dataclass
+class TransferConfig:
+    n_pairs: int = 50
+    query_std: float = 0.015
+    n_query: int = 500
+    n_points: int = 1000
+    n_inits: int = 10
+    n_iters: int = 150
+    lr: float = 1e-2
+    procrustes_inits: int = 4
+    seed: int = 0
+
+
+def _observe(scene: Scene, body: int, n_points: int, rng: np.random.Generator) -> np.ndarray:
+    cloud = scene.observe(cameras_from_config(scene.cfg["cameras"]), [body])[body]
+    return cloud[rng.choice(len(cloud), n_points, replace=len(cloud) < n_points)]
+
+
+def transfer_errors(ndf: NDF, instances: Sequence[ObjectInstance], frame: str, scene_cfg: Mapping,
+                    cfg: TransferConfig) -> dict:
+    rng = np.random.default_rng(cfg.seed)
+    errors, seconds = [], []
+    with Scene(scene_cfg) as scene:
+        top = scene.table_top
+        for _ in range(cfg.n_pairs):
+            ia, ib = rng.choice(len(instances), 2, replace=False)
+            a, b = instances[ia], instances[ib]
+            pose_a = make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)), (0.5, 0.0, top))
+            body = scene.add_object(a, pose_a, fixed=True)
+            cloud_a = _observe(scene, body, cfg.n_points, rng)
+            scene.remove(body)
+            lo, hi = (np.asarray(v) for v in b.meta["bounds"])
+            R = random_rotation(rng)
+            centre = np.array([0.5 + rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), top + 0.17])
+            pose_b = make_pose(R, centre - R @ ((lo + hi) / 2))
+            body = scene.add_object(b, pose_b, fixed=True)
+            cloud_b = _observe(scene, body, cfg.n_points, rng)
+            scene.remove(body)
+
+            point_a = transform_points(pose_a, a.frame(frame)[0][None])[0]
+            query = rng.normal(size=(cfg.n_query, 3)) * cfg.query_std
+            query -= query.mean(0)
+            t0 = time.perf_counter()
+            with torch.no_grad():
+                target = ndf.descriptors(torch.tensor(cloud_a[None], dtype=torch.float32),
+                                         torch.tensor((query + point_a)[None], dtype=torch.float32))[0]
+            rots = trans = None
+            if cfg.procrustes_inits:
+                rots, trans = procrustes_init(ndf, cloud_a, make_pose(None, point_a), cloud_b,
+                                              n=cfg.procrustes_inits, seed=int(rng.integers(1 << 30)))
+            res = localize_frame(ndf, cloud_b, query, target, n_inits=cfg.n_inits, n_iters=cfg.n_iters,
+                                 lr=cfg.lr, seed=int(rng.integers(1 << 30)), init_rotations=rots,
+                                 init_translations=trans)
+            seconds.append(time.perf_counter() - t0)
+            truth = transform_points(pose_b, b.frame(frame)[0][None])[0]
+            errors.append(float(np.linalg.norm(res.pose[:3, 3] - truth)))
+    e = np.asarray(errors)
+    return {"frame": frame, "n_pairs": len(e), "median_m": float(np.median(e)),
+            "p90_m": float(np.percentile(e, 90)), "within_2.5cm": float((e <= 0.025).mean()),
+            "mean_m": float(e.mean()), "seconds_per_pair": float(np.mean(seconds)), "errors_m": errors}

@@ -1,0 +1,133 @@
+"""Frame localisation (spec A2): find the pose of a query set whose descriptors match a target.
+
+    T* = argmin_T | F(T X | P) - Z |_1
+
+over several random initialisations in parallel, Adam on axis-angle + translation; the point
+cloud is encoded once. The init with the lowest final loss wins.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import torch
+from scipy.spatial.transform import Rotation
+
+from rndf.errors import RndfError
+from rndf.inference.so3 import so3_exp
+from rndf.models.ndf import NDF, check_cloud
+
+
+@dataclass
+class LocalizationResult:
+    pose: np.ndarray               # 4x4: the query set's frame in the cloud's world frame
+    loss: float
+    init_losses: np.ndarray        # final loss of every init
+    init_poses: np.ndarray         # (n_inits, 4, 4)
+    best_init: int
+    loss_curve: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (iters, n_inits)
+
+
+def _as_tensor(x, name: str, dtype: torch.dtype) -> torch.Tensor:
+    t = torch.as_tensor(np.asarray(x), dtype=dtype)
+    if t.ndim != 2:
+        raise RndfError(f"{name}: expected a 2-D array, got shape {tuple(t.shape)}")
+    return t
+
+
+def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: int = 300,
+                   seed: int = 0, lr: float = 1e-2, translation_range: float = 0.1,
+                   init_rotations: np.ndarray | None = None,
+                   init_translations: np.ndarray | None = None,
+                   callback: Callable[[int, torch.Tensor, torch.Tensor], None] | None = None
+                   ) -> LocalizationResult:
+    """Localise the canonical (zero-mean) `query` (M, 3) on the cloud `points` (N, 3).
+
+    `target` (M, D) are the descriptors the posed query set should have. `init_rotations`
+    (k, 3, 3) and `init_translations` (k, 3) replace the first k random initial poses (see
+    `procrustes_init`). `callback(iteration, query_points
+    (n_inits, M, 3), losses (n_inits,))` sees every iteration, for recording.
+    """
+    dtype = next(ndf.parameters()).dtype
+    pts = _as_tensor(points, "point cloud", dtype)[None]
+    check_cloud(pts)
+    q = _as_tensor(query, "query set", dtype)
+    tgt = _as_tensor(target, "target descriptors", dtype)
+    if tgt.shape != (q.shape[0], ndf.descriptor_dim):
+        raise RndfError(f"target descriptors have shape {tuple(tgt.shape)}; expected "
+                        f"({q.shape[0]}, {ndf.descriptor_dim}) for this NDF and query set "
+                        "(were they built with another checkpoint?)")
+    q = q - q.mean(0)
+    rng = np.random.default_rng(seed)
+    rots = Rotation.random(n_inits, random_state=rng).as_matrix()
+    if init_rotations is not None:
+        k = min(len(init_rotations), n_inits)
+        rots[:k] = np.asarray(init_rotations)[:k]
+    centroid = pts[0].mean(0).detach().numpy()
+    trans = centroid + rng.uniform(-translation_range, translation_range, size=(n_inits, 3))
+    if init_translations is not None:
+        k = min(len(init_translations), n_inits)
+        trans[:k] = np.asarray(init_translations)[:k]
+    w = torch.tensor(Rotation.from_matrix(rots).as_rotvec(), dtype=dtype, requires_grad=True)
+    t = torch.tensor(trans, dtype=dtype, requires_grad=True)
+    opt = torch.optim.Adam([w, t], lr=lr)
+    with torch.no_grad():
+        enc = ndf.encode(pts).expand(n_inits)
+    for p in ndf.parameters():
+        p.requires_grad_(False)
+    curve = []
+    for it in range(n_iters + 1):
+        X = q @ so3_exp(w).transpose(1, 2) + t[:, None, :]
+        desc = ndf.descriptors_from(enc, X)
+        losses = (desc - tgt).abs().mean(dim=(1, 2))
+        curve.append(losses.detach().numpy().copy())
+        if callback is not None:
+            callback(it, X.detach(), losses.detach())
+        if it == n_iters:
+            break
+        opt.zero_grad()
+        losses.sum().backward()
+        opt.step()
+    for p in ndf.parameters():
+        p.requires_grad_(True)
+    final = curve[-1]
+    best = int(np.argmin(final))
+    poses = np.tile(np.eye(4), (n_inits, 1, 1))
+    poses[:, :3, :3] = so3_exp(w.detach()).double().numpy()
+    poses[:, :3, 3] = t.detach().double().numpy()
+    return LocalizationResult(poses[best], float(final[best]), final, poses, best, np.stack(curve))
+
+
+def procrustes_init(ndf: NDF, reference_points, reference_frame: np.ndarray, points,
+                    n: int = 4, spread_deg: float = 20.0, seed: int = 0
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Initial poses for `localize_frame` from the equivariant latents, without optimisation.
+
+    The encoder's latent rotates with the cloud (Z' = R Z), so an orthogonal Procrustes fit of
+    the observed cloud's latent to the reference cloud's gives a rotation estimate even across
+    instances. `reference_frame` (4x4) is the query set's pose on the reference cloud; the
+    estimate maps it onto `points`, and n - 1 more inits are perturbed by up to `spread_deg`.
+    Returns (rotations (n, 3, 3), translations (n, 3)).
+    """
+    dtype = next(ndf.parameters()).dtype
+    with torch.no_grad():
+        ref = ndf.encode(torch.as_tensor(np.asarray(reference_points), dtype=dtype)[None])
+        obs = ndf.encode(torch.as_tensor(np.asarray(points), dtype=dtype)[None])
+    za, zb = ref.latent[0].double().numpy(), obs.latent[0].double().numpy()
+    u, _, vt = np.linalg.svd(zb @ za.T)
+    d = np.sign(np.linalg.det(u @ vt))
+    R = u @ np.diag([1.0, 1.0, d]) @ vt
+    ca, cb = ref.centre[0, 0].double().numpy(), obs.centre[0, 0].double().numpy()
+    ua, ub = float(ref.unit.flatten()[0]), float(obs.unit.flatten()[0])
+    rot = R @ reference_frame[:3, :3]
+    trans = cb + (ub / ua) * (R @ (reference_frame[:3, 3] - ca))
+    rng = np.random.default_rng(seed)
+    rots = [rot]
+    for _ in range(n - 1):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        angle = np.deg2rad(rng.uniform(0, spread_deg))
+        rots.append(Rotation.from_rotvec(axis * angle).as_matrix() @ rot)
+    return np.stack(rots), np.repeat(trans[None], n, axis=0)

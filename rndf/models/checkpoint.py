@@ -1,0 +1,64 @@
+"""Release checkpoints: weights plus everything needed to rebuild and audit them.
+
+A release file is a `torch.save` of plain containers and tensors, loaded with
+`weights_only=True`, so opening a checkpoint never runs code.
+"""
+
+from __future__ import annotations
+
+import pickle
+import zipfile
+from pathlib import Path
+
+import torch
+
+from rndf.errors import RndfError
+from rndf.io import atomic_path
+from rndf.models.ndf import NDF, NDFConfig
+
+FORMAT = "rndf-ndf/1"
+
+
+def save_ndf(path: str | Path, ndf: NDF, config: dict, data_manifest_sha256: str,
+             provenance: dict, metrics: dict | None = None) -> None:
+    payload = {
+        "format": FORMAT,
+        "category": ndf.category,
+        "model_config": ndf.cfg.to_dict(),
+        "state_dict": {k: v.detach().to(torch.float32).cpu().clone() for k, v in ndf.state_dict().items()},
+        "config": config,
+        "data_manifest_sha256": data_manifest_sha256,
+        "provenance": provenance,
+        "metrics": metrics or {},
+    }
+    with atomic_path(path) as tmp:
+        torch.save(payload, tmp)
+
+
+def read_checkpoint(path: str | Path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise RndfError(f"checkpoint {path} does not exist; train it (python -m pipelines.train_ndf) "
+                        "or check the path")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except (RuntimeError, pickle.UnpicklingError, zipfile.BadZipFile, EOFError, ValueError) as exc:
+        raise RndfError(f"checkpoint {path} is corrupt or not an rndf checkpoint "
+                        f"({type(exc).__name__}); re-download or retrain it") from None
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise RndfError(f"checkpoint {path} is not an rndf NDF checkpoint (format {FORMAT} expected)")
+    return payload
+
+
+def load_ndf(path: str | Path, category: str | None = None, dtype: torch.dtype = torch.float32) -> NDF:
+    """An eval-mode NDF from a release checkpoint; `category` guards against the wrong file."""
+    payload = read_checkpoint(path)
+    if category is not None and payload["category"] != category:
+        raise RndfError(f"checkpoint {path} is an NDF for '{payload['category']}', not '{category}'")
+    ndf = NDF(NDFConfig.from_dict(payload["model_config"]), payload["category"])
+    try:
+        ndf.load_state_dict(payload["state_dict"])
+    except RuntimeError as exc:
+        raise RndfError(f"checkpoint {path}: weights do not fit its model config ({exc})") from None
+    ndf.metadata = {k: payload[k] for k in ("config", "data_manifest_sha256", "provenance", "metrics")}
+    return ndf.to(dtype).eval()

@@ -1,0 +1,57 @@
+"""Lightning training of an NDF on SDF regression."""
+
+from __future__ import annotations
+
+import lightning as L
+import torch
+
+from rndf.models.ndf import NDF, NDFConfig
+
+
+def sdf_loss(pred_n: torch.Tensor, target_n: torch.Tensor, clip: float) -> torch.Tensor:
+    """L1 between truncated SDFs, both in the model's normalised units."""
+    return (pred_n.clamp(-clip, clip) - target_n.clamp(-clip, clip)).abs().mean()
+
+
+class NDFModule(L.LightningModule):
+    def __init__(self, model: dict, optim: dict, loss: dict, category: str):
+        super().__init__()
+        self.save_hyperparameters()
+        self.ndf = NDF(NDFConfig.from_dict(model), category)
+        self.optim_cfg, self.loss_cfg = optim, loss
+
+    def _step(self, batch):
+        points, query, sdf = batch
+        enc = self.ndf.encode(points)
+        pred_n, _ = self.ndf.decode(enc, query)
+        target_n = sdf / enc.unit[..., 0]
+        loss = sdf_loss(pred_n, target_n, self.loss_cfg["clip"])
+        return loss, pred_n * enc.unit[..., 0], sdf
+
+    def training_step(self, batch, batch_idx):
+        loss, _, _ = self._step(batch)
+        self.log("train/loss", loss, prog_bar=True)
+        return loss
+
+    def validation_step(self, batch, batch_idx):
+        loss, pred, sdf = self._step(batch)
+        near = sdf.abs() < 0.01
+        inside_p, inside_t = pred < 0, sdf < 0
+        iou = (inside_p & inside_t).sum() / (inside_p | inside_t).sum().clamp_min(1)
+        self.log_dict({"val/loss": loss, "val/iou": iou,
+                       "val/near_abs_err_m": (pred - sdf).abs()[near].mean()}, prog_bar=True)
+
+    def configure_optimizers(self):
+        opt = torch.optim.Adam(self.parameters(), lr=self.optim_cfg["lr"])
+        steps = int(self.optim_cfg["max_steps"])
+        warm = int(self.optim_cfg.get("warmup_steps", 0))
+        final = float(self.optim_cfg.get("final_lr_fraction", 0.05))
+
+        def schedule(step: int) -> float:
+            if step < warm:
+                return (step + 1) / warm
+            t = min(1.0, (step - warm) / max(1, steps - warm))
+            return final + (1 - final) * 0.5 * (1 + torch.cos(torch.tensor(t * torch.pi)).item())
+
+        sched = torch.optim.lr_scheduler.LambdaLR(opt, schedule)
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": sched, "interval": "step"}}

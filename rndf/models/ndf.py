@@ -1,0 +1,174 @@
+"""Neural Descriptor Field: VN-PointNet encoder, rotation-invariant SDF decoder, descriptors.
+
+Shapes: points (B, N, 3), query (B, M, 3), latent (B, 3, L), descriptors (B, M, D).
+Translation equivariance comes from centring both on the cloud mean; rotation equivariance from
+the VN encoder (Z -> R Z) and the invariant decoder input. With `normalize_scale` the centred cloud
+is also divided by its RMS radius (queries too, and the SDF is predicted in those units), which
+makes descriptors invariant to object size; otherwise coordinates are multiplied by
+`input_scale` (10 in the reference).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import torch
+from torch import nn
+
+from rndf.models.vn import VNLeakyReLU, VNLinear, VNResnetBlock
+
+
+@dataclass
+class NDFConfig:
+    encoder_width: int = 128      # hidden channels of the encoder blocks (paper 128)
+    latent_dim: int = 256         # L, vectors in the latent Z (paper 256)
+    decoder_width: int = 256      # H (paper 256)
+    n_blocks: int = 5
+    knn: int = 20                 # 0: per-point first layer (collapses; kept for the ablation)
+    normalize_scale: bool = False
+    input_scale: float = 10.0
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "NDFConfig":
+        return cls(**{k: d[k] for k in cls.__dataclass_fields__ if k in d})
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def knn_edge_features(x: torch.Tensor, k: int) -> torch.Tensor:
+    """(B, N, 3) -> (B, N, k, 3, 3): [x_j - x_i, x_i, x_j x x_i] over the k nearest neighbours j."""
+    with torch.no_grad():
+        d = torch.cdist(x, x)
+        idx = d.topk(k, dim=-1, largest=False).indices      # (B, N, k), includes i itself
+    b = torch.arange(x.shape[0], device=x.device)[:, None, None]
+    nbr = x[b, idx]                                         # (B, N, k, 3)
+    centre = x[:, :, None, :].expand_as(nbr)
+    feats = torch.stack([nbr - centre, centre, torch.cross(nbr, centre, dim=-1)], dim=-1)
+    return feats                                            # vector axis -2, channel axis -1
+
+
+class VNPointNetEncoder(nn.Module):
+    def __init__(self, cfg: NDFConfig):
+        super().__init__()
+        c = cfg.encoder_width
+        self.k = cfg.knn
+        self.conv_in = VNLinear(3 if self.k else 1, c)
+        self.act_in = VNLeakyReLU(c)
+        self.fc_in = VNLinear(c, 2 * c)
+        self.blocks = nn.ModuleList([VNResnetBlock(2 * c, c) for _ in range(cfg.n_blocks)])
+        self.act_out = VNLeakyReLU(2 * c)
+        self.fc_out = VNLinear(2 * c, cfg.latent_dim)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if self.k:
+            h = self.act_in(self.conv_in(knn_edge_features(x, min(self.k, x.shape[1])))).mean(dim=2)
+        else:
+            h = self.act_in(self.conv_in(x[..., None]))
+        h = self.fc_in(h)                                   # (B, N, 3, 2c)
+        for block in self.blocks:
+            h = block(h)                                    # (B, N, 3, c)
+            h = torch.cat([h, h.mean(dim=1, keepdim=True).expand_as(h)], dim=-1)
+        return self.fc_out(self.act_out(h.mean(dim=1)))     # (B, 3, L)
+
+
+class SDFDecoder(nn.Module):
+    """s(x, Z) = ResNet([<x, Z>, |x|^2, <Z, W Z>]) with every layer's activation kept."""
+
+    def __init__(self, cfg: NDFConfig):
+        super().__init__()
+        L, H = cfg.latent_dim, cfg.decoder_width
+        self.z_inv = VNLinear(L, L)
+        self.fc_in = nn.Linear(2 * L + 1, H)
+        self.blocks = nn.ModuleList([nn.ModuleList([nn.Linear(H, H), nn.Linear(H, H)])
+                                     for _ in range(cfg.n_blocks)])
+        for _, fc1 in self.blocks:
+            nn.init.zeros_(fc1.weight)
+        self.fc_out = nn.Linear(H, 1)
+        self.descriptor_dim = 2 * L + 1 + H * (cfg.n_blocks + 1)
+
+    def forward(self, q: torch.Tensor, z: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        xz = torch.einsum("bmd,bdl->bml", q, z)
+        inv = (z * self.z_inv(z)).sum(1)                   # (B, L)
+        feats = torch.cat([xz, (q * q).sum(-1, keepdim=True),
+                           inv[:, None, :].expand(-1, q.shape[1], -1)], dim=-1)
+        acts = [feats]
+        h = self.fc_in(feats)
+        acts.append(h)
+        for fc0, fc1 in self.blocks:
+            h = h + fc1(torch.relu(fc0(torch.relu(h))))
+            acts.append(h)
+        return self.fc_out(torch.relu(h))[..., 0], acts
+
+
+class NDF(nn.Module):
+    def __init__(self, cfg: NDFConfig, category: str = ""):
+        super().__init__()
+        self.cfg = cfg
+        self.category = category
+        self.encoder = VNPointNetEncoder(cfg)
+        self.decoder = SDFDecoder(cfg)
+
+    @property
+    def descriptor_dim(self) -> int:
+        return self.decoder.descriptor_dim
+
+    def frame(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(centre (B, 1, 3), unit (B, 1, 1)): model coordinates are (x - centre) / unit."""
+        centre = points.mean(dim=1, keepdim=True)
+        if self.cfg.normalize_scale:
+            unit = ((points - centre) ** 2).sum(-1).mean(-1).sqrt()[:, None, None].clamp_min(1e-4)
+        else:
+            unit = torch.full_like(centre[..., :1], 1.0 / self.cfg.input_scale)
+        return centre, unit
+
+    def encode(self, points: torch.Tensor) -> "Encoded":
+        centre, unit = self.frame(points)
+        return Encoded(self.encoder((points - centre) / unit), centre, unit)
+
+    def decode(self, enc: "Encoded", query: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        return self.decoder((query - enc.centre) / enc.unit, enc.latent)
+
+    def sdf(self, points: torch.Tensor, query: torch.Tensor) -> torch.Tensor:
+        """Signed distance (metres) of each query point to the shape seen as `points`."""
+        check_cloud(points)
+        check_cloud(query, "query points", min_points=1)
+        enc = self.encode(points)
+        s, _ = self.decode(enc, query)
+        return s * enc.unit[..., 0]
+
+    def descriptors_from(self, enc: "Encoded", query: torch.Tensor) -> torch.Tensor:
+        _, acts = self.decode(enc, query)
+        f = torch.cat(acts, dim=-1)
+        return f / f.norm(dim=-1, keepdim=True).clamp_min(1e-8)
+
+    def descriptors(self, points: torch.Tensor, query: torch.Tensor) -> torch.Tensor:
+        """f(x | P): concatenated decoder activations, L2-normalised per point, (B, M, D)."""
+        check_cloud(points)
+        check_cloud(query, "query points", min_points=1)
+        return self.descriptors_from(self.encode(points), query)
+
+
+@dataclass
+class Encoded:
+    latent: torch.Tensor   # (B, 3, L)
+    centre: torch.Tensor   # (B, 1, 3)
+    unit: torch.Tensor     # (B, 1, 1)
+
+    def expand(self, n: int) -> "Encoded":
+        """The same encoding repeated for n batch entries (B must be 1)."""
+        return Encoded(self.latent.expand(n, -1, -1), self.centre.expand(n, -1, -1),
+                       self.unit.expand(n, -1, -1))
+
+
+def check_cloud(points: torch.Tensor, name: str = "point cloud", min_points: int = 8) -> None:
+    """Refuse clouds the encoder cannot use, naming the problem."""
+    from rndf.errors import RndfError
+
+    if points.ndim != 3 or points.shape[-1] != 3:
+        raise RndfError(f"{name}: expected shape (B, N, 3), got {tuple(points.shape)}")
+    if points.shape[1] < min_points:
+        raise RndfError(f"{name}: {points.shape[1]} points; at least {min_points} are needed "
+                        "(is the object in view and segmented?)")
+    if not torch.isfinite(points).all():
+        raise RndfError(f"{name}: contains NaN or infinite coordinates")

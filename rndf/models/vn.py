@@ -1,0 +1,67 @@
+"""Vector Neuron layers (Deng et al. 2021) on features laid out as (..., 3, C).
+
+The vector axis sits before the channel axis so that a VN linear layer is one matmul over the
+last (contiguous) dimension. Every layer here commutes with a rotation applied to the vector axis.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+EPS = 1e-6
+
+
+class VNLinear(nn.Module):
+    """Mixes channels, never vector components: (..., 3, C_in) -> (..., 3, C_out)."""
+
+    def __init__(self, c_in: int, c_out: int, zero_init: bool = False):
+        super().__init__()
+        self.weight = nn.Parameter(torch.empty(c_out, c_in))
+        if zero_init:
+            nn.init.zeros_(self.weight)
+        else:
+            nn.init.kaiming_uniform_(self.weight, a=5**0.5)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.nn.functional.linear(x, self.weight)
+
+
+class VNLeakyReLU(nn.Module):
+    """Leaky ReLU with a learned direction d = U x per channel.
+
+    out = x - (1 - a) [<x, d> < 0] <x, d> / (|d|^2 + eps) d, i.e. a*x + (1-a)*(x projected off
+    d where it points against d).
+    """
+
+    def __init__(self, channels: int, negative_slope: float = 0.2):
+        super().__init__()
+        self.direction = VNLinear(channels, channels)
+        self.slope = negative_slope
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        d = self.direction(x)
+        dot = (x * d).sum(-2, keepdim=True)
+        dnorm = (d * d).sum(-2, keepdim=True)
+        coef = torch.where(dot < 0, dot / (dnorm + EPS), torch.zeros_like(dot))
+        return x - (1.0 - self.slope) * coef * d
+
+
+class VNResnetBlock(nn.Module):
+    """relu -> linear -> relu -> linear (zero-initialised), plus a linear shortcut."""
+
+    def __init__(self, c_in: int, c_out: int, c_hidden: int | None = None):
+        super().__init__()
+        c_hidden = c_hidden or min(c_in, c_out)
+        self.act0 = VNLeakyReLU(c_in)
+        self.fc0 = VNLinear(c_in, c_hidden)
+        self.act1 = VNLeakyReLU(c_hidden)
+        self.fc1 = VNLinear(c_hidden, c_out, zero_init=True)
+        self.shortcut = VNLinear(c_in, c_out) if c_in != c_out else nn.Identity()
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.shortcut(x) + self.fc1(self.act1(self.fc0(self.act0(x))))
+
+
+def vn_mean_pool(x: torch.Tensor, dim: int) -> torch.Tensor:
+    return x.mean(dim=dim)

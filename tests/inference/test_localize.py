@@ -1,0 +1,50 @@
+"""Frame localisation recovers a known pose of the query set on a transformed cloud."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from scipy.spatial.transform import Rotation
+
+from rndf.errors import RndfError
+from rndf.inference import localize_frame
+from rndf.inference.so3 import so3_exp
+from rndf.models import NDF, NDFConfig
+
+
+def test_so3_exp_matches_scipy_and_is_identity_at_zero():
+    w = torch.randn(6, 3, dtype=torch.float64)
+    assert np.allclose(so3_exp(w).numpy(), Rotation.from_rotvec(w.numpy()).as_matrix(), atol=1e-12)
+    assert torch.equal(so3_exp(torch.zeros(1, 3)), torch.eye(3)[None])
+
+
+def test_recovers_the_translation_of_the_query_set_from_nearby_starts():
+    torch.manual_seed(0)
+    ndf = NDF(NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8,
+                        normalize_scale=True)).eval()
+    rng = np.random.default_rng(0)
+    cloud = rng.normal(size=(300, 3)) * [0.05, 0.03, 0.08]
+    query = rng.normal(size=(100, 3)) * 0.02
+    query -= query.mean(0)
+    offset = np.array([0.03, 0.0, 0.05])
+    target = ndf.descriptors(torch.tensor(cloud[None], dtype=torch.float32),
+                             torch.tensor((query + offset)[None], dtype=torch.float32))[0].detach()
+    R = Rotation.random(random_state=1).as_matrix()
+    t = np.array([0.5, -0.2, 1.1])
+    moved = cloud @ R.T + t
+    truth = R @ offset + t
+    # an untrained field is smooth but weakly discriminative: start at the true rotation and
+    # within 3 cm of the cloud centre, and check that descent finds the query set's position
+    init = np.repeat(R[None], 4, axis=0)
+    res = localize_frame(ndf, moved, query, target, n_inits=4, n_iters=150, lr=5e-3,
+                         init_rotations=init, translation_range=0.03, seed=0)
+    assert res.loss <= res.init_losses.min() + 1e-9
+    assert res.loss_curve.shape == (151, 4) and res.loss_curve[-1].min() < res.loss_curve[0].min()
+    assert np.linalg.norm(res.pose[:3, 3] - truth) < 0.01
+
+
+def test_target_of_the_wrong_size_is_a_clear_error():
+    ndf = NDF(NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8))
+    with pytest.raises(RndfError, match="another checkpoint"):
+        localize_frame(ndf, np.random.rand(50, 3), np.random.rand(10, 3), np.zeros((10, 7)))

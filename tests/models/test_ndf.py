@@ -1,0 +1,73 @@
+"""NDF: exact SE(3) equivariance, no latent collapse, clear errors for unusable input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from scipy.spatial.transform import Rotation
+
+from rndf.errors import RndfError
+from rndf.models import NDF, NDFConfig
+
+SMALL = NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8,
+                  normalize_scale=True)
+
+
+def _cloud(seed: int, n: int = 200) -> torch.Tensor:
+    g = torch.Generator().manual_seed(seed)
+    # an anisotropic blob, so that clouds differ in shape, not only in noise
+    return (torch.randn(1, n, 3, generator=g, dtype=torch.float64) * torch.tensor([0.05, 0.03, 0.08],
+            dtype=torch.float64)) + 0.4
+
+
+@pytest.mark.parametrize("cfg", [SMALL, NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32,
+                                                  n_blocks=2, knn=8, normalize_scale=False)])
+def test_descriptors_sdf_and_latent_are_se3_equivariant(cfg):
+    torch.manual_seed(0)
+    ndf = NDF(cfg).double().eval()
+    for p in ndf.parameters():   # an "untrained" model with non-trivial weights everywhere
+        p.data.add_(0.1 * torch.randn_like(p))
+    P, X = _cloud(0), _cloud(1, 100)
+    for seed in range(3):
+        R = torch.tensor(Rotation.random(random_state=seed).as_matrix())
+        t = torch.tensor(np.random.default_rng(seed).uniform(-1, 1, 3))
+        P2, X2 = P @ R.T + t, X @ R.T + t
+        for f in (ndf.descriptors, ndf.sdf):
+            a, b = f(P, X), f(P2, X2)
+            assert ((a - b).norm() / a.norm()).item() < 1e-4
+        za, zb = ndf.encode(P).latent, ndf.encode(P2).latent
+        assert ((R @ za - zb).norm() / za.norm()).item() < 1e-4
+
+
+def test_latents_of_different_clouds_differ_with_knn_features():
+    torch.manual_seed(0)
+    ndf = NDF(SMALL).double()
+    za, zb = ndf.encode(_cloud(0)).latent, ndf.encode(_cloud(5) * 1.3).latent
+    assert za.abs().max() > 0
+    assert (za - zb).norm() / za.norm() > 1e-2
+
+
+def test_per_point_first_layer_nearly_collapses_as_design_warns():
+    torch.manual_seed(0)
+    knn = NDF(SMALL).double()
+    torch.manual_seed(0)
+    per_point = NDF(NDFConfig(**{**SMALL.to_dict(), "knn": 0})).double()
+    ratio = per_point.encode(_cloud(0)).latent.norm() / knn.encode(_cloud(0)).latent.norm()
+    assert ratio < 0.05, "mean pooling of nearly linear per-point features of a centred cloud ~ 0"
+
+
+def test_descriptor_dimension_matches_the_paper_at_paper_size():
+    assert NDF(NDFConfig()).descriptor_dim == 2049
+
+
+@pytest.mark.parametrize("points, message", [
+    (torch.zeros(1, 0, 3), "0 points"),
+    (torch.zeros(1, 1, 3), "1 points"),
+    (torch.full((1, 50, 3), float("nan")), "NaN"),
+    (torch.zeros(50, 3), "expected shape"),
+])
+def test_unusable_clouds_are_refused(points, message):
+    ndf = NDF(SMALL)
+    with pytest.raises(RndfError, match=message):
+        ndf.descriptors(points, torch.zeros(1, 4, 3))
