@@ -10,6 +10,9 @@ stages:
         data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/objects/${item}
       deps:
         - rndf/objects
+        - rndf/io.py
+        - rndf/geometry.py
+        - rndf/sdf.py
         - pipelines/make_objects.py
         - conf/category/${item}.yaml
       params:
@@ -26,6 +29,9 @@ stages:
         data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/sdf/${item}
       deps:
         - rndf/sdf.py
+        - rndf/io.py
+        - rndf/objects/instance.py
+        - rndf/objects/meshio.py
         - rndf/data/sdf_samples.py
         - pipelines/make_sdf.py
         - ${data_root}/objects/${item}
@@ -44,6 +50,11 @@ stages:
       deps:
         - rndf/data/ndf_samples.py
         - rndf/sim
+        - rndf/io.py
+        - rndf/geometry.py
+        - rndf/sdf.py
+        - rndf/objects/instance.py
+        - rndf/objects/meshio.py
         - pipelines/make_ndf_data.py
         - ${data_root}/objects/${item}
         - ${data_root}/sdf/${item}

@@ -62,7 +62,12 @@ class VNPointNetEncoder(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if self.k:
-            h = self.act_in(self.conv_in(knn_edge_features(x, min(self.k, x.shape[1])))).mean(dim=2)
+            edges = knn_edge_features(x, min(self.k, x.shape[1]))      # (B, N, k, 3, 3)
+            # the activation's direction U (W e) is linear in the 3 edge channels: fold U W into
+            # one 3-channel map instead of a C x C product on every edge (identical result)
+            folded = self.act_in.direction.weight @ self.conv_in.weight
+            h = self.act_in.with_direction(self.conv_in(edges), torch.nn.functional.linear(edges, folded))
+            h = h.mean(dim=2)
         else:
             h = self.act_in(self.conv_in(x[..., None]))
         h = self.fc_in(h)                                   # (B, N, 3, 2c)

@@ -40,7 +40,10 @@ class VNLeakyReLU(nn.Module):
         self.slope = negative_slope
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        d = self.direction(x)
+        return self.with_direction(x, self.direction(x))
+
+    def with_direction(self, x: torch.Tensor, d: torch.Tensor) -> torch.Tensor:
+        """The activation for a direction computed elsewhere (e.g. folded into a linear layer)."""
         dot = (x * d).sum(-2, keepdim=True)
         dnorm = (d * d).sum(-2, keepdim=True)
         coef = torch.where(dot < 0, dot / (dnorm + EPS), torch.zeros_like(dot))
