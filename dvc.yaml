@@ -65,3 +65,42 @@ stages:
         - scene
       outs:
         - ${data_root}/ndf_data/${item}
+  train_ndf:
+    foreach: ${categories}
+    do:
+      cmd: >-
+        python -m pipelines.train_ndf category=${item} profile=${profile.name} seed=${seed}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/train_ndf/${item}
+      deps:
+        - rndf/models
+        - rndf/data/ndf_dataset.py
+        - pipelines/train_ndf.py
+        - ${data_root}/ndf_data/${item}
+      params:
+        - seed
+        - model
+        - profile.train_ndf
+      outs:
+        - models/ndf_${item}.ckpt:
+            cache: false
+      metrics:
+        - models/ndf_${item}.metrics.json:
+            cache: false
+  eval_ndf:
+    foreach: ${categories}
+    do:
+      cmd: >-
+        python -m pipelines.eval_ndf category=${item} profile=${profile.name} seed=${seed}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/eval_ndf/${item}
+      deps:
+        - rndf/evaluation
+        - rndf/inference
+        - pipelines/eval_ndf.py
+        - conf/eval_ndf.yaml
+        - models/ndf_${item}.ckpt
+        - ${data_root}/objects/${item}
+      params:
+        - profile.keypoints
+      metrics:
+        - models/ndf_${item}.eval.json:
+            cache: false

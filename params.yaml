@@ -31,6 +31,9 @@ profile:
     val_batches: 4
     checkpoint_every: 250
     log_every: 25
+  keypoints:
+    n_pairs: 50
+    n_iters: 150
 scene:
   table:
     top_height: 1.0
@@ -63,6 +66,14 @@ scene:
     time_step: 0.004166666666666667
     gravity: -9.81
     solver_iterations: 50
+model:
+  encoder_width: 64
+  latent_dim: 128
+  decoder_width: 128
+  n_blocks: 5
+  knn: 16
+  normalize_scale: true
+  input_scale: 10.0
 seed: 0
 data_root: data
 categories:

@@ -2,6 +2,7 @@
 defaults:
   - profile: default
   - scene: reference
+  - model: default
   - _self_
 
 seed: 0

@@ -2,7 +2,6 @@
 defaults:
   - config
   - category: mug
-  - model: default
   - _self_
 
 data_dir: ${ndf_data.out_dir}/${category.name}

@@ -95,7 +95,7 @@ def test_dvc_repro_offline_is_reproducible(tmp_path):
     run([dvc, "init", "--no-scm", "-q"], work)
     run([sys.executable, "-m", "pipelines.export_params", "profile=quick", "categories=[mug,container]"],
         work)
-    run([dvc, "repro", "-q"], work)
+    run([dvc, "repro", "-q", "ndf_data"], work)   # the data stages; training is tested on its own
     lock = yaml.safe_load((work / "dvc.lock").read_text())
     assert set(lock["stages"]) == {f"{s}@{c}" for s in ("objects", "sdf", "ndf_data")
                                    for c in ("mug", "container")}
@@ -103,4 +103,4 @@ def test_dvc_repro_offline_is_reproducible(tmp_path):
     run([dvc, "repro", "-f", "-q", "ndf_data@mug", "sdf@container"], work)
     lock = yaml.safe_load((work / "dvc.lock").read_text())
     assert {k: [o["md5"] for o in v["outs"]] for k, v in lock["stages"].items()} == first
-    assert "up to date" in run([dvc, "status"], work).stdout
+    assert "up to date" in run([dvc, "status", "ndf_data"], work).stdout

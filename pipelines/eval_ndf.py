@@ -1,6 +1,7 @@
-"""Keypoint-transfer gate for one category's NDF: writes a metrics JSON and prints a table.
+"""Evaluate one category's NDF on unseen test instances: keypoint transfer (the gate) and
+reconstruction; writes models/ndf_<category>.eval.json and prints tables.
 
-    python -m pipelines.eval_keypoints category=mug [gate.n_pairs=50] [checkpoint=models/ndf_mug.ckpt]
+    python -m pipelines.eval_ndf category=mug [gate.n_pairs=50] [checkpoint=models/ndf_mug.ckpt]
 """
 
 from __future__ import annotations
@@ -12,11 +13,12 @@ from omegaconf import DictConfig, OmegaConf
 from pipelines._run import stage_main
 
 
-@stage_main("eval_keypoints")
+@stage_main("eval_ndf")
 def main(cfg: DictConfig) -> None:
     import torch
 
     from rndf.evaluation.keypoints import GATE_FRAMES, TransferConfig, transfer_errors
+    from rndf.evaluation.reconstruction import reconstruction_metrics
     from rndf.io import sha256_file, write_json
     from rndf.models import load_ndf
     from rndf.objects.instance import list_instances
@@ -27,15 +29,20 @@ def main(cfg: DictConfig) -> None:
     tcfg = TransferConfig(**OmegaConf.to_container(cfg.gate, resolve=True))
     scene = OmegaConf.to_container(cfg.scene, resolve=True)
     results = [transfer_errors(ndf, instances, f, scene, tcfg) for f in GATE_FRAMES[cfg.category.name]]
+    recon = reconstruction_metrics(ndf, instances, scene, n_eval=int(cfg.reconstruction_points),
+                                   seed=int(cfg.gate.seed))
     out = {"category": cfg.category.name, "checkpoint": cfg.checkpoint,
            "checkpoint_sha256": sha256_file(cfg.checkpoint), "gate": OmegaConf.to_container(cfg.gate),
-           "frames": results}
+           "frames": results, "reconstruction": recon,
+           "train_metrics": ndf.metadata["metrics"]}
     write_json(cfg.out_path, out)
     print("| category | frame | pairs | median (cm) | p90 (cm) | within 2.5 cm | s / pair |")
     print("|---|---|---|---|---|---|---|")
     for r in results:
         print(f"| {cfg.category.name} | {r['frame']} | {r['n_pairs']} | {100 * r['median_m']:.2f} | "
               f"{100 * r['p90_m']:.2f} | {r['within_2.5cm']:.0%} | {r['seconds_per_pair']:.1f} |")
+    print(f"reconstruction on {recon['n_instances']} test instances: IoU {recon['iou']:.3f}, "
+          f"mean |SDF error| within 1 cm of the surface {1000 * recon['near_surface_abs_err_m']:.1f} mm")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-# python -m pipelines.eval_keypoints category=mug
+# python -m pipelines.eval_ndf category=mug
 defaults:
   - config
   - category: mug
@@ -6,15 +6,16 @@ defaults:
 
 checkpoint: models/ndf_${category.name}.ckpt
 objects_dir: ${objects.out_dir}
-out_path: models/ndf_${category.name}.keypoints.json
+out_path: models/ndf_${category.name}.eval.json
+reconstruction_points: 100000
 threads: 2
 gate:
-  n_pairs: 50
+  n_pairs: ${profile.keypoints.n_pairs}
   query_std: 0.015
   n_query: 500
   n_points: 1000
   n_inits: 10
-  n_iters: 150
+  n_iters: ${profile.keypoints.n_iters}
   lr: 0.01
   procrustes_inits: 4
   seed: 0
