@@ -27,9 +27,12 @@ profile:
     warmup_steps: 200
     final_lr_fraction: 0.05
     sdf_clip: 0.5
+    sign_weight: 0.5
+    sign_temperature: 0.02
     val_every: 500
     val_batches: 4
     checkpoint_every: 250
+    snapshot_every: 1000
     log_every: 25
   keypoints:
     n_pairs: 50

@@ -97,6 +97,16 @@ def dumps_json(obj: Any) -> str:
     return json.dumps(obj, indent=2, sort_keys=True, default=_json_default) + "\n"
 
 
+def stable_round(values: Any, decimals: int = 7) -> np.ndarray:
+    """Round for serialisation so that text outputs agree across CPUs.
+
+    Different SIMD paths (FMA or not) can leave a true zero at +1e-18 on one machine and -1e-18 on
+    another; "%.7f" then prints "0.0000000" against "-0.0000000" and the file hash changes. Adding
+    0.0 after rounding turns -0.0 into +0.0.
+    """
+    return np.round(np.asarray(values, np.float64), decimals) + 0.0
+
+
 def write_json(path: str | os.PathLike, obj: Any) -> None:
     write_text(path, dumps_json(obj))
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import lightning as L
 import torch
+import torch.nn.functional as F
 
 from rndf.models.ndf import NDF, NDFConfig
 
@@ -11,6 +12,21 @@ from rndf.models.ndf import NDF, NDFConfig
 def sdf_loss(pred_n: torch.Tensor, target_n: torch.Tensor, clip: float) -> torch.Tensor:
     """L1 between truncated SDFs, both in the model's normalised units."""
     return (pred_n.clamp(-clip, clip) - target_n.clamp(-clip, clip)).abs().mean()
+
+
+def sign_loss(pred_n: torch.Tensor, target_n: torch.Tensor, temperature: float) -> torch.Tensor:
+    """Class-balanced BCE on inside/outside with logit -sdf/temperature.
+
+    A thin wall's interior is a few per cent of the queries and its |SDF| is a few millimetres, so
+    under L1 alone a wrong sign costs almost nothing and the field drifts to "outside everywhere"
+    (validation IoU falls towards 0 while the L1 loss keeps improving). Balancing the two classes
+    makes every misclassified interior point cost as much as the whole exterior does on average.
+    """
+    inside = (target_n < 0).to(pred_n.dtype)
+    bce = F.binary_cross_entropy_with_logits(-pred_n / temperature, inside, reduction="none")
+    n_in = inside.sum().clamp_min(1.0)
+    n_out = (1 - inside).sum().clamp_min(1.0)
+    return 0.5 * ((bce * inside).sum() / n_in + (bce * (1 - inside)).sum() / n_out)
 
 
 class NDFModule(L.LightningModule):
@@ -26,6 +42,9 @@ class NDFModule(L.LightningModule):
         pred_n, _ = self.ndf.decode(enc, query)
         target_n = sdf / enc.unit[..., 0]
         loss = sdf_loss(pred_n, target_n, self.loss_cfg["clip"])
+        weight = float(self.loss_cfg.get("sign_weight", 0.0))
+        if weight > 0:
+            loss = loss + weight * sign_loss(pred_n, target_n, float(self.loss_cfg["sign_temperature"]))
         return loss, pred_n * enc.unit[..., 0], sdf
 
     def training_step(self, batch, batch_idx):

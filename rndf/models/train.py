@@ -7,7 +7,7 @@ from pathlib import Path
 
 import lightning as L
 import torch
-from lightning.pytorch.callbacks import ModelCheckpoint
+from lightning.pytorch.callbacks import ModelCheckpoint, Timer
 from lightning.pytorch.loggers import CSVLogger
 from omegaconf import DictConfig, OmegaConf
 from torch.utils.data import DataLoader
@@ -24,9 +24,32 @@ class _EpochSeeder(L.Callback):
         trainer.train_dataloader.dataset.epoch = trainer.current_epoch
 
 
+def training_minutes(trainer: L.Trainer) -> float:
+    """Minutes spent training so far, across resumed runs (Lightning's Timer state is checkpointed)."""
+    for cb in trainer.callbacks:
+        if isinstance(cb, Timer):
+            return cb.time_elapsed("train") / 60
+    return float("nan")
+
+
+class _ReleaseSnapshots(L.Callback):
+    """Every `every` steps write a release-format NDF (loadable by `load_ndf`, evaluable by
+    `pipelines.eval_ndf checkpoint=...`): the descriptor-quality-vs-training-time curve."""
+
+    def __init__(self, out_dir: Path, every: int, save):
+        self.out_dir, self.every, self.save = out_dir, every, save
+
+    def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
+        step = trainer.global_step
+        if self.every > 0 and step % self.every == 0:
+            self.save(self.out_dir / f"ndf_step{step:06d}.ckpt",
+                      {"step": step, "train_minutes": training_minutes(trainer)})
+
+
 def train(cfg: DictConfig) -> dict:
     """Train (or resume) the NDF of `cfg.category.name`; returns the release metrics."""
     t_start = time.perf_counter()
+    provenance = git_revision()   # the code this run starts from
     torch.set_num_threads(int(cfg.threads))
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
     tc = cfg.profile.train_ndf
@@ -40,16 +63,24 @@ def train(cfg: DictConfig) -> dict:
     model_cfg = OmegaConf.to_container(cfg.model, resolve=True)
     optim = {"lr": tc.lr, "max_steps": tc.max_steps, "warmup_steps": tc.warmup_steps,
              "final_lr_fraction": tc.final_lr_fraction}
-    module = NDFModule(model_cfg, optim, {"clip": tc.sdf_clip}, cfg.category.name)
+    module = NDFModule(model_cfg, optim, {"clip": tc.sdf_clip, "sign_weight": tc.sign_weight,
+                                     "sign_temperature": tc.sign_temperature}, cfg.category.name)
 
     run_dir = Path(cfg.run_dir)
+    resolved = OmegaConf.to_container(cfg, resolve=True)
+    manifest_sha = sha256_file(data_dir / "manifest.json")
+
+    def save_release(path, metrics):
+        save_ndf(path, module.ndf, resolved, manifest_sha, provenance, metrics)
+
+    snapshots = _ReleaseSnapshots(run_dir / "snapshots", int(tc.snapshot_every), save_release)
     ckpt_cb = ModelCheckpoint(dirpath=run_dir / "checkpoints", save_last=True, save_top_k=0,
                               every_n_train_steps=int(tc.checkpoint_every))
     trainer = L.Trainer(
         max_steps=int(tc.max_steps), max_time={"minutes": float(tc.max_minutes)},
         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
         limit_val_batches=int(tc.val_batches), logger=CSVLogger(run_dir, name="logs"),
-        callbacks=[ckpt_cb, _EpochSeeder()], enable_progress_bar=False, enable_model_summary=False,
+        callbacks=[ckpt_cb, snapshots, _EpochSeeder()], enable_progress_bar=False, enable_model_summary=False,
         log_every_n_steps=int(tc.log_every), accelerator="cpu", devices=1, deterministic=True,
         num_sanity_val_steps=0)
     last = run_dir / "checkpoints" / "last.ckpt"
@@ -59,9 +90,8 @@ def train(cfg: DictConfig) -> dict:
 
     val = trainer.validate(module, val_loader, verbose=False)[0]
     metrics = {k: float(v) for k, v in val.items()}
-    metrics.update(steps=int(trainer.global_step), train_minutes_this_run=(time.perf_counter() - t_start) / 60)
-    resolved = OmegaConf.to_container(cfg, resolve=True)
-    save_ndf(cfg.release_path, module.ndf, resolved, sha256_file(data_dir / "manifest.json"),
-             git_revision(), metrics)
+    metrics.update(steps=int(trainer.global_step), train_minutes=training_minutes(trainer),
+                   train_minutes_this_run=(time.perf_counter() - t_start) / 60)
+    save_release(cfg.release_path, metrics)
     write_json(Path(cfg.release_path).with_suffix(".metrics.json"), metrics)
     return metrics

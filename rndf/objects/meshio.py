@@ -10,6 +10,7 @@ import trimesh
 from manifold3d import Manifold
 
 from rndf.errors import MeshError
+from rndf.io import stable_round
 
 
 def manifold_arrays(solid: Manifold) -> tuple[np.ndarray, np.ndarray]:
@@ -25,7 +26,7 @@ def obj_text(parts: list[tuple[np.ndarray, np.ndarray]], names: list[str] | None
     for k, (verts, faces) in enumerate(parts):
         if names is not None:
             out.write(f"o {names[k]}\n")
-        for v in verts:
+        for v in stable_round(verts, 7):
             out.write(f"v {v[0]:.7f} {v[1]:.7f} {v[2]:.7f}\n")
         for f in faces:
             out.write(f"f {f[0] + offset} {f[1] + offset} {f[2] + offset}\n")

@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from manifold3d import Manifold, OpType
 
+from rndf.io import stable_round
+
 
 @dataclass
 class Frame:
@@ -16,8 +18,8 @@ class Frame:
     def to_json(self) -> dict:
         axis = np.asarray(self.axis, float)
         axis = axis / np.linalg.norm(axis)
-        return {"origin": [round(float(v), 7) for v in self.origin],
-                "axis": [round(float(v), 7) for v in axis]}
+        return {"origin": stable_round(self.origin, 7).tolist(),
+                "axis": stable_round(axis, 7).tolist()}
 
 
 @dataclass

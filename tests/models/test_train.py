@@ -51,6 +51,10 @@ def test_train_writes_a_small_auditable_release_and_resumes(tmp_path, ndf_data):
     # a later run with a larger budget continues from the last checkpoint, not from scratch
     second = train(_cfg(tmp_path, ndf_data, 16))
     assert second["steps"] == 16
+    # training time accumulates across the resume, and the release-format snapshot loads
+    assert second["train_minutes"] > first["train_minutes"] > 0
+    snapshot = load_ndf(tmp_path / "run" / "snapshots" / "ndf_step000015.ckpt", category="mug")
+    assert snapshot.metadata["metrics"]["step"] == 15
     import csv
 
     rows = list(csv.DictReader(open(tmp_path / "run" / "logs" / "version_1" / "metrics.csv")))
