@@ -76,6 +76,7 @@ model:
   n_blocks: 5
   knn: 16
   normalize_scale: true
+  normalize_latent: true
   input_scale: 10.0
 seed: 0
 data_root: data

@@ -18,6 +18,7 @@ import torch
 from omegaconf import OmegaConf
 
 from rndf.inference import localize_frame
+from rndf.inference.so3 import so3_exp
 from rndf.models import NDF, NDFConfig
 from rndf.models.lit import sdf_loss
 
@@ -44,7 +45,8 @@ def train_step_seconds(cfg: NDFConfig, batch: int, n_points: int, n_query: int, 
     return float(np.median(times[1:]))
 
 
-def localisation_iter_seconds(cfg: NDFConfig, n_iters: int = 10) -> float:
+def localisation_iter_seconds(cfg: NDFConfig, n_iters: int = 10) -> tuple[float, float]:
+    """(fused objective as in localize_frame, plain autograd through the descriptors) s / iter."""
     torch.manual_seed(0)
     ndf = NDF(cfg).eval()
     rng = np.random.default_rng(0)
@@ -54,7 +56,26 @@ def localisation_iter_seconds(cfg: NDFConfig, n_iters: int = 10) -> float:
     localize_frame(ndf, cloud, query, target, n_iters=2)  # warm-up
     t0 = time.perf_counter()
     localize_frame(ndf, cloud, query, target, n_inits=10, n_iters=n_iters)
-    return (time.perf_counter() - t0) / n_iters
+    fused = (time.perf_counter() - t0) / n_iters
+
+    # the same iteration with autograd through the concatenated, normalised descriptors
+    for p in ndf.parameters():
+        p.requires_grad_(False)
+    enc = ndf.encode(torch.tensor(cloud[None], dtype=torch.float32)).expand(10)
+    q = torch.tensor(query, dtype=torch.float32)
+    w = torch.tensor(rng.normal(size=(10, 3)), dtype=torch.float32, requires_grad=True)
+    t = torch.zeros(10, 3, requires_grad=True)
+    opt = torch.optim.Adam([w, t], lr=1e-2)
+    times = []
+    for _ in range(n_iters + 1):
+        t0 = time.perf_counter()
+        X = q @ so3_exp(w).transpose(1, 2) + t[:, None, :]
+        losses = (ndf.descriptors_from(enc, X) - target).abs().mean(dim=(1, 2))
+        opt.zero_grad()
+        losses.sum().backward()
+        opt.step()
+        times.append(time.perf_counter() - t0)
+    return fused, float(np.mean(times[1:]))
 
 
 def main() -> None:
@@ -67,13 +88,15 @@ def main() -> None:
             ("default", NDFConfig.from_dict(dict(OmegaConf.load(CONF / "model" / "default.yaml"))),
              default.batch_size, default.n_points, default.n_query)]
     print(f"torch {torch.__version__}, {torch.get_num_threads()} threads\n")
-    print("| model | params | train step (batch x points x queries) | s / step | s / localisation iter (10 x 500) |")
-    print("|---|---|---|---|---|")
+    print("| model | params | train step (batch x points x queries) | s / step "
+          "| s / localisation iter (10 x 500), fused | ..., plain autograd | ratio |")
+    print("|---|---|---|---|---|---|---|")
     for name, cfg, b, n, q in rows:
         n_params = sum(p.numel() for p in NDF(cfg).parameters())
         step = train_step_seconds(cfg, b, n, q, args.repeats)
-        loc = localisation_iter_seconds(cfg)
-        print(f"| {name} | {n_params:,} | {b} x {n} x {q} | {step:.2f} | {loc:.3f} |")
+        fused, plain = localisation_iter_seconds(cfg)
+        print(f"| {name} | {n_params:,} | {b} x {n} x {q} | {step:.2f} | {fused:.3f} | {plain:.3f} "
+              f"| {plain / fused:.2f}x |")
 
 
 if __name__ == "__main__":

@@ -5,4 +5,5 @@ decoder_width: 128
 n_blocks: 5
 knn: 16
 normalize_scale: true
+normalize_latent: true
 input_scale: 10.0

@@ -5,4 +5,5 @@ decoder_width: 256
 n_blocks: 5
 knn: 20
 normalize_scale: false
+normalize_latent: false   # the reference; see conf/model/default.yaml
 input_scale: 10.0

@@ -5,4 +5,5 @@ decoder_width: 32
 n_blocks: 2
 knn: 8
 normalize_scale: true
+normalize_latent: true
 input_scale: 10.0

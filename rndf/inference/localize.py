@@ -8,6 +8,7 @@ cloud is encoded once. The init with the lowest final loss wins.
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -16,6 +17,7 @@ import torch
 from scipy.spatial.transform import Rotation
 
 from rndf.errors import RndfError
+from rndf.inference.objective import DescriptorMatch
 from rndf.inference.so3 import so3_exp
 from rndf.models.ndf import NDF, check_cloud
 
@@ -35,6 +37,18 @@ def _as_tensor(x, name: str, dtype: torch.dtype) -> torch.Tensor:
     if t.ndim != 2:
         raise RndfError(f"{name}: expected a 2-D array, got shape {tuple(t.shape)}")
     return t
+
+
+@contextlib.contextmanager
+def _frozen(module: torch.nn.Module):
+    flags = [p.requires_grad for p in module.parameters()]
+    try:
+        for p in module.parameters():
+            p.requires_grad_(False)
+        yield
+    finally:
+        for p, flag in zip(module.parameters(), flags):
+            p.requires_grad_(flag)
 
 
 def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: int = 300,
@@ -74,24 +88,21 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     t = torch.tensor(trans, dtype=dtype, requires_grad=True)
     opt = torch.optim.Adam([w, t], lr=lr)
     with torch.no_grad():
-        enc = ndf.encode(pts).expand(n_inits)
-    for p in ndf.parameters():
-        p.requires_grad_(False)
+        enc = ndf.encode(pts)
+    objective = DescriptorMatch(ndf, enc, tgt)
     curve = []
-    for it in range(n_iters + 1):
-        X = q @ so3_exp(w).transpose(1, 2) + t[:, None, :]
-        desc = ndf.descriptors_from(enc, X)
-        losses = (desc - tgt).abs().mean(dim=(1, 2))
-        curve.append(losses.detach().numpy().copy())
-        if callback is not None:
-            callback(it, X.detach(), losses.detach())
-        if it == n_iters:
-            break
-        opt.zero_grad()
-        losses.sum().backward()
-        opt.step()
-    for p in ndf.parameters():
-        p.requires_grad_(True)
+    with _frozen(ndf):      # gradients to the poses only, never to the weights
+        for it in range(n_iters + 1):
+            X = q @ so3_exp(w).transpose(1, 2) + t[:, None, :]
+            losses = objective(X)   # = (ndf.descriptors_from(enc, X) - tgt).abs().mean(dim=(1, 2))
+            curve.append(losses.detach().numpy().copy())
+            if callback is not None:
+                callback(it, X.detach(), losses.detach())
+            if it == n_iters:
+                break
+            opt.zero_grad()
+            losses.sum().backward()
+            opt.step()
     final = curve[-1]
     best = int(np.argmin(final))
     poses = np.tile(np.eye(4), (n_inits, 1, 1))

@@ -26,6 +26,7 @@ class NDFConfig:
     n_blocks: int = 5
     knn: int = 20                 # 0: per-point first layer (collapses; kept for the ablation)
     normalize_scale: bool = False
+    normalize_latent: bool = False  # divide Z by the RMS norm of its vectors (see NDF.encode)
     input_scale: float = 10.0
 
     @classmethod
@@ -129,7 +130,16 @@ class NDF(nn.Module):
 
     def encode(self, points: torch.Tensor) -> "Encoded":
         centre, unit = self.frame(points)
-        return Encoded(self.encoder((points - centre) / unit), centre, unit)
+        z = self.encoder((points - centre) / unit)
+        if self.cfg.normalize_latent:
+            # Mean pooling of a centred cloud cancels everything in the point features that is
+            # (piecewise) linear in the points, so a fresh VN-PointNet's latent is ~1e-5 of the
+            # query coordinates and the decoder learns a radial function of |x|^2 that ignores
+            # Z (measured: per-vector norm 4e-5 at init, 4e-3 after 1250 steps). Dividing by
+            # the RMS vector norm, a rotation-invariant scalar, keeps Z -> R Z and makes
+            # <x, z_i> O(1) from the first step.
+            z = z / z.square().sum(1, keepdim=True).mean(-1, keepdim=True).sqrt().clamp_min(1e-12)
+        return Encoded(z, centre, unit)
 
     def decode(self, enc: "Encoded", query: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
         return self.decoder((query - enc.centre) / enc.unit, enc.latent)

@@ -10,19 +10,30 @@ import torch
 
 from rndf.evaluation.keypoints import TransferConfig, transfer_errors
 from rndf.models import load_ndf
+from rndf.objects.dataset import make_procedural
 from rndf.objects.instance import list_instances
 
 CKPT = Path(__file__).resolve().parents[2] / "models" / "ndf_mug.ckpt"
 
 
+@pytest.fixture(scope="module")
+def unseen_mugs(tmp_path_factory, ranges):
+    # another seed than the training data's: instances the checkpoint has never seen
+    root = tmp_path_factory.mktemp("unseen")
+    make_procedural("mug", ranges["mug"], root, 0, 4, seed=1234)
+    return list_instances(root / "mug")
+
+
 @pytest.mark.skipif(not CKPT.is_file(), reason="no committed mug checkpoint")
-def test_mug_rim_transfers_between_instances_in_arbitrary_poses(objects_dir, scene_cfg):
+@pytest.mark.parametrize("frame", ["handle", "rim"])
+def test_mug_frames_transfer_between_unseen_instances_in_arbitrary_poses(frame, unseen_mugs, scene_cfg):
     torch.set_num_threads(2)
     ndf = load_ndf(CKPT, category="mug")
-    instances = list_instances(objects_dir / "mug")
-    cfg = TransferConfig(n_pairs=3, n_iters=60, n_points=1000, seed=0)
-    result = transfer_errors(ndf, instances, "rim", scene_cfg, cfg)
-    # the rim centre is 4-6 cm from a mug's centroid: transfer must beat guessing the centroid
-    assert result["n_pairs"] == 3
-    assert result["median_m"] < 0.03, result["errors_m"]
-    assert np.isfinite(result["seconds_per_pair"])
+    cfg = TransferConfig(n_pairs=4, n_iters=100, seed=0)
+    result = transfer_errors(ndf, unseen_mugs, frame, scene_cfg, cfg)
+    assert result["n_pairs"] == 4 and np.isfinite(result["seconds_per_pair"])
+    # the handle and rim centres are 4-7 cm from a mug's centroid: transfer must beat that guess
+    assert result["median_m"] < MAX_MEDIAN_M[frame], result["errors_m"]
+
+
+MAX_MEDIAN_M = {"handle": 0.03, "rim": 0.03}

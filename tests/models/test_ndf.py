@@ -11,7 +11,7 @@ from rndf.errors import RndfError
 from rndf.models import NDF, NDFConfig
 
 SMALL = NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8,
-                  normalize_scale=True)
+                  normalize_scale=True, normalize_latent=True)
 
 
 def _cloud(seed: int, n: int = 200) -> torch.Tensor:
@@ -48,11 +48,25 @@ def test_latents_of_different_clouds_differ_with_knn_features():
     assert (za - zb).norm() / za.norm() > 1e-2
 
 
+def test_fresh_latent_is_tiny_unless_normalised():
+    # mean pooling cancels what is linear in the centred points: the raw latent is orders of
+    # magnitude below the query coordinates, which is why the default model normalises it
+    torch.manual_seed(0)
+    raw = NDF(NDFConfig(**{**SMALL.to_dict(), "normalize_latent": False})).double()
+    torch.manual_seed(0)
+    normed = NDF(SMALL).double()
+    z_raw, z = raw.encode(_cloud(0)).latent, normed.encode(_cloud(0)).latent
+    assert z_raw.norm(dim=1).mean() < 1e-2
+    assert torch.allclose(z.square().sum(1).mean(), torch.tensor(1.0, dtype=torch.float64))
+    assert torch.allclose(z, z_raw / z_raw.square().sum(1).mean().sqrt())
+
+
 def test_per_point_first_layer_nearly_collapses_as_design_warns():
+    raw = {**SMALL.to_dict(), "normalize_latent": False}
     torch.manual_seed(0)
-    knn = NDF(SMALL).double()
+    knn = NDF(NDFConfig(**raw)).double()
     torch.manual_seed(0)
-    per_point = NDF(NDFConfig(**{**SMALL.to_dict(), "knn": 0})).double()
+    per_point = NDF(NDFConfig(**{**raw, "knn": 0})).double()
     ratio = per_point.encode(_cloud(0)).latent.norm() / knn.encode(_cloud(0)).latent.norm()
     assert ratio < 0.05, "mean pooling of nearly linear per-point features of a centred cloud ~ 0"
 

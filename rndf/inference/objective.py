@@ -1,0 +1,102 @@
+"""The localisation objective, fused: |f(T X | P) - Z|_1 for several poses of one query set.
+
+`DescriptorMatch(ndf, enc, target)(X)` returns, for query sets X (K, M, 3) in world metres, the
+same values and gradients as
+
+    (ndf.descriptors_from(enc.expand(K), X) - target).abs().mean(dim=(1, 2))
+
+without building the (K, M, D) descriptor tensor and its autograd graph (D = 2049 at paper size;
+the concatenation, normalisation and L1 were most of a localisation iteration's time). Two things
+make it cheaper:
+
+- the decoder's first layer is folded with the fixed latent: fc_in([X Z, |X|^2, inv]) =
+  X (Z W_xz^T) + |X|^2 w + (inv W_inv^T + b), a 3 x H product per query instead of (2L+1) x H;
+- the L2 normalisation and the L1 have a closed-form gradient (below), computed part by part, so
+  autograd only sees the decoder's layers.
+
+For f = concat(parts), n = |f|, s = sign(f / n - Z): d|f/n - Z|_1 / df = (s - (s . f/n) f/n) / n.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from rndf.models.ndf import NDF, Encoded
+
+
+class _NormalisedL1(torch.autograd.Function):
+    """losses (K,) = mean over (M, D) of |concat(parts, const) / n - target|, n = |concat(...)|.
+
+    `const` (L,) is a part that is the same for every query (the latent's invariant); it enters
+    the norm and the loss but has no gradient.
+    """
+
+    @staticmethod
+    def forward(ctx, targets, const, const_target, denom, *parts):
+        n2 = sum(torch.linalg.vector_norm(p, dim=-1) ** 2 for p in parts) + const.square().sum()
+        n = n2.sqrt().clamp_min(1e-8)                                  # (K, M)
+        inv_n = n.reciprocal()[..., None]
+        l1 = torch.zeros_like(n)
+        dot = torch.zeros_like(n)                                      # s . f (before / n)
+        signs = []
+        for p, t in zip(parts, targets):
+            r = p * inv_n
+            r.sub_(t)
+            l1 += torch.linalg.vector_norm(r, ord=1, dim=-1)
+            s = r.sign_()
+            dot += torch.linalg.vecdot(s, p)
+            signs.append(s)
+        r = const * inv_n
+        r.sub_(const_target)
+        l1 += torch.linalg.vector_norm(r, ord=1, dim=-1)
+        dot += r.sign_() @ const
+        ctx.save_for_backward(n, dot, *parts, *signs)
+        ctx.denom = denom
+        return l1.sum(-1) / denom
+
+    @staticmethod
+    def backward(ctx, grad_losses):
+        n, dot, *rest = ctx.saved_tensors
+        k = len(rest) // 2
+        parts, signs = rest[:k], rest[k:]
+        g = grad_losses[:, None] / ctx.denom                           # (K, 1)
+        a = (g / n)[..., None]                                         # coefficient of s
+        b = (g * dot / n.pow(3))[..., None]                            # coefficient of f
+        grads = [torch.addcmul(s * a, p, b, value=-1.0) for p, s in zip(parts, signs)]
+        return (None, None, None, None, *grads)
+
+
+class DescriptorMatch:
+    """L1 descriptor distance to `target` (M, D) of posed query sets on one encoded cloud."""
+
+    def __init__(self, ndf: NDF, enc: Encoded, target: torch.Tensor):
+        dec = ndf.decoder
+        z = enc.latent[:1]
+        L = z.shape[-1]
+        W, bias = dec.fc_in.weight, dec.fc_in.bias
+        with torch.no_grad():
+            self.z = z[0].detach()                                     # (3, L)
+            self.inv = (z * dec.z_inv(z)).sum(1)[0].detach()           # (L,)
+            self.zw = self.z @ W[:, :L].T                              # (3, H)
+            self.w_q2 = W[:, L].detach()                               # (H,)
+            self.c0 = self.inv @ W[:, L + 1:].T + bias                 # (H,)
+        self.blocks = dec.blocks
+        self.centre, self.unit = enc.centre[:1], enc.unit[:1]
+        H = W.shape[0]
+        sizes = [L, 1, L] + [H] * (len(dec.blocks) + 1)
+        pieces = torch.split(target, sizes, dim=-1)
+        self.t_inv = pieces[2]
+        self.targets = (pieces[0], pieces[1], *pieces[3:])
+        self.descriptor_dim = sum(sizes)
+
+    def __call__(self, X: torch.Tensor) -> torch.Tensor:
+        """(K, M, 3) world points -> (K,) losses, differentiable with respect to X."""
+        q = (X - self.centre) / self.unit
+        q2 = (q * q).sum(-1, keepdim=True)
+        h = q @ self.zw + q2 * self.w_q2 + self.c0
+        parts = [q @ self.z, q2, h]
+        for fc0, fc1 in self.blocks:
+            h = h + fc1(torch.relu(fc0(torch.relu(h))))
+            parts.append(h)
+        denom = float(X.shape[1] * self.descriptor_dim)
+        return _NormalisedL1.apply(self.targets, self.inv, self.t_inv, denom, *parts)
