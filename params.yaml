@@ -78,6 +78,9 @@ model:
   normalize_scale: true
   normalize_latent: true
   input_scale: 10.0
+  edge_normalize: false
+  vn_slope: 0.2
+  init_gain: 1.0
 seed: 0
 data_root: data
 categories:

@@ -7,3 +7,6 @@ knn: 20
 normalize_scale: false
 normalize_latent: false   # the reference; see conf/model/default.yaml
 input_scale: 10.0
+edge_normalize: false
+vn_slope: 0.2
+init_gain: 1.0

@@ -7,3 +7,6 @@ knn: 8
 normalize_scale: true
 normalize_latent: true
 input_scale: 10.0
+edge_normalize: false
+vn_slope: 0.2
+init_gain: 1.0

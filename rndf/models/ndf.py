@@ -27,6 +27,9 @@ class NDFConfig:
     knn: int = 20                 # 0: per-point first layer (collapses; kept for the ablation)
     normalize_scale: bool = False
     normalize_latent: bool = False  # divide Z by the RMS norm of its vectors (see NDF.encode)
+    edge_normalize: bool = False    # edge offsets and cross products in units of the mean edge length
+    vn_slope: float = 0.2           # negative slope of the VN leaky ReLUs (DESIGN.md: 0.2)
+    init_gain: float = 1.0          # VN linear init gain (sqrt(3) keeps feature scale through depth)
     input_scale: float = 10.0
 
     @classmethod
@@ -37,33 +40,44 @@ class NDFConfig:
         return asdict(self)
 
 
-def knn_edge_features(x: torch.Tensor, k: int) -> torch.Tensor:
-    """(B, N, 3) -> (B, N, k, 3, 3): [x_j - x_i, x_i, x_j x x_i] over the k nearest neighbours j."""
+def knn_edge_features(x: torch.Tensor, k: int, normalize: bool = False) -> torch.Tensor:
+    """(B, N, 3) -> (B, N, k, 3, 3): [x_j - x_i, x_i, x_j x x_i] over the k nearest neighbours j.
+
+    With `normalize` the offset and cross-product channels are divided by the cloud's mean edge
+    length (rotation invariant), so that they are as large as the position channel: otherwise the
+    position dominates every feature, which is then nearly linear in it and cancels in the mean
+    pooling of a centred cloud."""
     with torch.no_grad():
         d = torch.cdist(x, x)
         idx = d.topk(k, dim=-1, largest=False).indices      # (B, N, k), includes i itself
     b = torch.arange(x.shape[0], device=x.device)[:, None, None]
     nbr = x[b, idx]                                         # (B, N, k, 3)
     centre = x[:, :, None, :].expand_as(nbr)
-    feats = torch.stack([nbr - centre, centre, torch.cross(nbr, centre, dim=-1)], dim=-1)
+    offset, cross = nbr - centre, torch.cross(nbr, centre, dim=-1)
+    if normalize:
+        scale = offset.norm(dim=-1).mean(dim=(1, 2))[:, None, None, None].clamp_min(1e-8)
+        offset, cross = offset / scale, cross / scale
+    feats = torch.stack([offset, centre, cross], dim=-1)
     return feats                                            # vector axis -2, channel axis -1
 
 
 class VNPointNetEncoder(nn.Module):
     def __init__(self, cfg: NDFConfig):
         super().__init__()
-        c = cfg.encoder_width
+        c, slope, gain = cfg.encoder_width, cfg.vn_slope, cfg.init_gain
         self.k = cfg.knn
-        self.conv_in = VNLinear(3 if self.k else 1, c)
-        self.act_in = VNLeakyReLU(c)
-        self.fc_in = VNLinear(c, 2 * c)
-        self.blocks = nn.ModuleList([VNResnetBlock(2 * c, c) for _ in range(cfg.n_blocks)])
-        self.act_out = VNLeakyReLU(2 * c)
-        self.fc_out = VNLinear(2 * c, cfg.latent_dim)
+        self.edge_normalize = cfg.edge_normalize
+        self.conv_in = VNLinear(3 if self.k else 1, c, gain=gain)
+        self.act_in = VNLeakyReLU(c, slope, gain)
+        self.fc_in = VNLinear(c, 2 * c, gain=gain)
+        self.blocks = nn.ModuleList([VNResnetBlock(2 * c, c, negative_slope=slope, gain=gain)
+                                     for _ in range(cfg.n_blocks)])
+        self.act_out = VNLeakyReLU(2 * c, slope, gain)
+        self.fc_out = VNLinear(2 * c, cfg.latent_dim, gain=gain)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         if self.k:
-            edges = knn_edge_features(x, min(self.k, x.shape[1]))      # (B, N, k, 3, 3)
+            edges = knn_edge_features(x, min(self.k, x.shape[1]), self.edge_normalize)  # (B, N, k, 3, 3)
             # the activation's direction U (W e) is linear in the 3 edge channels: fold U W into
             # one 3-channel map instead of a C x C product on every edge (identical result)
             folded = self.act_in.direction.weight @ self.conv_in.weight

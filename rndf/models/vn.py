@@ -15,13 +15,17 @@ EPS = 1e-6
 class VNLinear(nn.Module):
     """Mixes channels, never vector components: (..., 3, C_in) -> (..., 3, C_out)."""
 
-    def __init__(self, c_in: int, c_out: int, zero_init: bool = False):
+    def __init__(self, c_in: int, c_out: int, zero_init: bool = False, gain: float = 1.0):
         super().__init__()
         self.weight = nn.Parameter(torch.empty(c_out, c_in))
         if zero_init:
             nn.init.zeros_(self.weight)
         else:
+            # torch's default (std 1 / sqrt(3 fan_in)) shrinks features by sqrt(3) per layer;
+            # gain sqrt(3) preserves their scale through depth
             nn.init.kaiming_uniform_(self.weight, a=5**0.5)
+            with torch.no_grad():
+                self.weight.mul_(gain)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return torch.nn.functional.linear(x, self.weight)
@@ -34,9 +38,9 @@ class VNLeakyReLU(nn.Module):
     d where it points against d).
     """
 
-    def __init__(self, channels: int, negative_slope: float = 0.2):
+    def __init__(self, channels: int, negative_slope: float = 0.2, gain: float = 1.0):
         super().__init__()
-        self.direction = VNLinear(channels, channels)
+        self.direction = VNLinear(channels, channels, gain=gain)
         self.slope = negative_slope
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -53,14 +57,15 @@ class VNLeakyReLU(nn.Module):
 class VNResnetBlock(nn.Module):
     """relu -> linear -> relu -> linear (zero-initialised), plus a linear shortcut."""
 
-    def __init__(self, c_in: int, c_out: int, c_hidden: int | None = None):
+    def __init__(self, c_in: int, c_out: int, c_hidden: int | None = None,
+                 negative_slope: float = 0.2, gain: float = 1.0):
         super().__init__()
         c_hidden = c_hidden or min(c_in, c_out)
-        self.act0 = VNLeakyReLU(c_in)
-        self.fc0 = VNLinear(c_in, c_hidden)
-        self.act1 = VNLeakyReLU(c_hidden)
+        self.act0 = VNLeakyReLU(c_in, negative_slope, gain)
+        self.fc0 = VNLinear(c_in, c_hidden, gain=gain)
+        self.act1 = VNLeakyReLU(c_hidden, negative_slope, gain)
         self.fc1 = VNLinear(c_hidden, c_out, zero_init=True)
-        self.shortcut = VNLinear(c_in, c_out) if c_in != c_out else nn.Identity()
+        self.shortcut = VNLinear(c_in, c_out, gain=gain) if c_in != c_out else nn.Identity()
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.shortcut(x) + self.fc1(self.act1(self.fc0(self.act0(x))))
