@@ -29,6 +29,7 @@ profile:
     sdf_clip: 0.5
     sign_weight: 0.5
     sign_temperature: 0.02
+    consistency_weight: 0.0
     val_every: 500
     val_batches: 4
     checkpoint_every: 250

@@ -29,6 +29,21 @@ def sign_loss(pred_n: torch.Tensor, target_n: torch.Tensor, temperature: float) 
     return 0.5 * ((bce * inside).sum() / n_in + (bce * (1 - inside)).sum() / n_out)
 
 
+def subsample_consistency(ndf: NDF, points: torch.Tensor, latent: torch.Tensor) -> torch.Tensor:
+    """Relative squared difference between the latent of a cloud and of a random half of it.
+
+    Two subsets of one cloud are the same shape; a latent that differs between them carries
+    sampling noise, which the descriptors then inherit.
+    """
+    n = points.shape[1]
+    idx = torch.rand(points.shape[:2], device=points.device).argsort(dim=1)[:, : n // 2]
+    half = torch.gather(points, 1, idx[..., None].expand(-1, -1, 3))
+    z_half = ndf.encode(half).latent
+    num = (latent - z_half).square().sum(dim=(1, 2))
+    den = 0.5 * (latent.square().sum(dim=(1, 2)) + z_half.square().sum(dim=(1, 2))).clamp_min(1e-12)
+    return (num / den).mean()
+
+
 class NDFModule(L.LightningModule):
     def __init__(self, model: dict, optim: dict, loss: dict, category: str):
         super().__init__()
@@ -45,6 +60,9 @@ class NDFModule(L.LightningModule):
         weight = float(self.loss_cfg.get("sign_weight", 0.0))
         if weight > 0:
             loss = loss + weight * sign_loss(pred_n, target_n, float(self.loss_cfg["sign_temperature"]))
+        weight = float(self.loss_cfg.get("consistency_weight", 0.0))
+        if weight > 0:
+            loss = loss + weight * subsample_consistency(self.ndf, points, enc.latent)
         return loss, pred_n * enc.unit[..., 0], sdf
 
     def training_step(self, batch, batch_idx):

@@ -64,7 +64,8 @@ def train(cfg: DictConfig) -> dict:
     optim = {"lr": tc.lr, "max_steps": tc.max_steps, "warmup_steps": tc.warmup_steps,
              "final_lr_fraction": tc.final_lr_fraction}
     module = NDFModule(model_cfg, optim, {"clip": tc.sdf_clip, "sign_weight": tc.sign_weight,
-                                     "sign_temperature": tc.sign_temperature}, cfg.category.name)
+                                     "sign_temperature": tc.sign_temperature,
+                                     "consistency_weight": tc.consistency_weight}, cfg.category.name)
 
     run_dir = Path(cfg.run_dir)
     resolved = OmegaConf.to_container(cfg, resolve=True)
