@@ -82,6 +82,7 @@ model:
   edge_normalize: false
   vn_slope: 0.2
   init_gain: 1.0
+  radial_input: true
 seed: 0
 data_root: data
 categories:

@@ -42,9 +42,13 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=10)
     ap.add_argument("--iters", type=int, default=150)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--steps", default=None, help="comma-separated snapshot steps to evaluate (default: all)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     paths = sorted((args.run_dir / "snapshots").glob("ndf_step*.ckpt"))
+    if args.steps:
+        wanted = {int(v) for v in args.steps.split(",")}
+        paths = [p for p in paths if int(p.stem.removeprefix("ndf_step")) in wanted]
     if args.release is not None:
         paths.append(args.release)
     if not paths:

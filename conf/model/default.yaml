@@ -10,3 +10,4 @@ input_scale: 10.0
 edge_normalize: false
 vn_slope: 0.2
 init_gain: 1.0
+radial_input: true

@@ -74,27 +74,32 @@ class DescriptorMatch:
         z = enc.latent[:1]
         L = z.shape[-1]
         W, bias = dec.fc_in.weight, dec.fc_in.bias
+        r = int(dec.radial)                                            # the |x|^2 input, or none
         with torch.no_grad():
             self.z = z[0].detach()                                     # (3, L)
             self.inv = (z * dec.z_inv(z)).sum(1)[0].detach()           # (L,)
             self.zw = self.z @ W[:, :L].T                              # (3, H)
-            self.w_q2 = W[:, L].detach()                               # (H,)
-            self.c0 = self.inv @ W[:, L + 1:].T + bias                 # (H,)
+            self.w_q2 = W[:, L].detach() if r else None                # (H,)
+            self.c0 = self.inv @ W[:, L + r:].T + bias                 # (H,)
         self.blocks = dec.blocks
         self.centre, self.unit = enc.centre[:1], enc.unit[:1]
         H = W.shape[0]
-        sizes = [L, 1, L] + [H] * (len(dec.blocks) + 1)
+        sizes = [L] + [1] * r + [L] + [H] * (len(dec.blocks) + 1)
         pieces = torch.split(target, sizes, dim=-1)
-        self.t_inv = pieces[2]
-        self.targets = (pieces[0], pieces[1], *pieces[3:])
+        self.t_inv = pieces[1 + r]
+        self.targets = (*pieces[:1 + r], *pieces[2 + r:])
         self.descriptor_dim = sum(sizes)
 
     def __call__(self, X: torch.Tensor) -> torch.Tensor:
         """(K, M, 3) world points -> (K,) losses, differentiable with respect to X."""
         q = (X - self.centre) / self.unit
-        q2 = (q * q).sum(-1, keepdim=True)
-        h = q @ self.zw + q2 * self.w_q2 + self.c0
-        parts = [q @ self.z, q2, h]
+        h = q @ self.zw + self.c0
+        parts = [q @ self.z]
+        if self.w_q2 is not None:
+            q2 = (q * q).sum(-1, keepdim=True)
+            h = h + q2 * self.w_q2
+            parts.append(q2)
+        parts.append(h)
         for fc0, fc1 in self.blocks:
             h = h + fc1(torch.relu(fc0(torch.relu(h))))
             parts.append(h)

@@ -30,6 +30,7 @@ class NDFConfig:
     edge_normalize: bool = False    # edge offsets and cross products in units of the mean edge length
     vn_slope: float = 0.2           # negative slope of the VN leaky ReLUs (DESIGN.md: 0.2)
     init_gain: float = 1.0          # VN linear init gain (sqrt(3) keeps feature scale through depth)
+    radial_input: bool = True       # decoder input includes |x|^2 (the reference); see SDFDecoder
     input_scale: float = 10.0
 
     @classmethod
@@ -98,20 +99,24 @@ class SDFDecoder(nn.Module):
     def __init__(self, cfg: NDFConfig):
         super().__init__()
         L, H = cfg.latent_dim, cfg.decoder_width
+        # |x|^2 is a shortcut: a field of the distance to the cloud's centre reconstructs a cup
+        # roughly but is blind to direction, so every rotation of a query set about the centre
+        # matches equally well. Without it the decoder must get direction from <x, z_i>.
+        self.radial = cfg.radial_input
         self.z_inv = VNLinear(L, L)
-        self.fc_in = nn.Linear(2 * L + 1, H)
+        self.fc_in = nn.Linear(2 * L + int(self.radial), H)
         self.blocks = nn.ModuleList([nn.ModuleList([nn.Linear(H, H), nn.Linear(H, H)])
                                      for _ in range(cfg.n_blocks)])
         for _, fc1 in self.blocks:
             nn.init.zeros_(fc1.weight)
         self.fc_out = nn.Linear(H, 1)
-        self.descriptor_dim = 2 * L + 1 + H * (cfg.n_blocks + 1)
+        self.descriptor_dim = 2 * L + int(self.radial) + H * (cfg.n_blocks + 1)
 
     def forward(self, q: torch.Tensor, z: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
         xz = torch.einsum("bmd,bdl->bml", q, z)
         inv = (z * self.z_inv(z)).sum(1)                   # (B, L)
-        feats = torch.cat([xz, (q * q).sum(-1, keepdim=True),
-                           inv[:, None, :].expand(-1, q.shape[1], -1)], dim=-1)
+        radial = [(q * q).sum(-1, keepdim=True)] if self.radial else []
+        feats = torch.cat([xz, *radial, inv[:, None, :].expand(-1, q.shape[1], -1)], dim=-1)
         acts = [feats]
         h = self.fc_in(feats)
         acts.append(h)

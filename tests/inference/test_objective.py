@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
 from rndf.inference.objective import DescriptorMatch
@@ -10,10 +11,11 @@ from rndf.inference.so3 import so3_exp
 from rndf.models import NDF, NDFConfig
 
 
-def test_fused_objective_matches_descriptor_l1_and_its_gradient():
+@pytest.mark.parametrize("radial", [True, False])
+def test_fused_objective_matches_descriptor_l1_and_its_gradient(radial):
     torch.manual_seed(0)
     ndf = NDF(NDFConfig(encoder_width=16, latent_dim=24, decoder_width=32, n_blocks=3, knn=8,
-                        normalize_scale=True)).double().eval()
+                        normalize_scale=True, radial_input=radial)).double().eval()
     for _, fc1 in ndf.decoder.blocks:       # zero-initialised in a fresh model: make them matter
         torch.nn.init.normal_(fc1.weight, std=0.1)
     rng = np.random.default_rng(0)

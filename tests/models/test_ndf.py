@@ -22,7 +22,8 @@ def _cloud(seed: int, n: int = 200) -> torch.Tensor:
 
 
 @pytest.mark.parametrize("cfg", [SMALL, NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32,
-                                                  n_blocks=2, knn=8, normalize_scale=False)])
+                                                  n_blocks=2, knn=8, normalize_scale=False),
+                                 NDFConfig(**{**SMALL.to_dict(), "radial_input": False})])
 def test_descriptors_sdf_and_latent_are_se3_equivariant(cfg):
     torch.manual_seed(0)
     ndf = NDF(cfg).double().eval()
