@@ -41,6 +41,7 @@ def main() -> None:
     ap.add_argument("--objects-dir", type=Path, default=ROOT / "data" / "objects")
     ap.add_argument("--pairs", type=int, default=10)
     ap.add_argument("--iters", type=int, default=150)
+    ap.add_argument("--points", type=int, default=1000, help="points of each observed cloud")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--steps", default=None, help="comma-separated snapshot steps to evaluate (default: all)")
     args = ap.parse_args()
@@ -56,7 +57,7 @@ def main() -> None:
                          "profile.train_ndf.snapshot_every > 0")
     scene = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "scene" / "reference.yaml"))
     ious = val_iou_by_step(args.run_dir)
-    cfg = TransferConfig(n_pairs=args.pairs, n_iters=args.iters)
+    cfg = TransferConfig(n_pairs=args.pairs, n_iters=args.iters, n_points=args.points)
     rows = []
     for path in paths:
         ndf = load_ndf(path)
@@ -69,7 +70,8 @@ def main() -> None:
         rows.append(f"| {path.name} | {step} | {m.get('train_minutes', float('nan')):.1f} | {iou:.3f} | {cells} |")
         print(rows[-1], flush=True)
     frames = GATE_FRAMES[ndf.category]
-    print(f"\n{args.pairs} pairs per frame, {args.iters} iterations, test instances of {ndf.category}\n")
+    print(f"\n{args.pairs} pairs per frame, {args.iters} iterations, {args.points} points per cloud, "
+          f"test instances of {ndf.category}\n")
     print("| checkpoint | step | train min | val IoU | " + " | ".join(f"{f}: median, within 2.5 cm" for f in frames) + " |")
     print("|---|---|---|---|" + "---|" * len(frames))
     print("\n".join(rows))
