@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 import torch
-from scipy.spatial.transform import Rotation
 
 from rndf.errors import RndfError
 from rndf.models import NDF, NDFConfig
+from tests.models.equivariance import assert_se3_equivariant
 
 SMALL = NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8,
                   normalize_scale=True, normalize_latent=True)
@@ -30,15 +29,7 @@ def test_descriptors_sdf_and_latent_are_se3_equivariant(cfg):
     for p in ndf.parameters():   # an "untrained" model with non-trivial weights everywhere
         p.data.add_(0.1 * torch.randn_like(p))
     P, X = _cloud(0), _cloud(1, 100)
-    for seed in range(3):
-        R = torch.tensor(Rotation.random(random_state=seed).as_matrix())
-        t = torch.tensor(np.random.default_rng(seed).uniform(-1, 1, 3))
-        P2, X2 = P @ R.T + t, X @ R.T + t
-        for f in (ndf.descriptors, ndf.sdf):
-            a, b = f(P, X), f(P2, X2)
-            assert ((a - b).norm() / a.norm()).item() < 1e-4
-        za, zb = ndf.encode(P).latent, ndf.encode(P2).latent
-        assert ((R @ za - zb).norm() / za.norm()).item() < 1e-4
+    assert_se3_equivariant(ndf, P, X, n_motions=3)
 
 
 def test_latents_of_different_clouds_differ_with_knn_features():

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import torch
 import trimesh
-from scipy.spatial.transform import Rotation
 
 from rndf.models import load_ndf
 from rndf.objects.instance import list_instances
+from tests.models.equivariance import assert_se3_equivariant
 
 MODELS = Path(__file__).resolve().parents[2] / "models"
 RELEASES = sorted(MODELS.glob("ndf_*.ckpt"))
@@ -30,15 +30,7 @@ def test_trained_release_is_se3_equivariant_and_its_latents_differ(path, objects
     instances = list_instances(objects_dir / ndf.category)
     P = _surface(instances[0], 800, 0)
     X = P[:, :200] + 0.01 * torch.tensor(np.random.default_rng(0).normal(size=(1, 200, 3)))
-    for seed in range(2):
-        R = torch.tensor(Rotation.random(random_state=seed).as_matrix())
-        t = torch.tensor(np.random.default_rng(seed).uniform(-1, 1, 3))
-        P2, X2 = P @ R.T + t, X @ R.T + t
-        for f in (ndf.descriptors, ndf.sdf):
-            a, b = f(P, X), f(P2, X2)
-            assert ((a - b).norm() / a.norm()).item() < 1e-4
-        za, zb = ndf.encode(P).latent, ndf.encode(P2).latent
-        assert ((R @ za - zb).norm() / za.norm()).item() < 1e-4
+    assert_se3_equivariant(ndf, P, X, n_motions=2)
     other = _surface(instances[1], 800, 1)
     za, zb = ndf.encode(P).latent, ndf.encode(other).latent
     assert (za - zb).norm() / za.norm() > 1e-2, "latents of two instances must differ"
