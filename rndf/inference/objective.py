@@ -77,18 +77,18 @@ class DescriptorMatch:
         r = int(dec.radial)                                            # the |x|^2 input, or none
         with torch.no_grad():
             self.z = z[0].detach()                                     # (3, L)
-            self.inv = (z * dec.z_inv(z)).sum(1)[0].detach()           # (L,)
+            self.inv = dec.latent_invariant(z)[0].detach()             # (L,)
             self.zw = self.z @ W[:, :L].T                              # (3, H)
             self.w_q2 = W[:, L].detach() if r else None                # (H,)
             self.c0 = self.inv @ W[:, L + r:].T + bias                 # (H,)
-        self.blocks = dec.blocks
+        self.trunk = dec.trunk
         self.centre, self.unit = enc.centre[:1], enc.unit[:1]
         H = W.shape[0]
         sizes = [L] + [1] * r + [L] + [H] * (len(dec.blocks) + 1)
         pieces = torch.split(target, sizes, dim=-1)
         self.t_inv = pieces[1 + r]
         self.targets = (*pieces[:1 + r], *pieces[2 + r:])
-        self.descriptor_dim = sum(sizes)
+        self.descriptor_dim = dec.descriptor_dim
 
     def __call__(self, X: torch.Tensor) -> torch.Tensor:
         """(K, M, 3) world points -> (K,) losses, differentiable with respect to X."""
@@ -99,9 +99,6 @@ class DescriptorMatch:
             q2 = (q * q).sum(-1, keepdim=True)
             h = h + q2 * self.w_q2
             parts.append(q2)
-        parts.append(h)
-        for fc0, fc1 in self.blocks:
-            h = h + fc1(torch.relu(fc0(torch.relu(h))))
-            parts.append(h)
+        parts.extend(self.trunk(h))
         denom = float(X.shape[1] * self.descriptor_dim)
         return _NormalisedL1.apply(self.targets, self.inv, self.t_inv, denom, *parts)

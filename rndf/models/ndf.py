@@ -112,18 +112,25 @@ class SDFDecoder(nn.Module):
         self.fc_out = nn.Linear(H, 1)
         self.descriptor_dim = 2 * L + int(self.radial) + H * (cfg.n_blocks + 1)
 
-    def forward(self, q: torch.Tensor, z: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
-        xz = torch.einsum("bmd,bdl->bml", q, z)
-        inv = (z * self.z_inv(z)).sum(1)                   # (B, L)
-        radial = [(q * q).sum(-1, keepdim=True)] if self.radial else []
-        feats = torch.cat([xz, *radial, inv[:, None, :].expand(-1, q.shape[1], -1)], dim=-1)
-        acts = [feats]
-        h = self.fc_in(feats)
-        acts.append(h)
+    def latent_invariant(self, z: torch.Tensor) -> torch.Tensor:
+        """<z_i, (W z)_i>: (B, 3, L) -> (B, L), the same for every query."""
+        return (z * self.z_inv(z)).sum(1)
+
+    def trunk(self, h: torch.Tensor) -> list[torch.Tensor]:
+        """The first layer's output h and the output of every ResNet block after it."""
+        acts = [h]
         for fc0, fc1 in self.blocks:
             h = h + fc1(torch.relu(fc0(torch.relu(h))))
             acts.append(h)
-        return self.fc_out(torch.relu(h))[..., 0], acts
+        return acts
+
+    def forward(self, q: torch.Tensor, z: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        xz = torch.einsum("bmd,bdl->bml", q, z)
+        inv = self.latent_invariant(z)                     # (B, L)
+        radial = [(q * q).sum(-1, keepdim=True)] if self.radial else []
+        feats = torch.cat([xz, *radial, inv[:, None, :].expand(-1, q.shape[1], -1)], dim=-1)
+        acts = [feats, *self.trunk(self.fc_in(feats))]
+        return self.fc_out(torch.relu(acts[-1]))[..., 0], acts
 
 
 class NDF(nn.Module):
