@@ -30,6 +30,8 @@ profile:
     sign_weight: 0.5
     sign_temperature: 0.02
     consistency_weight: 0.0
+    canonical_weight: 0.0
+    frame_weight: 0.0
     val_every: 500
     val_batches: 4
     checkpoint_every: 250
@@ -38,6 +40,8 @@ profile:
   keypoints:
     n_pairs: 50
     n_iters: 150
+  evaluate:
+    n_trials: 100
 scene:
   table:
     top_height: 1.0
@@ -83,6 +87,9 @@ model:
   vn_slope: 0.2
   init_gain: 1.0
   radial_input: true
+  pooling: mean
+  canonical_head: false
+  frame_head: false
 seed: 0
 data_root: data
 categories:
@@ -91,6 +98,12 @@ categories:
 - bottle
 - rack
 - container
+canonical_symmetry:
+  mug: none
+  rack: none
+  bowl: axial
+  bottle: axial
+  container: box
 objects:
   out_dir: data/objects
   test_fraction: 0.2

@@ -8,6 +8,11 @@ defaults:
 seed: 0
 data_root: data
 categories: [mug, bowl, bottle, rack, container]
+# What of a query's canonical coordinates a rotation-equivariant model can know, per category
+# (the NDF's optional canonical-coordinate loss): none = all three (the generator fixes a
+# heading: mug handle and rack peg at +x); axial = (radius, height) for shapes of revolution;
+# box = (|x|, |y|, z) for shapes mirror-symmetric in x and y.
+canonical_symmetry: {mug: none, rack: none, bowl: axial, bottle: axial, container: box}
 
 objects:
   out_dir: ${data_root}/objects

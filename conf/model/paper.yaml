@@ -11,3 +11,6 @@ edge_normalize: false
 vn_slope: 0.2
 init_gain: 1.0
 radial_input: true
+pooling: mean
+canonical_head: false
+frame_head: false

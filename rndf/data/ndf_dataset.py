@@ -20,15 +20,42 @@ def read_manifest(data_dir: str | Path) -> dict:
     return json.loads(path.read_text())
 
 
+SYMMETRIES = ("none", "axial", "box")
+
+
+def canonical_targets(box: np.ndarray, symmetry: str) -> np.ndarray:
+    """What of a query's canonical box coordinates (..., 3) a rotation-equivariant model can know.
+
+    `none`: all three (the category has a canonical heading, e.g. a mug's handle at +x);
+    `axial`: (distance from the z axis, z, 0), for shapes of revolution whose yaw means nothing;
+    `box`: (|x|, |y|, z), for shapes mirror-symmetric in x and y (a rectangular container).
+    """
+    if symmetry == "none":
+        return box
+    if symmetry == "axial":
+        return np.stack([np.hypot(box[..., 0], box[..., 1]), box[..., 2], np.zeros_like(box[..., 2])], -1)
+    if symmetry == "box":
+        return np.stack([np.abs(box[..., 0]), np.abs(box[..., 1]), box[..., 2]], -1)
+    raise RndfError(f"canonical symmetry must be one of {SYMMETRIES}, not {symmetry!r}")
+
+
+def canonical_mask(symmetry: str) -> np.ndarray:
+    return np.array([1.0, 1.0, 0.0 if symmetry == "axial" else 1.0], np.float32)
+
+
 class NDFShards(Dataset):
     """All samples of one split held in memory; each item subsamples points and queries.
 
-    Items are (points (n_points, 3), query (n_query, 3), sdf (n_query,)) float32 tensors.
+    Items are (points (n_points, 3), query (n_query, 3), sdf (n_query,)) float32 tensors, plus
+    canonical targets (n_query, 3) when `objects_dir` and `symmetry` are given: each query's
+    coordinates in its instance's unscaled canonical frame, relative to the centre of the
+    instance's bounding box in units of its half extents (see `canonical_targets`).
     The subsampling draws from a generator seeded per (seed, epoch, index), so an epoch is
     reproducible whatever the loader order.
     """
 
-    def __init__(self, data_dir: str | Path, split: str, n_points: int, n_query: int, seed: int = 0):
+    def __init__(self, data_dir: str | Path, split: str, n_points: int, n_query: int, seed: int = 0,
+                 objects_dir: str | Path | None = None, symmetry: str | None = None):
         self.manifest = read_manifest(data_dir)
         shards = [s for s in self.manifest["shards"] if s["split"] == split]
         if not shards:
@@ -38,6 +65,31 @@ class NDFShards(Dataset):
         self.query = np.concatenate([a["query"] for a in arrays])
         self.sdf = np.concatenate([a["sdf"] for a in arrays])
         self.n_points, self.n_query, self.seed, self.epoch = n_points, n_query, seed, 0
+        self.canonical = None
+        if objects_dir is not None and symmetry is not None:
+            names = [n for s in shards for n in s["instances"]]
+            self.canonical, self.frame = self._canonical(arrays, names, Path(objects_dir), symmetry)
+
+    def _canonical(self, arrays, names, objects_dir: Path, symmetry: str) -> np.ndarray:
+        boxes = {}
+        for name in set(names):
+            meta = objects_dir / f"{name}.json"
+            if not meta.is_file():
+                raise RndfError(f"{meta} does not exist: the canonical-coordinate loss needs the "
+                                "objects the NDF samples were made from (dvc repro objects)")
+            lo, hi = (np.asarray(b, float) for b in json.loads(meta.read_text())["bounds"])
+            boxes[name] = ((lo + hi) / 2, np.maximum((hi - lo) / 2, 1e-6))
+        pose = np.concatenate([a["pose"] for a in arrays]).astype(np.float64)
+        scale = np.concatenate([a["scale"] for a in arrays]).astype(np.float64)
+        centre = np.stack([boxes[n][0] for n in names])
+        half = np.stack([boxes[n][1] for n in names])
+        rel = self.query.astype(np.float64) - pose[:, None, :3, 3]
+        local = np.einsum("bmi,bij->bmj", rel, pose[:, :3, :3]) / scale[:, None, :]
+        box = (local - centre[:, None]) / half[:, None]
+        # the object's frame in the world: up axis, heading axis, box centre (columns)
+        frame = np.stack([pose[:, :3, 2], pose[:, :3, 0],
+                          np.einsum("bij,bj->bi", pose[:, :3, :3], centre * scale) + pose[:, :3, 3]], -1)
+        return canonical_targets(box, symmetry).astype(np.float32), frame.astype(np.float32)
 
     def __len__(self) -> int:
         return len(self.points)
@@ -47,5 +99,8 @@ class NDFShards(Dataset):
         p = self.points[i]
         pi = rng.choice(len(p), self.n_points, replace=len(p) < self.n_points)
         qi = rng.choice(len(self.query[i]), self.n_query, replace=len(self.query[i]) < self.n_query)
-        return (torch.from_numpy(p[pi]), torch.from_numpy(self.query[i][qi]),
+        item = (torch.from_numpy(p[pi]), torch.from_numpy(self.query[i][qi]),
                 torch.from_numpy(self.sdf[i][qi]))
+        if self.canonical is not None:
+            item += (torch.from_numpy(self.canonical[i][qi]), torch.from_numpy(self.frame[i]))
+        return item

@@ -36,6 +36,7 @@ class TransferConfig:
     lr: float = 1e-2
     procrustes_inits: int = 4
     seed: int = 0
+    diagnose: bool = False   # also the loss at the true pose, and where a run started there ends
 
 
 def _observe(scene: Scene, body: int, n_points: int, rng: np.random.Generator) -> np.ndarray:
@@ -46,7 +47,7 @@ def _observe(scene: Scene, body: int, n_points: int, rng: np.random.Generator) -
 def transfer_errors(ndf: NDF, instances: Sequence[ObjectInstance], frame: str, scene_cfg: Mapping,
                     cfg: TransferConfig) -> dict:
     rng = np.random.default_rng(cfg.seed)
-    errors, seconds = [], []
+    errors, seconds, diag = [], [], []
     with Scene(scene_cfg) as scene:
         top = scene.table_top
         for _ in range(cfg.n_pairs):
@@ -81,7 +82,16 @@ def transfer_errors(ndf: NDF, instances: Sequence[ObjectInstance], frame: str, s
             seconds.append(time.perf_counter() - t0)
             truth = transform_points(pose_b, b.frame(frame)[0][None])[0]
             errors.append(float(np.linalg.norm(res.pose[:3, 3] - truth)))
+            if cfg.diagnose:
+                # the same part of B, in the orientation A's query set has relative to A
+                rot = pose_b[:3, :3] @ pose_a[:3, :3].T
+                start = localize_frame(ndf, cloud_b, query, target, n_inits=1, n_iters=cfg.n_iters,
+                                       lr=cfg.lr, init_rotations=rot[None], init_translations=truth[None])
+                diag.append({"found_loss": res.loss, "true_loss": float(start.loss_curve[0, 0]),
+                             "from_truth_loss": start.loss,
+                             "from_truth_drift_m": float(np.linalg.norm(start.pose[:3, 3] - truth))})
     e = np.asarray(errors)
     return {"frame": frame, "n_pairs": len(e), "median_m": float(np.median(e)),
             "p90_m": float(np.percentile(e, 90)), "within_2.5cm": float((e <= 0.025).mean()),
-            "mean_m": float(e.mean()), "seconds_per_pair": float(np.mean(seconds)), "errors_m": errors}
+            "mean_m": float(e.mean()), "seconds_per_pair": float(np.mean(seconds)), "errors_m": errors,
+            **({"diagnosis": diag} if cfg.diagnose else {})}

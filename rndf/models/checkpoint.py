@@ -35,19 +35,24 @@ def save_ndf(path: str | Path, ndf: NDF, config: dict, data_manifest_sha256: str
         torch.save(payload, tmp)
 
 
-def read_checkpoint(path: str | Path) -> dict:
+def read_payload(path: str | Path, fmt: str, what: str, how_to_make: str, kind: str | None = None) -> dict:
+    """A `torch.save`d dict of plain containers and tensors, loaded with `weights_only=True`."""
     path = Path(path)
     if not path.is_file():
-        raise RndfError(f"checkpoint {path} does not exist; train it (python -m pipelines.train_ndf) "
-                        "or check the path")
+        raise RndfError(f"{what} {path} does not exist; {how_to_make} or check the path")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except (RuntimeError, pickle.UnpicklingError, zipfile.BadZipFile, EOFError, ValueError) as exc:
-        raise RndfError(f"checkpoint {path} is corrupt or not an rndf checkpoint "
-                        f"({type(exc).__name__}); re-download or retrain it") from None
-    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        raise RndfError(f"checkpoint {path} is not an rndf NDF checkpoint (format {FORMAT} expected)")
+        raise RndfError(f"{what} {path} is corrupt or not an rndf {what} "
+                        f"({type(exc).__name__}); {how_to_make} again") from None
+    if not isinstance(payload, dict) or payload.get("format") != fmt:
+        raise RndfError(f"{path} is not an rndf {kind or what} (format {fmt} expected)")
     return payload
+
+
+def read_checkpoint(path: str | Path) -> dict:
+    return read_payload(path, FORMAT, "checkpoint", "train it (python -m pipelines.train_ndf)",
+                        kind="NDF checkpoint")
 
 
 def load_ndf(path: str | Path, category: str | None = None, dtype: torch.dtype = torch.float32) -> NDF:

@@ -6,6 +6,7 @@ import lightning as L
 import torch
 import torch.nn.functional as F
 
+from rndf.data.ndf_dataset import canonical_mask
 from rndf.models.ndf import NDF, NDFConfig
 
 
@@ -44,6 +45,22 @@ def subsample_consistency(ndf: NDF, points: torch.Tensor, latent: torch.Tensor) 
     return (num / den).mean()
 
 
+def frame_loss(pred: torch.Tensor, frame: torch.Tensor, enc, symmetry: str) -> torch.Tensor:
+    """Squared error of the predicted up axis, heading axis and box-centre offset (model units).
+
+    The heading is skipped for shapes of revolution (`axial`) and compared up to sign for `box`
+    shapes (x and -x are the same container)."""
+    up, heading, centre = frame[..., 0], frame[..., 1], frame[..., 2]
+    offset = (centre - enc.centre[:, 0]) / enc.unit[:, 0]
+    err = (pred[..., 0] - up).square().sum(-1) + (pred[..., 2] - offset).square().sum(-1)
+    if symmetry == "none":
+        err = err + (pred[..., 1] - heading).square().sum(-1)
+    elif symmetry == "box":
+        err = err + torch.minimum((pred[..., 1] - heading).square().sum(-1),
+                                  (pred[..., 1] + heading).square().sum(-1))
+    return err.mean()
+
+
 class NDFModule(L.LightningModule):
     def __init__(self, model: dict, optim: dict, loss: dict, category: str):
         super().__init__()
@@ -52,9 +69,9 @@ class NDFModule(L.LightningModule):
         self.optim_cfg, self.loss_cfg = optim, loss
 
     def _step(self, batch):
-        points, query, sdf = batch
+        points, query, sdf = batch[:3]
         enc = self.ndf.encode(points)
-        pred_n, _ = self.ndf.decode(enc, query)
+        pred_n, acts = self.ndf.decode(enc, query)
         target_n = sdf / enc.unit[..., 0]
         loss = sdf_loss(pred_n, target_n, self.loss_cfg["clip"])
         weight = float(self.loss_cfg.get("sign_weight", 0.0))
@@ -63,11 +80,25 @@ class NDFModule(L.LightningModule):
         weight = float(self.loss_cfg.get("consistency_weight", 0.0))
         if weight > 0:
             loss = loss + weight * subsample_consistency(self.ndf, points, enc.latent)
+        weight = float(self.loss_cfg.get("canonical_weight", 0.0))
+        if weight > 0:
+            mask = torch.tensor(canonical_mask(self.loss_cfg["symmetry"]), dtype=pred_n.dtype)
+            err = F.smooth_l1_loss(self.ndf.canonical_from(acts), batch[3], beta=0.05, reduction="none")
+            self._canonical_err = (err * mask).sum(-1).mean() / mask.sum()
+            loss = loss + weight * self._canonical_err
+        weight = float(self.loss_cfg.get("frame_weight", 0.0))
+        if weight > 0:
+            self._frame_err = frame_loss(self.ndf.object_frame(enc), batch[4], enc, self.loss_cfg["symmetry"])
+            loss = loss + weight * self._frame_err
         return loss, pred_n * enc.unit[..., 0], sdf
 
     def training_step(self, batch, batch_idx):
         loss, _, _ = self._step(batch)
         self.log("train/loss", loss, prog_bar=True)
+        if float(self.loss_cfg.get("canonical_weight", 0.0)) > 0:
+            self.log("train/canonical_err", self._canonical_err)
+        if float(self.loss_cfg.get("frame_weight", 0.0)) > 0:
+            self.log("train/frame_err", self._frame_err)
         return loss
 
     def validation_step(self, batch, batch_idx):
@@ -75,6 +106,10 @@ class NDFModule(L.LightningModule):
         near = sdf.abs() < 0.01
         inside_p, inside_t = pred < 0, sdf < 0
         iou = (inside_p & inside_t).sum() / (inside_p | inside_t).sum().clamp_min(1)
+        if float(self.loss_cfg.get("canonical_weight", 0.0)) > 0:
+            self.log("val/canonical_err", self._canonical_err)
+        if float(self.loss_cfg.get("frame_weight", 0.0)) > 0:
+            self.log("val/frame_err", self._frame_err)
         self.log_dict({"val/loss": loss, "val/iou": iou,
                        "val/near_abs_err_m": (pred - sdf).abs()[near].mean()}, prog_bar=True)
 

@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 import torch
 from torch import nn
 
-from rndf.models.vn import VNLeakyReLU, VNLinear, VNResnetBlock
+from rndf.models.vn import VNAttentionPool, VNLeakyReLU, VNLinear, VNResnetBlock
 
 
 @dataclass
@@ -31,6 +31,9 @@ class NDFConfig:
     vn_slope: float = 0.2           # negative slope of the VN leaky ReLUs (DESIGN.md: 0.2)
     init_gain: float = 1.0          # VN linear init gain (sqrt(3) keeps feature scale through depth)
     radial_input: bool = True       # decoder input includes |x|^2 (the reference); see SDFDecoder
+    pooling: str = "mean"           # final encoder pooling: "mean" (reference) or "attention"
+    canonical_head: bool = False    # decoder head predicting canonical object coordinates (training aid)
+    frame_head: bool = False        # encoder head predicting the object's axes and centre (training aid)
     input_scale: float = 10.0
 
     @classmethod
@@ -74,6 +77,9 @@ class VNPointNetEncoder(nn.Module):
         self.blocks = nn.ModuleList([VNResnetBlock(2 * c, c, negative_slope=slope, gain=gain)
                                      for _ in range(cfg.n_blocks)])
         self.act_out = VNLeakyReLU(2 * c, slope, gain)
+        if cfg.pooling not in ("mean", "attention"):
+            raise ValueError(f"model.pooling must be 'mean' or 'attention', not {cfg.pooling!r}")
+        self.pool = VNAttentionPool(2 * c) if cfg.pooling == "attention" else None
         self.fc_out = VNLinear(2 * c, cfg.latent_dim, gain=gain)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -90,7 +96,10 @@ class VNPointNetEncoder(nn.Module):
         for block in self.blocks:
             h = block(h)                                    # (B, N, 3, c)
             h = torch.cat([h, h.mean(dim=1, keepdim=True).expand_as(h)], dim=-1)
-        return self.fc_out(self.act_out(h.mean(dim=1)))     # (B, 3, L)
+        if self.pool is None:                               # the reference: pool, then activate
+            return self.fc_out(self.act_out(h.mean(dim=1)))  # (B, 3, L)
+        # attention weights come from per-point invariants, so activate each point first
+        return self.fc_out(self.pool(self.act_out(h)))
 
 
 class SDFDecoder(nn.Module):
@@ -110,6 +119,9 @@ class SDFDecoder(nn.Module):
         for _, fc1 in self.blocks:
             nn.init.zeros_(fc1.weight)
         self.fc_out = nn.Linear(H, 1)
+        # canonical coordinates of the query (rotation invariant, so an invariant head can predict
+        # them); not part of the descriptor, only a training signal
+        self.canonical = nn.Linear(H, 3) if cfg.canonical_head else None
         self.descriptor_dim = 2 * L + int(self.radial) + H * (cfg.n_blocks + 1)
 
     def latent_invariant(self, z: torch.Tensor) -> torch.Tensor:
@@ -140,6 +152,9 @@ class NDF(nn.Module):
         self.category = category
         self.encoder = VNPointNetEncoder(cfg)
         self.decoder = SDFDecoder(cfg)
+        # three equivariant vectors from the latent: the object's up axis, its heading axis and
+        # the offset from the cloud's mean to the object's box centre (model units)
+        self.frame_head = VNLinear(cfg.latent_dim, 3) if cfg.frame_head else None
 
     @property
     def descriptor_dim(self) -> int:
@@ -169,6 +184,18 @@ class NDF(nn.Module):
 
     def decode(self, enc: "Encoded", query: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
         return self.decoder((query - enc.centre) / enc.unit, enc.latent)
+
+    def object_frame(self, enc: "Encoded") -> torch.Tensor:
+        """(B, 3, 3): columns up axis, heading axis, centre offset, predicted from the latent."""
+        if self.frame_head is None:
+            raise RuntimeError("this NDF has no frame head (model.frame_head=false)")
+        return self.frame_head(enc.latent)
+
+    def canonical_from(self, acts: list[torch.Tensor]) -> torch.Tensor:
+        """(B, M, 3) predicted canonical coordinates of the queries whose activations are `acts`."""
+        if self.decoder.canonical is None:
+            raise RuntimeError("this NDF has no canonical head (model.canonical_head=false)")
+        return self.decoder.canonical(torch.relu(acts[-1]))
 
     def sdf(self, points: torch.Tensor, query: torch.Tensor) -> torch.Tensor:
         """Signed distance (metres) of each query point to the shape seen as `points`."""

@@ -13,6 +13,7 @@ from omegaconf import DictConfig, OmegaConf
 from torch.utils.data import DataLoader
 
 from rndf.data.ndf_dataset import NDFShards
+from rndf.errors import RndfError
 from rndf.io import sha256_file, write_json
 from rndf.models.checkpoint import save_ndf
 from rndf.models.lit import NDFModule
@@ -54,8 +55,15 @@ def train(cfg: DictConfig) -> dict:
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
     tc = cfg.profile.train_ndf
     data_dir = Path(cfg.data_dir)
-    train_set = NDFShards(data_dir, "train", tc.n_points, tc.n_query, seed=int(cfg.seed))
-    val_set = NDFShards(data_dir, "test", tc.n_points, tc.n_query, seed=int(cfg.seed) + 1)
+    canonical = float(tc.get("canonical_weight", 0.0)) > 0 or float(tc.get("frame_weight", 0.0)) > 0
+    symmetry = str(cfg.canonical_symmetry.get(cfg.category.name, "none"))
+    if float(tc.get("canonical_weight", 0.0)) > 0 and not cfg.model.get("canonical_head", False):
+        raise RndfError("profile.train_ndf.canonical_weight > 0 needs model.canonical_head=true")
+    if float(tc.get("frame_weight", 0.0)) > 0 and not cfg.model.get("frame_head", False):
+        raise RndfError("profile.train_ndf.frame_weight > 0 needs model.frame_head=true")
+    extra = {"objects_dir": Path(cfg.objects.out_dir) / cfg.category.name, "symmetry": symmetry} if canonical else {}
+    train_set = NDFShards(data_dir, "train", tc.n_points, tc.n_query, seed=int(cfg.seed), **extra)
+    val_set = NDFShards(data_dir, "test", tc.n_points, tc.n_query, seed=int(cfg.seed) + 1, **extra)
     train_loader = DataLoader(train_set, batch_size=tc.batch_size, shuffle=True, drop_last=True,
                               generator=torch.Generator().manual_seed(int(cfg.seed)))
     val_loader = DataLoader(val_set, batch_size=tc.batch_size)
@@ -65,7 +73,10 @@ def train(cfg: DictConfig) -> dict:
              "final_lr_fraction": tc.final_lr_fraction}
     module = NDFModule(model_cfg, optim, {"clip": tc.sdf_clip, "sign_weight": tc.sign_weight,
                                      "sign_temperature": tc.sign_temperature,
-                                     "consistency_weight": tc.consistency_weight}, cfg.category.name)
+                                     "consistency_weight": tc.consistency_weight,
+                                     "canonical_weight": float(tc.get("canonical_weight", 0.0)),
+                                     "frame_weight": float(tc.get("frame_weight", 0.0)),
+                                     "symmetry": symmetry}, cfg.category.name)
 
     run_dir = Path(cfg.run_dir)
     resolved = OmegaConf.to_container(cfg, resolve=True)

@@ -71,5 +71,30 @@ class VNResnetBlock(nn.Module):
         return self.shortcut(x) + self.fc1(self.act1(self.fc0(self.act0(x))))
 
 
+class VNAttentionPool(nn.Module):
+    """Softmax-weighted mean over points with rotation-invariant weights, per channel.
+
+    Mean pooling of a centred cloud cancels every feature that is (piecewise) linear in the
+    points, so a VN-PointNet latent starts as ~1e-4 of the input and carries mostly sampling
+    noise. Weights computed from invariants <h, W h> let a channel average over a part of the
+    cloud (a handle, a rim) instead, whose mean does not cancel. Zero-initialised scores make it
+    exactly mean pooling at the start. (..., N, 3, C) -> (..., 3, C).
+    """
+
+    def __init__(self, channels: int, hidden: int | None = None):
+        super().__init__()
+        hidden = hidden or channels
+        self.invariant = VNLinear(channels, channels)
+        self.score = nn.Sequential(nn.Linear(channels, hidden), nn.ReLU(), nn.Linear(hidden, channels))
+        nn.init.zeros_(self.score[-1].weight)
+        nn.init.zeros_(self.score[-1].bias)
+
+    def forward(self, h: torch.Tensor) -> torch.Tensor:
+        s = (h * self.invariant(h)).sum(-2)                          # (..., N, C), invariant
+        s = s / s.abs().mean(dim=(-2, -1), keepdim=True).clamp_min(1e-12)  # scale-free logits
+        w = torch.softmax(self.score(s), dim=-2)                     # over the N points
+        return (h * w[..., None, :]).sum(-3)
+
+
 def vn_mean_pool(x: torch.Tensor, dim: int) -> torch.Tensor:
     return x.mean(dim=dim)

@@ -22,7 +22,10 @@ def _cloud(seed: int, n: int = 200) -> torch.Tensor:
 
 @pytest.mark.parametrize("cfg", [SMALL, NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32,
                                                   n_blocks=2, knn=8, normalize_scale=False),
-                                 NDFConfig(**{**SMALL.to_dict(), "radial_input": False})])
+                                 NDFConfig(**{**SMALL.to_dict(), "radial_input": False}),
+                                 NDFConfig(**{**SMALL.to_dict(), "radial_input": False,
+                                              "pooling": "attention", "canonical_head": True})],
+                         ids=["default", "unnormalised", "no_radial", "attention"])
 def test_descriptors_sdf_and_latent_are_se3_equivariant(cfg):
     torch.manual_seed(0)
     ndf = NDF(cfg).double().eval()
@@ -30,6 +33,40 @@ def test_descriptors_sdf_and_latent_are_se3_equivariant(cfg):
         p.data.add_(0.1 * torch.randn_like(p))
     P, X = _cloud(0), _cloud(1, 100)
     assert_se3_equivariant(ndf, P, X, n_motions=3)
+
+
+def test_attention_pooling_starts_as_mean_pooling_and_can_select_a_part():
+    torch.manual_seed(0)
+    ndf = NDF(NDFConfig(**{**SMALL.to_dict(), "pooling": "attention"})).double()
+    h = torch.randn(2, 50, 3, 8, dtype=torch.float64)
+    pool = torch.nn.Module.get_submodule(ndf, "encoder.pool").__class__(8).double()
+    assert torch.allclose(pool(h), h.mean(1))
+    torch.nn.init.normal_(pool.score[-1].weight, std=5.0)
+    w_sel = pool(h)
+    assert not torch.allclose(w_sel, h.mean(1), atol=1e-3)
+
+
+def test_canonical_head_predicts_an_invariant():
+    torch.manual_seed(0)
+    ndf = NDF(NDFConfig(**{**SMALL.to_dict(), "canonical_head": True})).double()
+    P, X = _cloud(0), _cloud(1, 40)
+    R = torch.linalg.qr(torch.randn(3, 3, dtype=torch.float64))[0]
+    R = R * torch.sign(torch.det(R))
+    c1 = ndf.canonical_from(ndf.decode(ndf.encode(P), X)[1])
+    c2 = ndf.canonical_from(ndf.decode(ndf.encode(P @ R.T), X @ R.T)[1])
+    assert c1.shape == (1, 40, 3) and torch.allclose(c1, c2, atol=1e-9)
+    with pytest.raises(RuntimeError, match="no canonical head"):
+        NDF(SMALL).canonical_from([torch.zeros(1, 1, 32)])
+
+
+def test_frame_head_is_equivariant():
+    torch.manual_seed(0)
+    ndf = NDF(NDFConfig(**{**SMALL.to_dict(), "frame_head": True, "pooling": "attention"})).double()
+    P = _cloud(0)
+    R = torch.linalg.qr(torch.randn(3, 3, dtype=torch.float64))[0]
+    R = R * torch.sign(torch.det(R))
+    f1, f2 = ndf.object_frame(ndf.encode(P)), ndf.object_frame(ndf.encode(P @ R.T + 0.3))
+    assert f1.shape == (1, 3, 3) and torch.allclose(R @ f1, f2, atol=1e-9)
 
 
 def test_latents_of_different_clouds_differ_with_knn_features():
