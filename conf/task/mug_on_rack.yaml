@@ -1,0 +1,11 @@
+# Hang a mug by its handle on the rack's peg.
+name: mug_on_rack
+parent: {category: rack, mesh_dir: null}
+child: {category: mug, mesh_dir: null}
+relation:
+  kind: hang
+  parent_base_frame: peg_base
+  parent_frame: peg_tip
+  child_frame: handle          # the handle hole's centre; its axis is the hole's normal
+  along: [0.45, 0.7]
+success: {settle_steps: 480, flip_steps: 240, upright_deg: null, contact_margin: 0.002, lift: 0.3}

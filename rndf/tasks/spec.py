@@ -1,0 +1,68 @@
+"""A task (mug_on_rack, bowl_on_mug, bottle_in_container) as read from `conf/task/<name>.yaml`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping
+
+from rndf.errors import RndfError
+
+RELATIONS = ("hang", "rest_on")
+
+
+@dataclass(frozen=True)
+class SuccessSpec:
+    settle_steps: int = 480          # 2 s at 240 Hz with the child released
+    flip_steps: int = 240            # 1 s with the parent turned upside down
+    upright_deg: float | None = None  # child's z axis within this of world up after settling
+    contact_margin: float = 0.002    # metres: "in contact" tolerance after settling
+    lift: float = 0.3                # flip test: gap between the fallen child and the raised parent
+
+
+@dataclass(frozen=True)
+class RelationSpec:
+    """How the oracle (demonstrations, tests) places the child relative to the parent."""
+
+    kind: str                         # hang: child frame on the parent frame's axis; rest_on: drop along it
+    parent_frame: str
+    child_frame: str
+    parent_base_frame: str | None = None   # hang: the axis runs from this frame to parent_frame
+    along: tuple[float, float] = (0.5, 0.5)  # hang: where on that axis, as a fraction base -> tip
+    clearance: float = 0.001          # rest_on: gap left above the first non-penetrating height
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    name: str
+    parent: str                       # category names
+    child: str
+    relation: RelationSpec
+    success: SuccessSpec = field(default_factory=SuccessSpec)
+
+    @classmethod
+    def from_config(cls, cfg: Mapping) -> "TaskSpec":
+        try:
+            rel = dict(cfg["relation"])
+            if rel["kind"] not in RELATIONS:
+                raise RndfError(f"task {cfg['name']}: relation.kind must be one of {RELATIONS}, "
+                                f"not {rel['kind']!r}")
+            if "along" in rel:
+                rel["along"] = tuple(float(v) for v in rel["along"])
+            return cls(name=str(cfg["name"]), parent=str(cfg["parent"]["category"]),
+                       child=str(cfg["child"]["category"]), relation=RelationSpec(**rel),
+                       success=SuccessSpec(**dict(cfg.get("success") or {})))
+        except (KeyError, TypeError) as exc:
+            raise RndfError(f"task config is incomplete or malformed ({exc}); see conf/task/") from None
+
+
+def load_task(name: str) -> TaskSpec:
+    """The task of `conf/task/<name>.yaml` (for library users and tests; pipelines use Hydra)."""
+    from pathlib import Path
+
+    from omegaconf import OmegaConf
+
+    path = Path(__file__).resolve().parents[2] / "conf" / "task" / f"{name}.yaml"
+    if not path.is_file():
+        known = sorted(p.stem for p in path.parent.glob("*.yaml"))
+        raise RndfError(f"unknown task '{name}'; known tasks: {', '.join(known)}")
+    return TaskSpec.from_config(OmegaConf.to_container(OmegaConf.load(path), resolve=True))

@@ -1,0 +1,91 @@
+"""The physics success check shared by demonstrations and evaluation.
+
+The parent is a fixed body at its pose; the child is released at its (predicted or demonstrated)
+pose and physics runs for a fixed number of steps. Success needs every criterion:
+
+- contact: after settling, the child touches the parent and not the table (a mug fallen off the
+  peg and lying against the rack's base touches the rack too, but the rack does not hold it);
+- upright (bowl, bottle): the child's z axis within `upright_deg` of world up after settling;
+- no_penetration: at the released pose the two collision shapes overlap by at most
+  `max_penetration`, and with the parent turned upside down in the air and the child put back at
+  the same relative pose, the child falls away (an interlocked, sunk child stays attached).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from rndf.geometry import make_pose
+from rndf.objects.instance import ObjectInstance
+from rndf.sim.scene import Scene
+from rndf.tasks.spec import SuccessSpec
+
+CRITERIA = ("contact", "upright", "no_penetration")
+
+
+@dataclass
+class SuccessResult:
+    contact: bool
+    upright: bool
+    no_penetration: bool
+    upright_angle_deg: float
+    penetration_m: float
+    fell_away: bool
+    touches_parent: bool
+    touches_table: bool
+    final_child_pose: list
+
+    @property
+    def success(self) -> bool:
+        return all(getattr(self, c) for c in CRITERIA)
+
+    def to_dict(self) -> dict:
+        return {**asdict(self), "success": self.success}
+
+
+def flipped(pose: np.ndarray, centre_local: np.ndarray, lift: float) -> np.ndarray:
+    """`pose` turned upside down (180 degrees about world x through its centre) and raised."""
+    centre = pose[:3, :3] @ centre_local + pose[:3, 3]
+    flip = make_pose(np.diag([1.0, -1.0, -1.0]))
+    to_centre, back = make_pose(None, -centre), make_pose(None, centre + np.array([0.0, 0.0, lift]))
+    return back @ flip @ to_centre @ pose
+
+
+def check_success(scene: Scene, parent: ObjectInstance, child: ObjectInstance, parent_pose: np.ndarray,
+                  child_pose: np.ndarray, spec: SuccessSpec, max_penetration: float = 0.005) -> SuccessResult:
+    """Run the check in `scene` (bodies are added and removed again); poses are 4x4 world poses."""
+    pb = scene.add_object(parent, parent_pose, fixed=True)
+    cb = scene.add_object(child, child_pose, fixed=False)
+    try:
+        scene.step(1)   # contact queries reflect the last step
+        scene.set_pose(cb, child_pose)
+        depth = scene.penetration(pb, cb)
+        scene.step(spec.settle_steps)
+        touches_parent = scene.touching(pb, cb, spec.contact_margin)
+        touches_table = scene.table_id is not None and scene.touching(cb, scene.table_id, spec.contact_margin)
+        final = scene.pose(cb)
+        angle = float(np.degrees(np.arccos(np.clip(final[2, 2], -1.0, 1.0))))
+        upright = spec.upright_deg is None or angle <= spec.upright_deg
+
+        lo, hi = (np.asarray(b, float) for b in parent.meta["bounds"])
+        clo, chi = (np.asarray(b, float) for b in child.meta["bounds"])
+        # high enough that the child, fallen onto the table, is clear of the parent by `lift`
+        lift = spec.lift + float(np.linalg.norm(hi - lo) + np.linalg.norm(chi - clo))
+        parent_flipped = flipped(parent_pose, (lo + hi) / 2, lift)
+        scene.set_pose(pb, parent_flipped)
+        # a fresh child body: teleporting both bodies together keeps their cached contact manifold
+        # (world normals, warm-started impulses), which would hold the child up against gravity
+        scene.remove(cb)
+        cb = scene.add_object(child, parent_flipped @ np.linalg.inv(parent_pose) @ child_pose)
+        scene.step(spec.flip_steps)
+        fell_away = not scene.touching(pb, cb, 0.0)
+    finally:
+        scene.remove(cb)
+        scene.remove(pb)
+    return SuccessResult(contact=bool(touches_parent and not touches_table), upright=bool(upright),
+                         no_penetration=bool(fell_away and depth <= max_penetration),
+                         upright_angle_deg=angle, penetration_m=float(depth), fell_away=bool(fell_away),
+                         touches_parent=bool(touches_parent), touches_table=bool(touches_table),
+                         final_child_pose=final.tolist())
