@@ -1,0 +1,15 @@
+# python -m pipelines.build_targets task=mug_on_rack
+defaults:
+  - config
+  - task: mug_on_rack
+  - _self_
+
+demos_dir: ${data_root}/demos/${task.name}
+parent_checkpoint: models/ndf_${task.parent.category}.ckpt
+child_checkpoint: models/ndf_${task.child.category}.ckpt
+out_path: models/targets_${task.name}.pt
+n_query: 500
+query_std: 0.02          # metres; the spec's real-world values are 0.015-0.025
+rounds: 3                # Q, alternating-minimisation rounds across demos (0: the labelled demo alone)
+localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000}
+threads: 2

@@ -1,0 +1,49 @@
+"""Stage: target descriptors of a task from its demonstrations and the two categories' NDFs."""
+
+from __future__ import annotations
+
+import time
+
+from omegaconf import DictConfig, OmegaConf
+
+from pipelines._run import stage_main
+
+
+def build(cfg: DictConfig):
+    from pathlib import Path
+
+    import torch
+
+    from rndf.demos import read_demos
+    from rndf.inference.relation import LocalizeSettings, build_targets
+    from rndf.io import sha256_file
+    from rndf.models import load_ndf
+    from rndf.tasks.spec import TaskSpec
+
+    torch.set_num_threads(int(cfg.threads))
+    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    parent = load_ndf(cfg.parent_checkpoint, category=task.parent)
+    child = load_ndf(cfg.child_checkpoint, category=task.child)
+    demos = read_demos(cfg.demos_dir, task=task.name)
+    targets = build_targets(task.name, parent, child, demos, int(cfg.n_query), float(cfg.query_std),
+                            int(cfg.rounds), LocalizeSettings(**OmegaConf.to_container(cfg.localize)),
+                            seed=int(cfg.seed))
+    targets.meta.update(parent_checkpoint_sha256=sha256_file(cfg.parent_checkpoint),
+                        child_checkpoint_sha256=sha256_file(cfg.child_checkpoint),
+                        demos_sha256={p.name: sha256_file(p) for p in sorted(Path(cfg.demos_dir).glob("demo_*.mcap"))})
+    targets.save(cfg.out_path)
+    return targets
+
+
+@stage_main("build_targets")
+def main(cfg: DictConfig) -> None:
+    t0 = time.perf_counter()
+    targets = build(cfg)
+    last = targets.meta["alignment_losses"][-1] if targets.meta["alignment_losses"] else []
+    print(f"build_targets: {targets.task}: {targets.meta['n_demos']} demos, {targets.meta['rounds']} rounds "
+          f"(last-round losses {', '.join(f'{v:.4f}' for v in last)}) in {time.perf_counter() - t0:.1f} s "
+          f"-> {cfg.out_path}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,201 @@
+"""Relational inference (main paper Eq. 5-6) and the target descriptors it matches (spec A6).
+
+A query set X (zero mean) placed at the interaction point x_AB of a demonstration gives two
+target descriptors: Z_A w.r.t. the parent's cloud and Z_B w.r.t. the child's cloud in its final,
+placed configuration. On a new scene, localising X on the parent gives T_XA (where the child's
+interaction region must go); localising X on the child gives T_XB (where that region is now);
+the child is moved by T_B = T_XA T_XB^-1.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import torch
+
+from rndf.errors import RndfError
+from rndf.geometry import make_pose
+from rndf.inference.localize import LocalizationResult, localize_frame
+from rndf.io import atomic_path
+from rndf.models.ndf import NDF
+
+TARGETS_FORMAT = "rndf-targets/1"
+
+
+@dataclass
+class LocalizeSettings:
+    n_inits: int = 10
+    n_iters: int = 150
+    lr: float = 1e-2
+    n_points: int = 1000           # clouds are subsampled to this many points
+    seed: int = 0
+
+
+@dataclass
+class RelationTargets:
+    task: str
+    parent_category: str
+    child_category: str
+    query: np.ndarray              # (M, 3) zero mean
+    target_parent: np.ndarray      # (M, D_A)
+    target_child: np.ndarray       # (M, D_B)
+    meta: dict = field(default_factory=dict)
+
+    def save(self, path: str | Path) -> None:
+        payload = {"format": TARGETS_FORMAT, "task": self.task, "parent_category": self.parent_category,
+                   "child_category": self.child_category,
+                   "query": torch.as_tensor(self.query, dtype=torch.float32),
+                   "target_parent": torch.as_tensor(self.target_parent, dtype=torch.float32),
+                   "target_child": torch.as_tensor(self.target_child, dtype=torch.float32),
+                   "meta": self.meta}
+        with atomic_path(path) as tmp:
+            torch.save(payload, tmp)
+
+    @classmethod
+    def load(cls, path: str | Path, task: str | None = None) -> "RelationTargets":
+        from rndf.models.checkpoint import read_payload
+
+        p = read_payload(path, TARGETS_FORMAT, "targets",
+                         "build them (python -m pipelines.build_targets task=<task>)")
+        if task is not None and p["task"] != task:
+            raise RndfError(f"targets {path} were built for task '{p['task']}', not '{task}'")
+        return cls(p["task"], p["parent_category"], p["child_category"], p["query"].double().numpy(),
+                   p["target_parent"].double().numpy(), p["target_child"].double().numpy(), p["meta"])
+
+    def check_models(self, parent_ndf: NDF, child_ndf: NDF) -> None:
+        for role, ndf, cat, tgt in (("parent", parent_ndf, self.parent_category, self.target_parent),
+                                    ("child", child_ndf, self.child_category, self.target_child)):
+            if ndf.category != cat:
+                raise RndfError(f"targets of {self.task} need a {cat} NDF as {role}, got a "
+                                f"{ndf.category} NDF")
+            if tgt.shape[1] != ndf.descriptor_dim:
+                raise RndfError(f"targets of {self.task}: {role} descriptors have {tgt.shape[1]} "
+                                f"dimensions, the {cat} NDF gives {ndf.descriptor_dim}; rebuild "
+                                "the targets with this checkpoint")
+
+
+def _subsample(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
+    points = np.asarray(points, dtype=np.float64)
+    if len(points) == 0:
+        raise RndfError("empty point cloud: the object is out of view or not segmented")
+    if len(points) <= n:
+        return points
+    return points[rng.choice(len(points), n, replace=False)]
+
+
+def descriptors_at(ndf: NDF, points: np.ndarray, query_world: np.ndarray) -> np.ndarray:
+    dtype = next(ndf.parameters()).dtype
+    with torch.no_grad():
+        d = ndf.descriptors(torch.as_tensor(points, dtype=dtype)[None],
+                            torch.as_tensor(query_world, dtype=dtype)[None])[0]
+    return d.double().numpy()
+
+
+def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray,
+             s: LocalizeSettings, seed: int) -> LocalizationResult:
+    rng = np.random.default_rng(seed)
+    return localize_frame(ndf, _subsample(points, s.n_points, rng), query, target, n_inits=s.n_inits,
+                          n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)))
+
+
+def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n_query: int = 500,
+                  query_std: float = 0.02, rounds: int = 3, settings: LocalizeSettings | None = None,
+                  seed: int = 0) -> RelationTargets:
+    """Target descriptors from demonstrations, aligned across them by alternating minimisation.
+
+    The demo carrying the keypoint x_AB gives the reference query pose (X translated to x_AB).
+    Each round localises X on every demo's parent cloud against the current mean target and
+    re-averages both objects' descriptors at the found poses (`rounds` = Q; 0 uses the labelled
+    demo alone)."""
+    s = settings or LocalizeSettings()
+    labelled = [d for d in demos if d.keypoint is not None]
+    if not labelled:
+        raise RndfError(f"{task}: no demonstration carries the keypoint x_AB")
+    rng = np.random.default_rng(seed)
+    query = rng.normal(size=(n_query, 3)) * query_std
+    query -= query.mean(0)
+    clouds = [(_subsample(d.parent_final_cloud, s.n_points, rng),
+               _subsample(d.child_final_cloud, s.n_points, rng)) for d in demos]
+
+    def both_at(k: int, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        world = query @ pose[:3, :3].T + pose[:3, 3]
+        return descriptors_at(parent_ndf, clouds[k][0], world), descriptors_at(child_ndf, clouds[k][1], world)
+
+    ref = demos.index(labelled[0])
+    ref_pose = make_pose(None, labelled[0].keypoint)
+    z_a, z_b = both_at(ref, ref_pose)
+    poses = {ref: ref_pose}
+    losses: list[list[float]] = []
+    for q in range(rounds):
+        za_all, zb_all, round_losses = [], [], []
+        for k in range(len(demos)):
+            res = localize(parent_ndf, clouds[k][0], query, z_a, s, seed=seed * 1000 + q * 100 + k)
+            poses[k] = res.pose
+            round_losses.append(res.loss)
+            a, b = both_at(k, res.pose)
+            za_all.append(a)
+            zb_all.append(b)
+        z_a, z_b = np.mean(za_all, axis=0), np.mean(zb_all, axis=0)
+        losses.append(round_losses)
+    meta = {"n_demos": len(demos), "rounds": rounds, "query_std": query_std, "seed": seed,
+            "demo_query_poses": {str(k): v.tolist() for k, v in sorted(poses.items())},
+            "alignment_losses": losses,
+            "demos": [f"{d.task}/{d.index}:{d.parent_id}+{d.child_id}" for d in demos]}
+    return RelationTargets(task, parent_ndf.category, child_ndf.category, query, z_a, z_b, meta)
+
+
+@dataclass
+class RelationResult:
+    T_B: np.ndarray                 # 4x4 world transform to apply to the child
+    parent_frame: LocalizationResult
+    child_frame: LocalizationResult
+    seconds: float = 0.0
+
+
+def infer_relation(parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets, parent_points,
+                   child_points, settings: LocalizeSettings | None = None, seed: int = 0) -> RelationResult:
+    """T_B (4x4) that moves the child so that it relates to the parent as in the demonstrations."""
+    import time
+
+    t0 = time.perf_counter()
+    s = settings or LocalizeSettings()
+    targets.check_models(parent_ndf, child_ndf)
+    on_parent = localize(parent_ndf, np.asarray(parent_points), targets.query, targets.target_parent, s,
+                         seed=2 * seed)
+    on_child = localize(child_ndf, np.asarray(child_points), targets.query, targets.target_child, s,
+                        seed=2 * seed + 1)
+    T_B = on_parent.pose @ np.linalg.inv(on_child.pose)
+    return RelationResult(T_B, on_parent, on_child, time.perf_counter() - t0)
+
+
+class Relation:
+    """A task's two NDFs and targets, ready for `infer_relation(parent_points, child_points)`.
+
+        rel = Relation.load("mug_on_rack")            # models/ndf_<cat>.ckpt, models/targets_<task>.pt
+        T_B = rel.infer_relation(rack_cloud, mug_cloud)   # (N, 3) world clouds -> 4x4
+    """
+
+    def __init__(self, parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets,
+                 settings: LocalizeSettings | None = None):
+        targets.check_models(parent_ndf, child_ndf)
+        self.parent_ndf, self.child_ndf, self.targets = parent_ndf, child_ndf, targets
+        self.settings = settings or LocalizeSettings()
+        self.last: RelationResult | None = None
+
+    @classmethod
+    def load(cls, task: str, models_dir: str | Path = "models", settings: LocalizeSettings | None = None
+             ) -> "Relation":
+        from rndf.models import load_ndf
+
+        targets = RelationTargets.load(Path(models_dir) / f"targets_{task}.pt", task=task)
+        return cls(load_ndf(Path(models_dir) / f"ndf_{targets.parent_category}.ckpt", targets.parent_category),
+                   load_ndf(Path(models_dir) / f"ndf_{targets.child_category}.ckpt", targets.child_category),
+                   targets, settings)
+
+    def infer_relation(self, parent_points, child_points, seed: int = 0) -> np.ndarray:
+        self.last = infer_relation(self.parent_ndf, self.child_ndf, self.targets, parent_points,
+                                   child_points, self.settings, seed)
+        return self.last.T_B

@@ -1,0 +1,58 @@
+"""Targets from demos and relational inference: shapes, rigid T_B, files, wrong-model errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from rndf.demos import read_demos
+from rndf.demos.make import make_demos
+from rndf.errors import RndfError
+from rndf.inference.relation import LocalizeSettings, RelationTargets, build_targets, infer_relation
+from rndf.models import NDF, NDFConfig
+from rndf.objects.instance import list_instances
+from rndf.tasks import load_task
+
+TINY = NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, knn=8,
+                 normalize_scale=True, normalize_latent=True)
+FAST = LocalizeSettings(n_inits=2, n_iters=5, n_points=200)
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory, objects_dir, scene_cfg):
+    task = load_task("bowl_on_mug")
+    out = tmp_path_factory.mktemp("demos")
+    make_demos(task, list_instances(objects_dir / "mug", "train"), list_instances(objects_dir / "bowl", "train"),
+               scene_cfg, 2, 0, out, {})
+    torch.manual_seed(0)
+    return task, read_demos(out), NDF(TINY, "mug").eval(), NDF(TINY, "bowl").eval()
+
+
+def test_targets_are_aligned_over_demos_and_round_trip(setup, tmp_path):
+    task, demos, mug, bowl = setup
+    t = build_targets(task.name, mug, bowl, demos, n_query=50, rounds=2, settings=FAST)
+    assert t.query.shape == (50, 3) and np.allclose(t.query.mean(0), 0, atol=1e-12)
+    assert t.target_parent.shape == (50, mug.descriptor_dim) and t.target_child.shape == (50, bowl.descriptor_dim)
+    assert len(t.meta["alignment_losses"]) == 2 and len(t.meta["alignment_losses"][0]) == 2
+    t.save(tmp_path / "t.pt")
+    back = RelationTargets.load(tmp_path / "t.pt", task="bowl_on_mug")
+    assert np.allclose(back.target_parent, t.target_parent, atol=1e-6)
+    with pytest.raises(RndfError, match="built for task 'bowl_on_mug', not 'mug_on_rack'"):
+        RelationTargets.load(tmp_path / "t.pt", task="mug_on_rack")
+    (tmp_path / "bad.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(RndfError, match="corrupt"):
+        RelationTargets.load(tmp_path / "bad.pt")
+
+
+def test_infer_relation_gives_a_rigid_transform_and_checks_models(setup):
+    task, demos, mug, bowl = setup
+    t = build_targets(task.name, mug, bowl, demos, n_query=30, rounds=0, settings=FAST)
+    d = demos[1]
+    res = infer_relation(mug, bowl, t, d.parent_start_cloud, d.child_start_cloud, FAST)
+    R = res.T_B[:3, :3]
+    assert np.allclose(R @ R.T, np.eye(3), atol=1e-6) and np.isclose(np.linalg.det(R), 1.0)
+    with pytest.raises(RndfError, match="need a bowl NDF as child"):
+        infer_relation(mug, mug, t, d.parent_start_cloud, d.child_start_cloud, FAST)
+    with pytest.raises(RndfError, match="empty point cloud"):
+        infer_relation(mug, bowl, t, np.zeros((0, 3)), d.child_start_cloud, FAST)
