@@ -80,6 +80,7 @@ stages:
         - seed
         - model
         - profile.train_ndf
+        - canonical_symmetry
       outs:
         - models/ndf_${item}.ckpt:
             cache: false
@@ -104,3 +105,77 @@ stages:
       metrics:
         - models/ndf_${item}.eval.json:
             cache: false
+  demos:
+    # parent and child categories as in conf/task/<task>.yaml (tests/pipelines checks they agree)
+    foreach:
+      mug_on_rack: {parent: rack, child: mug}
+      bowl_on_mug: {parent: mug, child: bowl}
+      bottle_in_container: {parent: container, child: bottle}
+    do:
+      cmd: >-
+        python -m pipelines.make_demos task=${key} profile=${profile.name} seed=${seed}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/demos/${key}
+      deps:
+        - rndf/demos
+        - rndf/tasks
+        - rndf/sim
+        - rndf/geometry.py
+        - rndf/io.py
+        - pipelines/make_demos.py
+        - conf/task/${key}.yaml
+        - ${data_root}/objects/${item.parent}
+        - ${data_root}/objects/${item.child}
+      params:
+        - seed
+        - scene
+      outs:
+        - ${data_root}/demos/${key}
+  build_targets:
+    foreach:
+      mug_on_rack: {parent: rack, child: mug}
+      bowl_on_mug: {parent: mug, child: bowl}
+      bottle_in_container: {parent: container, child: bottle}
+    do:
+      cmd: >-
+        python -m pipelines.build_targets task=${key} profile=${profile.name} seed=${seed}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/build_targets/${key}
+      deps:
+        - rndf/inference
+        - rndf/demos
+        - pipelines/build_targets.py
+        - conf/build_targets.yaml
+        - models/ndf_${item.parent}.ckpt
+        - models/ndf_${item.child}.ckpt
+        - ${data_root}/demos/${key}
+      outs:
+        - models/targets_${key}.pt:
+            cache: false
+  evaluate:
+    matrix:
+      task: [mug_on_rack, bowl_on_mug, bottle_in_container]
+      pose: [upright, arbitrary, both_arbitrary]
+      method: [rndf, patch_match]
+    cmd: >-
+      python -m pipelines.evaluate task=${item.task} eval.pose=${item.pose} eval.method=${item.method}
+      profile=${profile.name} seed=${seed} data_root=${data_root}
+      eval.out_dir=metrics/evaluate/${item.task}/${item.method}_${item.pose}
+      hydra.run.dir=outputs/hydra/dvc/evaluate/${item.task}_${item.method}_${item.pose}
+    deps:
+      - rndf/evaluation
+      - rndf/inference
+      - rndf/baselines
+      - rndf/tasks
+      - pipelines/evaluate.py
+      - conf/evaluate.yaml
+      - conf/task/${item.task}.yaml
+      - models
+      - ${data_root}/demos/${item.task}
+      - ${data_root}/objects
+    params:
+      - profile.evaluate
+    outs:
+      - metrics/evaluate/${item.task}/${item.method}_${item.pose}/trials.jsonl:
+          cache: false
+    metrics:
+      - metrics/evaluate/${item.task}/${item.method}_${item.pose}/metrics.json:
+          cache: false

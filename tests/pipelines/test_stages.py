@@ -104,3 +104,16 @@ def test_dvc_repro_offline_is_reproducible(tmp_path):
     lock = yaml.safe_load((work / "dvc.lock").read_text())
     assert {k: [o["md5"] for o in v["outs"]] for k, v in lock["stages"].items()} == first
     assert "up to date" in run([dvc, "status", "ndf_data"], work).stdout
+
+
+def test_dvc_demo_stages_use_the_task_configs_categories():
+    import yaml
+
+    from rndf.tasks import load_task
+
+    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    tasks = stages["demos"]["foreach"]
+    assert set(tasks) == {p.stem for p in (REPO / "conf" / "task").glob("*.yaml")}
+    for name, cats in tasks.items():
+        spec = load_task(name)
+        assert (cats["parent"], cats["child"]) == (spec.parent, spec.child)

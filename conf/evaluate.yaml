@@ -1,0 +1,22 @@
+# python -m pipelines.evaluate task=mug_on_rack eval.pose=upright eval.n_trials=20 eval.seed=123 \
+#   eval.out_dir=DIR eval.method=rndf            # or patch_match, oracle
+defaults:
+  - config
+  - task: mug_on_rack
+  - _self_
+
+objects_dir: ${objects.out_dir}
+eval:
+  method: rndf            # rndf | patch_match | oracle (semantic frames: checks the harness)
+  pose: upright           # upright | arbitrary | both_arbitrary
+  n_trials: ${profile.evaluate.n_trials}
+  seed: 123
+  split: test             # procedural instances used (unless task.<role>.mesh_dir is set)
+  out_dir: outputs/evaluate/${task.name}/${eval.method}_${eval.pose}
+  parent_checkpoint: models/ndf_${task.parent.category}.ckpt
+  child_checkpoint: models/ndf_${task.child.category}.ckpt
+  targets: models/targets_${task.name}.pt
+  demos_dir: ${data_root}/demos/${task.name}
+  localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000}
+  patch_match: {voxel: 0.005}
+  threads: 2

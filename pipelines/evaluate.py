@@ -1,0 +1,125 @@
+"""Stage: evaluate a method on a relational task over trials in PyBullet; metrics and records."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from pipelines._run import stage_main
+
+METHODS = ("rndf", "patch_match", "oracle")
+
+
+def _instances(cfg: DictConfig, role: str):
+    """Procedural instances of the split, or a user mesh directory imported with the same loader."""
+    from rndf.errors import RndfError
+    from rndf.objects.importer import import_directory
+    from rndf.objects.instance import list_instances
+
+    side = cfg.task[role]
+    category = side.category
+    if side.get("mesh_dir"):
+        cat_cfg = OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "category" / f"{category}.yaml")
+        out = Path(cfg.eval.out_dir) / "imported"
+        import_directory(category, side.mesh_dir, out, height_range=cat_cfg.import_height, test_fraction=1.0,
+                         coacd_cfg=OmegaConf.to_container(cfg.objects["import"].coacd),
+                         shell=cfg.objects["import"].shell)
+        found = list_instances(out / category)
+    else:
+        found = list_instances(Path(cfg.objects_dir) / category, cfg.eval.split)
+    if not found:
+        raise RndfError(f"no {category} instances to evaluate on")
+    return found
+
+
+def predictor(cfg: DictConfig, task):
+    from rndf.errors import RndfError
+
+    method = cfg.eval.method
+    if method not in METHODS:
+        raise RndfError(f"eval.method must be one of {', '.join(METHODS)}, not '{method}'")
+    if method == "rndf":
+        from rndf.inference.relation import LocalizeSettings, RelationTargets, infer_relation
+        from rndf.models import load_ndf
+
+        parent_ndf = load_ndf(cfg.eval.parent_checkpoint, category=task.parent)
+        child_ndf = load_ndf(cfg.eval.child_checkpoint, category=task.child)
+        targets = RelationTargets.load(cfg.eval.targets, task=task.name)
+        targets.check_models(parent_ndf, child_ndf)
+        settings = LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize))
+
+        def predict(parent_points, child_points, seed):
+            res = infer_relation(parent_ndf, child_ndf, targets, parent_points, child_points, settings, seed)
+            return res.T_B, {"parent_loss": res.parent_frame.loss, "child_loss": res.child_frame.loss}
+        return predict
+    if method == "patch_match":
+        from rndf.baselines.patch_match import patch_match_relation
+        from rndf.demos import read_demos
+
+        demos = read_demos(cfg.eval.demos_dir, task=task.name)
+
+        def predict(parent_points, child_points, seed):
+            return patch_match_relation(demos, parent_points, child_points, cfg.eval.patch_match.voxel, seed)
+        return predict
+    return None   # oracle: handled with the true poses in evaluate()
+
+
+def evaluate(cfg: DictConfig) -> dict:
+    import numpy as np
+    import torch
+
+    from rndf.evaluation.relational import markdown_table, run_trials, summarise
+    from rndf.io import atomic_path, ensure_dir, write_json
+    from rndf.tasks.spec import TaskSpec
+
+    torch.set_num_threads(int(cfg.eval.threads))
+    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    parents, children = _instances(cfg, "parent"), _instances(cfg, "child")
+    predict = predictor(cfg, task)
+    scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
+    if predict is None:
+        predict = _oracle_predictor(task, scene_cfg)
+    out = ensure_dir(cfg.eval.out_dir)
+    records = run_trials(task, cfg.eval.pose, predict, parents, children, scene_cfg,
+                         int(cfg.eval.n_trials), int(cfg.eval.seed))
+    metrics = summarise(records, task.name, cfg.eval.pose, cfg.eval.method)
+    with atomic_path(out / "trials.jsonl") as tmp:
+        tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in records))
+    write_json(out / "metrics.json", metrics)
+    table = markdown_table([metrics])
+    with atomic_path(out / "table.md") as tmp:
+        tmp.write_text(table + "\n")
+    metrics["table"] = table
+    return metrics
+
+
+def _oracle_predictor(task, scene_cfg):
+    """T_B from the true poses and semantic frames: an upper bound that checks the harness."""
+    import numpy as np
+
+    from rndf.sim import Scene
+    from rndf.tasks.oracle import oracle_relation
+
+    scene = Scene(scene_cfg, table=False)
+
+    def predict(parent_points, child_points, seed, setup):
+        rel = oracle_relation(scene, setup.parent, setup.child, task.relation, np.random.default_rng(seed))
+        return setup.parent_pose @ rel @ np.linalg.inv(setup.child_pose), {}
+    predict.needs_truth = True
+    return predict
+
+
+@stage_main("evaluate")
+def main(cfg: DictConfig) -> None:
+    t0 = time.perf_counter()
+    metrics = evaluate(cfg)
+    print(metrics.pop("table"))
+    print(f"evaluate: {metrics['n_trials']} trials in {time.perf_counter() - t0:.1f} s -> "
+          f"{cfg.eval.out_dir}/metrics.json")
+
+
+if __name__ == "__main__":
+    main()

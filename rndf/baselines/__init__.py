@@ -1,0 +1,1 @@
+"""Baselines evaluated beside R-NDF."""

@@ -1,0 +1,153 @@
+"""Trials of a relational task in PyBullet: pose the objects, observe, predict T_B, check success.
+
+Pose modes (the parent always ends upright on the table when judged):
+  upright         both upright with random yaws, the child on the table beside the parent;
+  arbitrary       the child in a uniformly random orientation held in the air, the parent upright;
+  both_arbitrary  both in random orientations in the air; the predicted relative pose is judged
+                  with the parent re-posed upright and the child placed relative to it.
+"""
+
+from __future__ import annotations
+
+import time
+import traceback
+from dataclasses import dataclass
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from rndf.errors import RndfError
+from rndf.geometry import make_pose, random_rotation, yaw_rotation
+from rndf.io import rng_for
+from rndf.objects.instance import ObjectInstance
+from rndf.sim import Scene, cameras_from_config
+from rndf.tasks.spec import TaskSpec
+from rndf.tasks.success import CRITERIA, check_success
+
+POSE_MODES = ("upright", "arbitrary", "both_arbitrary")
+
+# predict(parent_points, child_points, seed) -> (T_B 4x4, info dict)
+Predictor = Callable[[np.ndarray, np.ndarray, int], tuple[np.ndarray, dict]]
+
+
+@dataclass
+class TrialSetup:
+    parent: ObjectInstance
+    child: ObjectInstance
+    parent_pose: np.ndarray        # as observed
+    child_pose: np.ndarray
+    parent_judged: np.ndarray      # where the parent stands when success is judged
+
+
+def _in_air(inst: ObjectInstance, R: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    lo, hi = (np.asarray(b, float) for b in inst.meta["bounds"])
+    return make_pose(R, centre - R @ ((lo + hi) / 2))
+
+
+def trial_setup(scene: Scene, mode: str, parents: Sequence[ObjectInstance],
+                children: Sequence[ObjectInstance], rng: np.random.Generator) -> TrialSetup:
+    if mode not in POSE_MODES:
+        raise RndfError(f"eval.pose must be one of {', '.join(POSE_MODES)}, not '{mode}'")
+    parent = parents[int(rng.integers(len(parents)))]
+    child = children[int(rng.integers(len(children)))]
+    x0, y0 = scene.cfg["table"]["center"]
+    top = scene.table_top
+    p_xy = np.array([x0 + rng.uniform(-0.05, 0.05), y0 - 0.1 + rng.uniform(-0.03, 0.03)])
+    c_xy = np.array([x0 + rng.uniform(-0.05, 0.05), y0 + 0.18 + rng.uniform(-0.03, 0.03)])
+    upright_parent = make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)), (*p_xy, top))
+    if mode == "both_arbitrary":
+        parent_pose = _in_air(parent, random_rotation(rng), np.array([*p_xy, top + 0.2]))
+    else:
+        parent_pose = upright_parent
+    if mode == "upright":
+        child_pose = make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)), (*c_xy, top))
+    else:
+        child_pose = _in_air(child, random_rotation(rng), np.array([*c_xy, top + 0.15]))
+    return TrialSetup(parent, child, parent_pose, child_pose, upright_parent)
+
+
+def observe_pair(scene: Scene, setup: TrialSetup) -> tuple[np.ndarray, np.ndarray]:
+    pb = scene.add_object(setup.parent, setup.parent_pose, fixed=True)
+    cb = scene.add_object(setup.child, setup.child_pose, fixed=True)
+    try:
+        clouds = scene.observe(cameras_from_config(scene.cfg["cameras"]), [pb, cb],
+                               max_dist_from_mean=scene.cfg.get("max_dist_from_mean"))
+    finally:
+        scene.remove(cb)
+        scene.remove(pb)
+    for body, inst in ((pb, setup.parent), (cb, setup.child)):
+        if len(clouds[body]) < 64:
+            raise RndfError(f"{inst.name}: {len(clouds[body])} segmented points (empty segmentation: "
+                            "the object is out of view of the cameras)")
+    return clouds[pb], clouds[cb]
+
+
+def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, parents, children,
+              seed: int, index: int) -> dict:
+    """One trial; any failure (bad cloud, failed inference) is recorded, never raised."""
+    rng = rng_for(seed, "evaluate", task.name, mode, index)
+    t0 = time.perf_counter()
+    record: dict = {"trial": index, "success": False}
+    try:
+        setup = trial_setup(scene, mode, parents, children, rng)
+        record.update(parent=setup.parent.name, child=setup.child.name,
+                      parent_pose=setup.parent_pose.tolist(), child_pose=setup.child_pose.tolist())
+        parent_points, child_points = observe_pair(scene, setup)
+        t1 = time.perf_counter()
+        extra = {"setup": setup} if getattr(predict, "needs_truth", False) else {}
+        T_B, info = predict(parent_points, child_points, int(rng.integers(1 << 30)), **extra)
+        record["inference_seconds"] = time.perf_counter() - t1
+        record["T_B"] = np.asarray(T_B).tolist()
+        record["info"] = info
+        predicted = T_B @ setup.child_pose
+        child_judged = setup.parent_judged @ np.linalg.inv(setup.parent_pose) @ predicted
+        result = check_success(scene, setup.parent, setup.child, setup.parent_judged, child_judged,
+                               task.success)
+        out = result.to_dict()
+        out.pop("final_child_pose")
+        record.update(out)
+    except Exception as exc:   # noqa: BLE001 - a failed trial is data, not a crash
+        record["error"] = f"{type(exc).__name__}: {exc}"
+        if not isinstance(exc, RndfError):
+            record["traceback"] = traceback.format_exc(limit=5)
+        for c in CRITERIA:
+            record.setdefault(c, False)
+    record["seconds"] = time.perf_counter() - t0
+    return record
+
+
+def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dict:
+    n = len(records)
+    rate = lambda key: float(np.mean([bool(r.get(key)) for r in records])) if n else 0.0  # noqa: E731
+    inference = [r["inference_seconds"] for r in records if "inference_seconds" in r]
+    return {"task": task, "pose": mode, "method": method, "n_trials": n,
+            "success_rate": rate("success"), "rates": {c: rate(c) for c in CRITERIA},
+            "failures": {c: int(sum(not r.get(c) for r in records)) for c in CRITERIA},
+            "errors": int(sum("error" in r for r in records)),
+            "seconds_per_trial": float(np.mean([r["seconds"] for r in records])) if n else 0.0,
+            "inference_seconds_per_trial": float(np.mean(inference)) if inference else 0.0}
+
+
+def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children, scene_cfg: Mapping,
+               n_trials: int, seed: int, on_trial: Callable[[dict], None] | None = None) -> list[dict]:
+    if mode not in POSE_MODES:
+        raise RndfError(f"eval.pose must be one of {', '.join(POSE_MODES)}, not '{mode}'")
+    records = []
+    with Scene(scene_cfg) as scene:
+        for i in range(n_trials):
+            rec = run_trial(scene, task, mode, predict, parents, children, seed, i)
+            records.append(rec)
+            if on_trial is not None:
+                on_trial(rec)
+    return records
+
+
+def markdown_table(metrics: Sequence[dict]) -> str:
+    rows = ["| task | pose | method | success | contact | upright | no penetration | trials | s / trial |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for m in metrics:
+        r = m["rates"]
+        rows.append(f"| {m['task']} | {m['pose']} | {m['method']} | {100 * m['success_rate']:.0f}% | "
+                    f"{100 * r['contact']:.0f}% | {100 * r['upright']:.0f}% | "
+                    f"{100 * r['no_penetration']:.0f}% | {m['n_trials']} | {m['seconds_per_trial']:.2f} |")
+    return "\n".join(rows)

@@ -1,0 +1,66 @@
+"""Evaluation harness: the oracle method succeeds, same seed same outcomes, failures are records."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rndf.errors import RndfError
+from rndf.evaluation.relational import run_trials, summarise
+from rndf.objects.instance import list_instances
+from rndf.tasks import load_task
+from tests.conftest import compose_config
+
+
+def _oracle(task, scene_cfg):
+    from pipelines.evaluate import _oracle_predictor
+
+    return _oracle_predictor(task, scene_cfg)
+
+
+@pytest.mark.parametrize("mode", ["upright", "arbitrary", "both_arbitrary"])
+def test_oracle_relation_succeeds_in_every_pose_mode(mode, objects_dir, scene_cfg):
+    task = load_task("bowl_on_mug")
+    parents, children = list_instances(objects_dir / "mug"), list_instances(objects_dir / "bowl")
+    records = run_trials(task, mode, _oracle(task, scene_cfg), parents, children, scene_cfg, 3, seed=5)
+    assert all(r["success"] for r in records), [r.get("error") for r in records]
+    m = summarise(records, task.name, mode, "oracle")
+    assert m["success_rate"] == 1.0 and m["n_trials"] == 3 and m["rates"]["contact"] == 1.0
+
+
+def test_same_seed_same_outcomes_and_failures_are_recorded(objects_dir, scene_cfg):
+    task = load_task("bottle_in_container")
+    parents, children = list_instances(objects_dir / "container"), list_instances(objects_dir / "bottle")
+
+    def shifted(parent_points, child_points, seed):
+        if seed % 2:
+            raise RndfError("inference failed on purpose")
+        T = np.eye(4)
+        T[:3, 3] = parent_points.mean(0) - child_points.mean(0) + [0, 0, 0.3]   # drop it from above
+        return T, {}
+
+    a = run_trials(task, "upright", shifted, parents, children, scene_cfg, 4, seed=1)
+    b = run_trials(task, "upright", shifted, parents, children, scene_cfg, 4, seed=1)
+    strip = lambda rs: [{k: v for k, v in r.items() if "seconds" not in k} for r in rs]  # noqa: E731
+    assert strip(a) == strip(b)
+    failed = [r for r in a if "error" in r]
+    assert failed and all(not r["success"] for r in failed)
+    assert "inference failed on purpose" in failed[0]["error"]
+
+
+def test_bad_inputs_are_clear_errors(tmp_path, objects_dir):
+    from pipelines.evaluate import evaluate
+
+    def cfg(*extra):
+        return compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}",
+                                           f"eval.out_dir={tmp_path}/out", "eval.n_trials=1", *extra])
+
+    (tmp_path / "nomesh").mkdir()
+    with pytest.raises(RndfError, match="no mesh"):
+        evaluate(cfg(f"task.parent.mesh_dir={tmp_path}/nomesh", "eval.method=oracle"))
+    with pytest.raises(RndfError, match="does not exist"):
+        evaluate(cfg(f"eval.parent_checkpoint={tmp_path}/none.ckpt"))
+    with pytest.raises(RndfError, match="eval.method"):
+        evaluate(cfg("eval.method=magic"))
+    with pytest.raises(RndfError, match="eval.pose"):
+        evaluate(cfg("eval.method=oracle", "eval.pose=sideways"))
