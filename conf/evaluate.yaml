@@ -18,5 +18,7 @@ eval:
   targets: models/targets_${task.name}.pt
   demos_dir: ${data_root}/demos/${task.name}
   localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000}
-  patch_match: {voxel: 0.005}
+  patch_match: {voxel: 0.005, ransac_iters: 20000}
   threads: 2
+  record: false           # Rerun .rrd per trial under out_dir/recordings/
+  record_every: 5         # log every k-th optimisation iteration (bounds the file size)

@@ -51,9 +51,11 @@ def predictor(cfg: DictConfig, task):
         targets.check_models(parent_ndf, child_ndf)
         settings = LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize))
 
-        def predict(parent_points, child_points, seed):
-            res = infer_relation(parent_ndf, child_ndf, targets, parent_points, child_points, settings, seed)
+        def predict(parent_points, child_points, seed, recorder=None):
+            res = infer_relation(parent_ndf, child_ndf, targets, parent_points, child_points, settings, seed,
+                                 recorder)
             return res.T_B, {"parent_loss": res.parent_frame.loss, "child_loss": res.child_frame.loss}
+        predict.accepts_recorder = True
         return predict
     if method == "patch_match":
         from rndf.baselines.patch_match import patch_match_relation
@@ -62,7 +64,8 @@ def predictor(cfg: DictConfig, task):
         demos = read_demos(cfg.eval.demos_dir, task=task.name)
 
         def predict(parent_points, child_points, seed):
-            return patch_match_relation(demos, parent_points, child_points, cfg.eval.patch_match.voxel, seed)
+            pm = cfg.eval.patch_match
+            return patch_match_relation(demos, parent_points, child_points, pm.voxel, seed, pm.ransac_iters)
         return predict
     return None   # oracle: handled with the true poses in evaluate()
 
@@ -83,8 +86,15 @@ def evaluate(cfg: DictConfig) -> dict:
     if predict is None:
         predict = _oracle_predictor(task, scene_cfg)
     out = ensure_dir(cfg.eval.out_dir)
+    recorder_for = None
+    if cfg.eval.record:
+        from rndf.recording import TrialRecorder
+
+        def recorder_for(i):
+            return TrialRecorder(out / "recordings" / f"trial_{i:04d}.rrd", every=int(cfg.eval.record_every),
+                                 recording_id=f"{task.name}-{cfg.eval.method}-{cfg.eval.pose}-{i}")
     records = run_trials(task, cfg.eval.pose, predict, parents, children, scene_cfg,
-                         int(cfg.eval.n_trials), int(cfg.eval.seed))
+                         int(cfg.eval.n_trials), int(cfg.eval.seed), recorder_for=recorder_for)
     metrics = summarise(records, task.name, cfg.eval.pose, cfg.eval.method)
     with atomic_path(out / "trials.jsonl") as tmp:
         tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in records))

@@ -37,7 +37,7 @@ def _cloud(points: np.ndarray, voxel: float):
 
 
 def register(source: np.ndarray, target: np.ndarray, voxel: float = 0.005, seed: int = 0,
-             ransac_iters: int = 100000) -> Registration:
+             ransac_iters: int = 20000) -> Registration:
     """Rigid transform taking `source` (N, 3) onto `target` (M, 3)."""
     import open3d as o3d
 
@@ -56,14 +56,15 @@ def register(source: np.ndarray, target: np.ndarray, voxel: float = 0.005, seed:
 
 
 def patch_match_relation(demos: Sequence, parent_points: np.ndarray, child_points: np.ndarray,
-                         voxel: float = 0.005, seed: int = 0) -> tuple[np.ndarray, dict]:
+                         voxel: float = 0.005, seed: int = 0, ransac_iters: int = 20000
+                         ) -> tuple[np.ndarray, dict]:
     """T_B for the test clouds from the best-fitting demonstration; also what was chosen."""
     if not demos:
         raise RndfError("patch match needs at least one demonstration")
     best = None
     for k, d in enumerate(demos):
-        a = register(d.parent_final_cloud, parent_points, voxel, seed + 2 * k)
-        c = register(d.child_start_cloud, child_points, voxel, seed + 2 * k + 1)
+        a = register(d.parent_final_cloud, parent_points, voxel, seed + 2 * k, ransac_iters)
+        c = register(d.child_start_cloud, child_points, voxel, seed + 2 * k + 1, ransac_iters)
         score = a.fitness * c.fitness
         if best is None or score > best[0]:
             best = (score, k, a, c)

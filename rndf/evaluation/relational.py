@@ -83,18 +83,26 @@ def observe_pair(scene: Scene, setup: TrialSetup) -> tuple[np.ndarray, np.ndarra
 
 
 def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, parents, children,
-              seed: int, index: int) -> dict:
-    """One trial; any failure (bad cloud, failed inference) is recorded, never raised."""
+              seed: int, index: int, recorder=None) -> dict:
+    """One trial; any failure (bad cloud, failed inference) is recorded, never raised.
+
+    With a `recorder` (`rndf.recording.TrialRecorder`) the clouds, the optimisation (for
+    predictors that accept `recorder=`) and the outcome are recorded."""
     rng = rng_for(seed, "evaluate", task.name, mode, index)
     t0 = time.perf_counter()
     record: dict = {"trial": index, "success": False}
+    child_points, T_B = np.zeros((0, 3)), None
     try:
         setup = trial_setup(scene, mode, parents, children, rng)
         record.update(parent=setup.parent.name, child=setup.child.name,
                       parent_pose=setup.parent_pose.tolist(), child_pose=setup.child_pose.tolist())
         parent_points, child_points = observe_pair(scene, setup)
+        if recorder is not None:
+            recorder.clouds(parent_points, child_points)
         t1 = time.perf_counter()
         extra = {"setup": setup} if getattr(predict, "needs_truth", False) else {}
+        if recorder is not None and getattr(predict, "accepts_recorder", False):
+            extra["recorder"] = recorder
         T_B, info = predict(parent_points, child_points, int(rng.integers(1 << 30)), **extra)
         record["inference_seconds"] = time.perf_counter() - t1
         record["T_B"] = np.asarray(T_B).tolist()
@@ -112,6 +120,9 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
             record["traceback"] = traceback.format_exc(limit=5)
         for c in CRITERIA:
             record.setdefault(c, False)
+    if recorder is not None:
+        recorder.outcome(T_B, child_points, record)
+        record["recording"] = str(recorder.close())
     record["seconds"] = time.perf_counter() - t0
     return record
 
@@ -129,13 +140,15 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
 
 
 def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children, scene_cfg: Mapping,
-               n_trials: int, seed: int, on_trial: Callable[[dict], None] | None = None) -> list[dict]:
+               n_trials: int, seed: int, on_trial: Callable[[dict], None] | None = None,
+               recorder_for: Callable[[int], object] | None = None) -> list[dict]:
     if mode not in POSE_MODES:
         raise RndfError(f"eval.pose must be one of {', '.join(POSE_MODES)}, not '{mode}'")
     records = []
     with Scene(scene_cfg) as scene:
         for i in range(n_trials):
-            rec = run_trial(scene, task, mode, predict, parents, children, seed, i)
+            recorder = recorder_for(i) if recorder_for is not None else None
+            rec = run_trial(scene, task, mode, predict, parents, children, seed, i, recorder)
             records.append(rec)
             if on_trial is not None:
                 on_trial(rec)

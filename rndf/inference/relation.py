@@ -95,10 +95,10 @@ def descriptors_at(ndf: NDF, points: np.ndarray, query_world: np.ndarray) -> np.
 
 
 def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray,
-             s: LocalizeSettings, seed: int) -> LocalizationResult:
+             s: LocalizeSettings, seed: int, callback=None) -> LocalizationResult:
     rng = np.random.default_rng(seed)
     return localize_frame(ndf, _subsample(points, s.n_points, rng), query, target, n_inits=s.n_inits,
-                          n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)))
+                          n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)), callback=callback)
 
 
 def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n_query: int = 500,
@@ -156,17 +156,24 @@ class RelationResult:
 
 
 def infer_relation(parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets, parent_points,
-                   child_points, settings: LocalizeSettings | None = None, seed: int = 0) -> RelationResult:
-    """T_B (4x4) that moves the child so that it relates to the parent as in the demonstrations."""
+                   child_points, settings: LocalizeSettings | None = None, seed: int = 0,
+                   recorder=None) -> RelationResult:
+    """T_B (4x4) that moves the child so that it relates to the parent as in the demonstrations.
+
+    `recorder` (a `rndf.recording.TrialRecorder`) records both optimisations."""
     import time
 
     t0 = time.perf_counter()
     s = settings or LocalizeSettings()
     targets.check_models(parent_ndf, child_ndf)
+    cb = (lambda role: recorder.localization_callback(role, s.n_iters)) if recorder else (lambda role: None)
     on_parent = localize(parent_ndf, np.asarray(parent_points), targets.query, targets.target_parent, s,
-                         seed=2 * seed)
+                         seed=2 * seed, callback=cb("parent"))
     on_child = localize(child_ndf, np.asarray(child_points), targets.query, targets.target_child, s,
-                        seed=2 * seed + 1)
+                        seed=2 * seed + 1, callback=cb("child"))
+    if recorder is not None:
+        recorder.localized("parent", on_parent, targets.query)
+        recorder.localized("child", on_child, targets.query)
     T_B = on_parent.pose @ np.linalg.inv(on_child.pose)
     return RelationResult(T_B, on_parent, on_child, time.perf_counter() - t0)
 

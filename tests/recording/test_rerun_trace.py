@@ -1,0 +1,63 @@
+"""Rerun traces of a trial, read back headlessly: entity paths, iterations, inits, bad files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from rndf.demos import read_demos
+from rndf.demos.make import make_demos
+from rndf.errors import RndfError
+from rndf.evaluation.relational import run_trials
+from rndf.inference.relation import LocalizeSettings, build_targets, infer_relation
+from rndf.models import NDF, NDFConfig
+from rndf.objects.instance import list_instances
+from rndf.recording import TrialRecorder
+from rndf.recording.inspect import summarise_rrd
+from rndf.tasks import load_task
+
+TINY = NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, knn=8,
+                 normalize_scale=True, normalize_latent=True)
+S = LocalizeSettings(n_inits=3, n_iters=12, n_points=200)
+
+
+def test_recorded_trial_reads_back_with_every_init_and_iteration(tmp_path, objects_dir, scene_cfg):
+    task = load_task("bowl_on_mug")
+    mugs, bowls = list_instances(objects_dir / "mug"), list_instances(objects_dir / "bowl")
+    make_demos(task, mugs, bowls, scene_cfg, 1, 0, tmp_path / "demos", {})
+    torch.manual_seed(0)
+    mug, bowl = NDF(TINY, "mug").eval(), NDF(TINY, "bowl").eval()
+    targets = build_targets(task.name, mug, bowl, read_demos(tmp_path / "demos"), n_query=20, rounds=0,
+                            settings=S)
+
+    def predict(p, c, seed, recorder=None):
+        return infer_relation(mug, bowl, targets, p, c, S, seed, recorder).T_B, {}
+    predict.accepts_recorder = True
+
+    path = tmp_path / "rec" / "trial_0000.rrd"
+    records = run_trials(task, "upright", predict, mugs, bowls, scene_cfg, 1, seed=0,
+                         recorder_for=lambda i: TrialRecorder(path, every=4))
+    assert records[0]["recording"] == str(path) and "error" not in records[0]
+    summary = summarise_rrd(path)
+    for role in ("parent", "child"):
+        for k in range(S.n_inits):
+            # iterations 0, 4, 8 and the last (12)
+            assert summary[f"/world/{role}/query/init_{k}"]["rows"] == 4
+            assert "opt_iter" in summary[f"/opt/{role}/loss/init_{k}"]["timelines"]
+        assert f"/world/{role}/query/init_{S.n_inits}" not in summary
+        for entity in ("cloud", "frame", "query/best"):
+            assert f"/world/{role}/{entity}" in summary
+    assert "/world/child/predicted" in summary and "/outcome" in summary
+
+
+def test_truncated_or_missing_recording_is_a_clear_error(tmp_path):
+    rec = TrialRecorder(tmp_path / "a.rrd")
+    rec.clouds(np.random.rand(30, 3), np.random.rand(30, 3))
+    path = rec.close()
+    bad = tmp_path / "bad.rrd"
+    bad.write_bytes(path.read_bytes()[:40])
+    with pytest.raises(RndfError, match="bad.rrd"):
+        summarise_rrd(bad)
+    with pytest.raises(RndfError, match="does not exist"):
+        summarise_rrd(tmp_path / "none.rrd")
