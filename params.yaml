@@ -30,8 +30,8 @@ profile:
     sign_weight: 0.5
     sign_temperature: 0.02
     consistency_weight: 0.0
-    canonical_weight: 0.0
-    frame_weight: 0.0
+    canonical_weight: 0.5
+    frame_weight: 1.0
     val_every: 500
     val_batches: 4
     checkpoint_every: 250
@@ -86,10 +86,11 @@ model:
   edge_normalize: false
   vn_slope: 0.2
   init_gain: 1.0
-  radial_input: true
-  pooling: mean
-  canonical_head: false
-  frame_head: false
+  radial_input: false
+  pooling: attention
+  canonical_head: true
+  frame_head: true
+  canonical_descriptor_weight: 30.0
 seed: 0
 data_root: data
 categories:

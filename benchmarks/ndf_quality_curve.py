@@ -43,6 +43,8 @@ def main() -> None:
     ap.add_argument("--iters", type=int, default=150)
     ap.add_argument("--points", type=int, default=1000, help="points of each observed cloud")
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--canonical-weight", type=float, default=None,
+                    help="evaluate with model.canonical_descriptor_weight set to this (needs a canonical head)")
     ap.add_argument("--steps", default=None, help="comma-separated snapshot steps to evaluate (default: all)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
@@ -61,6 +63,8 @@ def main() -> None:
     rows = []
     for path in paths:
         ndf = load_ndf(path)
+        if args.canonical_weight is not None:
+            ndf.cfg.canonical_descriptor_weight = args.canonical_weight
         instances = list_instances(args.objects_dir / ndf.category, "test")
         m = ndf.metadata["metrics"]
         step = int(m.get("step", m.get("steps", -1)))

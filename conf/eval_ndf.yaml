@@ -17,5 +17,5 @@ gate:
   n_inits: 10
   n_iters: ${profile.keypoints.n_iters}
   lr: 0.01
-  procrustes_inits: 4
+  procrustes_inits: 0     # latent-Procrustes inits found wrong low-loss minima (docs/figures.md)
   seed: 0

@@ -1,4 +1,7 @@
-# CPU default: a quarter of the paper's widths, kNN edge features, size-normalised input.
+# CPU default: a quarter of the paper's widths, kNN edge features, size-normalised input, and the
+# training aids that made keypoints transfer on CPU (docs/figures.md, "NDF training aids"): no |x|^2
+# decoder input, attention pooling, canonical-coordinate and frame heads, the canonical head's
+# output (x 30) in the descriptor.
 encoder_width: 64
 latent_dim: 128
 decoder_width: 128
@@ -10,7 +13,8 @@ input_scale: 10.0
 edge_normalize: false
 vn_slope: 0.2
 init_gain: 1.0
-radial_input: true
-pooling: mean
-canonical_head: false
-frame_head: false
+radial_input: false
+pooling: attention
+canonical_head: true
+frame_head: true
+canonical_descriptor_weight: 30.0

@@ -14,3 +14,4 @@ radial_input: true
 pooling: mean
 canonical_head: false
 frame_head: false
+canonical_descriptor_weight: 0.0

@@ -34,7 +34,7 @@ class TransferConfig:
     n_inits: int = 10
     n_iters: int = 150
     lr: float = 1e-2
-    procrustes_inits: int = 4
+    procrustes_inits: int = 0
     seed: int = 0
     diagnose: bool = False   # also the loss at the true pose, and where a run started there ends
 

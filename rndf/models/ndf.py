@@ -34,6 +34,7 @@ class NDFConfig:
     pooling: str = "mean"           # final encoder pooling: "mean" (reference) or "attention"
     canonical_head: bool = False    # decoder head predicting canonical object coordinates (training aid)
     frame_head: bool = False        # encoder head predicting the object's axes and centre (training aid)
+    canonical_descriptor_weight: float = 0.0  # > 0: the canonical head's output, times this, joins the descriptor
     input_scale: float = 10.0
 
     @classmethod
@@ -155,10 +156,12 @@ class NDF(nn.Module):
         # three equivariant vectors from the latent: the object's up axis, its heading axis and
         # the offset from the cloud's mean to the object's box centre (model units)
         self.frame_head = VNLinear(cfg.latent_dim, 3) if cfg.frame_head else None
+        if cfg.canonical_descriptor_weight > 0 and not cfg.canonical_head:
+            raise ValueError("model.canonical_descriptor_weight > 0 needs model.canonical_head=true")
 
     @property
     def descriptor_dim(self) -> int:
-        return self.decoder.descriptor_dim
+        return self.decoder.descriptor_dim + (3 if self.cfg.canonical_descriptor_weight > 0 else 0)
 
     def frame(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(centre (B, 1, 3), unit (B, 1, 1)): model coordinates are (x - centre) / unit."""
@@ -208,10 +211,17 @@ class NDF(nn.Module):
     def descriptors_from(self, enc: "Encoded", query: torch.Tensor) -> torch.Tensor:
         _, acts = self.decode(enc, query)
         f = torch.cat(acts, dim=-1)
-        return f / f.norm(dim=-1, keepdim=True).clamp_min(1e-8)
+        f = f / f.norm(dim=-1, keepdim=True).clamp_min(1e-8)
+        w = self.cfg.canonical_descriptor_weight
+        if w > 0:
+            # the canonical head is one more decoder layer; weighted so that its 3 numbers count
+            # against the ~10^3 normalised activations in the L1 of localisation
+            f = torch.cat([f, w * self.canonical_from(acts)], dim=-1)
+        return f
 
     def descriptors(self, points: torch.Tensor, query: torch.Tensor) -> torch.Tensor:
-        """f(x | P): concatenated decoder activations, L2-normalised per point, (B, M, D)."""
+        """f(x | P): concatenated decoder activations, L2-normalised per point, (B, M, D); with
+        `canonical_descriptor_weight` > 0 followed by the weighted canonical-coordinate head."""
         check_cloud(points)
         check_cloud(query, "query points", min_points=1)
         return self.descriptors_from(self.encode(points), query)

@@ -48,3 +48,29 @@ def test_target_of_the_wrong_size_is_a_clear_error():
     ndf = NDF(NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8))
     with pytest.raises(RndfError, match="another checkpoint"):
         localize_frame(ndf, np.random.rand(50, 3), np.random.rand(10, 3), np.zeros((10, 7)))
+
+
+def test_localisation_with_the_canonical_descriptor_uses_the_plain_objective():
+    import numpy as np
+    import torch
+
+    from rndf.inference import localize_frame
+    from rndf.models import NDF, NDFConfig
+
+    torch.manual_seed(0)
+    ndf = NDF(NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, knn=8,
+                        normalize_scale=True, normalize_latent=True, canonical_head=True,
+                        canonical_descriptor_weight=30.0)).eval()
+    rng = np.random.default_rng(0)
+    cloud = rng.normal(size=(300, 3)) * [0.05, 0.03, 0.08]
+    query = rng.normal(size=(40, 3)) * 0.015
+    query -= query.mean(0)
+    with torch.no_grad():
+        target = ndf.descriptors(torch.tensor(cloud[None], dtype=torch.float32),
+                                 torch.tensor((query + [0.02, 0, 0])[None], dtype=torch.float32))[0]
+    res = localize_frame(ndf, cloud, query, target.numpy(), n_inits=3, n_iters=20)
+    posed = query @ res.pose[:3, :3].T + res.pose[:3, 3]
+    with torch.no_grad():
+        d = ndf.descriptors(torch.tensor(cloud[None], dtype=torch.float32),
+                            torch.tensor(posed[None], dtype=torch.float32))[0]
+    assert abs(float((d - target).abs().mean()) - res.loss) < 1e-4

@@ -24,8 +24,11 @@ def _cloud(seed: int, n: int = 200) -> torch.Tensor:
                                                   n_blocks=2, knn=8, normalize_scale=False),
                                  NDFConfig(**{**SMALL.to_dict(), "radial_input": False}),
                                  NDFConfig(**{**SMALL.to_dict(), "radial_input": False,
-                                              "pooling": "attention", "canonical_head": True})],
-                         ids=["default", "unnormalised", "no_radial", "attention"])
+                                              "pooling": "attention", "canonical_head": True}),
+                                 NDFConfig(**{**SMALL.to_dict(), "radial_input": False, "pooling": "attention",
+                                              "canonical_head": True, "frame_head": True,
+                                              "canonical_descriptor_weight": 30.0})],
+                         ids=["reference", "unnormalised", "no_radial", "attention", "training_aids"])
 def test_descriptors_sdf_and_latent_are_se3_equivariant(cfg):
     torch.manual_seed(0)
     ndf = NDF(cfg).double().eval()
@@ -57,6 +60,20 @@ def test_canonical_head_predicts_an_invariant():
     assert c1.shape == (1, 40, 3) and torch.allclose(c1, c2, atol=1e-9)
     with pytest.raises(RuntimeError, match="no canonical head"):
         NDF(SMALL).canonical_from([torch.zeros(1, 1, 32)])
+
+
+def test_canonical_descriptor_weight_appends_the_weighted_head():
+    torch.manual_seed(0)
+    cfg = NDFConfig(**{**SMALL.to_dict(), "canonical_head": True, "canonical_descriptor_weight": 30.0})
+    ndf = NDF(cfg).double()
+    P, X = _cloud(0), _cloud(1, 20)
+    d = ndf.descriptors(P, X)
+    assert d.shape[-1] == ndf.descriptor_dim == ndf.decoder.descriptor_dim + 3
+    c = ndf.canonical_from(ndf.decode(ndf.encode(P), X)[1])
+    assert torch.allclose(d[..., -3:], 30.0 * c)
+    assert torch.allclose(d[..., :-3].norm(dim=-1), torch.ones(1, 20, dtype=torch.float64))
+    with pytest.raises(ValueError, match="canonical_head=true"):
+        NDF(NDFConfig(**{**SMALL.to_dict(), "canonical_descriptor_weight": 1.0}))
 
 
 def test_frame_head_is_equivariant():
