@@ -90,8 +90,6 @@ class Scene:
         _, quat = pose_to_pos_quat(pose)
         p.resetBasePositionAndOrientation(body, world_com.tolist(), quat, physicsClientId=self.client)
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=self.client)
-        # a body that came to rest sleeps, and a reset alone does not wake it: it would hang in the air
-        p.changeDynamics(body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP, physicsClientId=self.client)
 
     def pose(self, body: int) -> np.ndarray:
         """The pose of the body's canonical (mesh) frame (PyBullet reports its centre of mass)."""
