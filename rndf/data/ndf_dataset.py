@@ -70,7 +70,7 @@ class NDFShards(Dataset):
             names = [n for s in shards for n in s["instances"]]
             self.canonical, self.frame = self._canonical(arrays, names, Path(objects_dir), symmetry)
 
-    def _canonical(self, arrays, names, objects_dir: Path, symmetry: str) -> np.ndarray:
+    def _canonical(self, arrays, names, objects_dir: Path, symmetry: str) -> tuple[np.ndarray, np.ndarray]:
         boxes = {}
         for name in set(names):
             meta = objects_dir / f"{name}.json"

@@ -80,36 +80,31 @@ class NDFModule(L.LightningModule):
         weight = float(self.loss_cfg.get("consistency_weight", 0.0))
         if weight > 0:
             loss = loss + weight * subsample_consistency(self.ndf, points, enc.latent)
+        terms = {}   # auxiliary errors, logged by the caller
         weight = float(self.loss_cfg.get("canonical_weight", 0.0))
         if weight > 0:
             mask = torch.tensor(canonical_mask(self.loss_cfg["symmetry"]), dtype=pred_n.dtype)
             err = F.smooth_l1_loss(self.ndf.canonical_from(acts), batch[3], beta=0.05, reduction="none")
-            self._canonical_err = (err * mask).sum(-1).mean() / mask.sum()
-            loss = loss + weight * self._canonical_err
+            terms["canonical_err"] = (err * mask).sum(-1).mean() / mask.sum()
+            loss = loss + weight * terms["canonical_err"]
         weight = float(self.loss_cfg.get("frame_weight", 0.0))
         if weight > 0:
-            self._frame_err = frame_loss(self.ndf.object_frame(enc), batch[4], enc, self.loss_cfg["symmetry"])
-            loss = loss + weight * self._frame_err
-        return loss, pred_n * enc.unit[..., 0], sdf
+            terms["frame_err"] = frame_loss(self.ndf.object_frame(enc), batch[4], enc, self.loss_cfg["symmetry"])
+            loss = loss + weight * terms["frame_err"]
+        return loss, pred_n * enc.unit[..., 0], sdf, terms
 
     def training_step(self, batch, batch_idx):
-        loss, _, _ = self._step(batch)
+        loss, _, _, terms = self._step(batch)
         self.log("train/loss", loss, prog_bar=True)
-        if float(self.loss_cfg.get("canonical_weight", 0.0)) > 0:
-            self.log("train/canonical_err", self._canonical_err)
-        if float(self.loss_cfg.get("frame_weight", 0.0)) > 0:
-            self.log("train/frame_err", self._frame_err)
+        self.log_dict({f"train/{k}": v for k, v in terms.items()})
         return loss
 
     def validation_step(self, batch, batch_idx):
-        loss, pred, sdf = self._step(batch)
+        loss, pred, sdf, terms = self._step(batch)
         near = sdf.abs() < 0.01
         inside_p, inside_t = pred < 0, sdf < 0
         iou = (inside_p & inside_t).sum() / (inside_p | inside_t).sum().clamp_min(1)
-        if float(self.loss_cfg.get("canonical_weight", 0.0)) > 0:
-            self.log("val/canonical_err", self._canonical_err)
-        if float(self.loss_cfg.get("frame_weight", 0.0)) > 0:
-            self.log("val/frame_err", self._frame_err)
+        self.log_dict({f"val/{k}": v for k, v in terms.items()})
         self.log_dict({"val/loss": loss, "val/iou": iou,
                        "val/near_abs_err_m": (pred - sdf).abs()[near].mean()}, prog_bar=True)
 

@@ -121,7 +121,7 @@ class SDFDecoder(nn.Module):
             nn.init.zeros_(fc1.weight)
         self.fc_out = nn.Linear(H, 1)
         # canonical coordinates of the query (rotation invariant, so an invariant head can predict
-        # them); not part of the descriptor, only a training signal
+        # them): a training signal, and part of the descriptor when canonical_descriptor_weight > 0
         self.canonical = nn.Linear(H, 3) if cfg.canonical_head else None
         self.descriptor_dim = 2 * L + int(self.radial) + H * (cfg.n_blocks + 1)
 

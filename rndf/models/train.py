@@ -55,13 +55,14 @@ def train(cfg: DictConfig) -> dict:
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
     tc = cfg.profile.train_ndf
     data_dir = Path(cfg.data_dir)
-    canonical = float(tc.get("canonical_weight", 0.0)) > 0 or float(tc.get("frame_weight", 0.0)) > 0
+    canonical_weight, frame_weight = float(tc.get("canonical_weight", 0.0)), float(tc.get("frame_weight", 0.0))
     symmetry = str(cfg.canonical_symmetry.get(cfg.category.name, "none"))
-    if float(tc.get("canonical_weight", 0.0)) > 0 and not cfg.model.get("canonical_head", False):
+    if canonical_weight > 0 and not cfg.model.get("canonical_head", False):
         raise RndfError("profile.train_ndf.canonical_weight > 0 needs model.canonical_head=true")
-    if float(tc.get("frame_weight", 0.0)) > 0 and not cfg.model.get("frame_head", False):
+    if frame_weight > 0 and not cfg.model.get("frame_head", False):
         raise RndfError("profile.train_ndf.frame_weight > 0 needs model.frame_head=true")
-    extra = {"objects_dir": Path(cfg.objects.out_dir) / cfg.category.name, "symmetry": symmetry} if canonical else {}
+    extra = ({"objects_dir": Path(cfg.objects.out_dir) / cfg.category.name, "symmetry": symmetry}
+             if canonical_weight > 0 or frame_weight > 0 else {})
     train_set = NDFShards(data_dir, "train", tc.n_points, tc.n_query, seed=int(cfg.seed), **extra)
     val_set = NDFShards(data_dir, "test", tc.n_points, tc.n_query, seed=int(cfg.seed) + 1, **extra)
     train_loader = DataLoader(train_set, batch_size=tc.batch_size, shuffle=True, drop_last=True,
@@ -74,8 +75,7 @@ def train(cfg: DictConfig) -> dict:
     module = NDFModule(model_cfg, optim, {"clip": tc.sdf_clip, "sign_weight": tc.sign_weight,
                                      "sign_temperature": tc.sign_temperature,
                                      "consistency_weight": tc.consistency_weight,
-                                     "canonical_weight": float(tc.get("canonical_weight", 0.0)),
-                                     "frame_weight": float(tc.get("frame_weight", 0.0)),
+                                     "canonical_weight": canonical_weight, "frame_weight": frame_weight,
                                      "symmetry": symmetry}, cfg.category.name)
 
     run_dir = Path(cfg.run_dir)
