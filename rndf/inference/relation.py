@@ -17,7 +17,7 @@ import numpy as np
 import torch
 
 from rndf.errors import RndfError
-from rndf.geometry import make_pose
+from rndf.geometry import make_pose, transform_points
 from rndf.inference.localize import LocalizationResult, localize_frame
 from rndf.io import atomic_path
 from rndf.models.ndf import NDF
@@ -121,7 +121,7 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
                _subsample(d.child_final_cloud, s.n_points, rng)) for d in demos]
 
     def both_at(k: int, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        world = query @ pose[:3, :3].T + pose[:3, 3]
+        world = transform_points(pose, query)
         return descriptors_at(parent_ndf, clouds[k][0], world), descriptors_at(child_ndf, clouds[k][1], world)
 
     ref = demos.index(labelled[0])

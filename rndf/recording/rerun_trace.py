@@ -23,6 +23,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from rndf.geometry import transform_points
+
 TIMELINE = "opt_iter"
 COLORS = {"parent": [90, 140, 220], "child": [230, 120, 60]}
 
@@ -67,7 +69,7 @@ class TrialRecorder:
         it = self._last.get(role, 0)
         self.rec.set_time(TIMELINE, sequence=it)
         pose = result.pose
-        best = np.asarray(query) @ pose[:3, :3].T + pose[:3, 3]
+        best = transform_points(pose, np.asarray(query))
         self.rec.log(f"world/{role}/query/best", rr.Points3D(best.astype(np.float32), radii=0.003,
                                                              colors=[40, 200, 80]))
         self.rec.log(f"world/{role}/frame", rr.Transform3D(translation=pose[:3, 3], mat3x3=pose[:3, :3]),
@@ -78,7 +80,7 @@ class TrialRecorder:
     def outcome(self, T_B: np.ndarray | None, child_points: np.ndarray, record: dict) -> None:
         self.rec.set_time(TIMELINE, sequence=max(self._last.values(), default=0))
         if T_B is not None:
-            moved = np.asarray(child_points) @ T_B[:3, :3].T + T_B[:3, 3]
+            moved = transform_points(T_B, np.asarray(child_points))
             self.rec.log("world/child/predicted", rr.Points3D(moved.astype(np.float32), radii=0.002,
                                                               colors=[240, 200, 40]))
         keys = ("success", "contact", "upright", "no_penetration", "upright_angle_deg", "penetration_m",
