@@ -9,7 +9,8 @@ import numpy as np
 
 from rndf.demos.record import Demo, write_demo
 from rndf.errors import RndfError
-from rndf.geometry import make_pose, transform_points, yaw_rotation
+from rndf.evaluation.relational import trial_setup
+from rndf.geometry import transform_points
 from rndf.io import rng_for
 from rndf.objects.instance import ObjectInstance
 from rndf.sim import Scene, cameras_from_config
@@ -27,17 +28,6 @@ def _observe(scene: Scene, bodies: Sequence[int]) -> dict[int, np.ndarray]:
     return clouds
 
 
-def _start_poses(scene: Scene, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Both upright with random yaws; the child on the table beside the parent."""
-    x0, y0 = scene.cfg["table"]["center"]
-    top = scene.table_top
-    parent = make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)),
-                       (x0 + rng.uniform(-0.05, 0.05), y0 - 0.1 + rng.uniform(-0.03, 0.03), top))
-    child = make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)),
-                      (x0 + rng.uniform(-0.05, 0.05), y0 + 0.18 + rng.uniform(-0.03, 0.03), top))
-    return parent, child
-
-
 def make_demo(scene: Scene, task: TaskSpec, parents: Sequence[ObjectInstance],
               children: Sequence[ObjectInstance], index: int, seed: int, labelled: bool,
               provenance: Mapping, max_attempts: int = 20) -> Demo:
@@ -45,9 +35,10 @@ def make_demo(scene: Scene, task: TaskSpec, parents: Sequence[ObjectInstance],
     rng = rng_for(seed, "demos", task.name, index)
     failures = []
     for _ in range(max_attempts):
-        parent = parents[int(rng.integers(len(parents)))]
-        child = children[int(rng.integers(len(children)))]
-        parent_start, child_start = _start_poses(scene, rng)
+        # the same layout as an upright evaluation trial: the child on the table beside the parent
+        setup = trial_setup(scene, "upright", parents, children, rng)
+        parent, child = setup.parent, setup.child
+        parent_start, child_start = setup.parent_pose, setup.child_pose
         child_final = parent_start @ oracle_relation(scene, parent, child, task.relation, rng)
         result = check_success(scene, parent, child, parent_start, child_final, task.success)
         if not result.success:
