@@ -89,12 +89,7 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     opt = torch.optim.Adam([w, t], lr=lr)
     with torch.no_grad():
         enc = ndf.encode(pts)
-    if ndf.cfg.canonical_descriptor_weight > 0:
-        # plain autograd: the fused objective covers the reference descriptor only
-        def objective(X):
-            return (ndf.descriptors_from(enc.expand(X.shape[0]), X) - tgt).abs().mean(dim=(1, 2))
-    else:
-        objective = DescriptorMatch(ndf, enc, tgt)
+    objective = DescriptorMatch(ndf, enc, tgt)
     curve = []
     with _frozen(ndf):      # gradients to the poses only, never to the weights
         for it in range(n_iters + 1):

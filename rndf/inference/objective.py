@@ -15,6 +15,9 @@ make it cheaper:
   autograd only sees the decoder's layers.
 
 For f = concat(parts), n = |f|, s = sign(f / n - Z): d|f/n - Z|_1 / df = (s - (s . f/n) f/n) / n.
+
+With `model.canonical_descriptor_weight` w > 0 the descriptor ends in w times the canonical head's
+output (3 numbers per query, not normalised); that part's L1 is left to autograd, it is small.
 """
 
 from __future__ import annotations
@@ -84,11 +87,16 @@ class DescriptorMatch:
         self.trunk = dec.trunk
         self.centre, self.unit = enc.centre[:1], enc.unit[:1]
         H = W.shape[0]
-        sizes = [L] + [1] * r + [L] + [H] * (len(dec.blocks) + 1)
+        self.canonical_weight = float(ndf.cfg.canonical_descriptor_weight)
+        self.canonical = dec.canonical if self.canonical_weight > 0 else None
+        n_canonical = 3 if self.canonical is not None else 0
+        sizes = [L] + [1] * r + [L] + [H] * (len(dec.blocks) + 1) + [n_canonical]
         pieces = torch.split(target, sizes, dim=-1)
+        self.t_canonical = pieces[-1]
+        pieces = pieces[:-1]
         self.t_inv = pieces[1 + r]
         self.targets = (*pieces[:1 + r], *pieces[2 + r:])
-        self.descriptor_dim = dec.descriptor_dim
+        self.descriptor_dim = ndf.descriptor_dim
 
     def __call__(self, X: torch.Tensor) -> torch.Tensor:
         """(K, M, 3) world points -> (K,) losses, differentiable with respect to X."""
@@ -101,4 +109,8 @@ class DescriptorMatch:
             parts.append(q2)
         parts.extend(self.trunk(h))
         denom = float(X.shape[1] * self.descriptor_dim)
-        return _NormalisedL1.apply(self.targets, self.inv, self.t_inv, denom, *parts)
+        losses = _NormalisedL1.apply(self.targets, self.inv, self.t_inv, denom, *parts)
+        if self.canonical is not None:
+            c = self.canonical_weight * self.canonical(torch.relu(parts[-1]))
+            losses = losses + (c - self.t_canonical).abs().sum(dim=(1, 2)) / denom
+        return losses
