@@ -18,8 +18,8 @@ profile:
     image_width: 320
     image_height: 240
   train_ndf:
-    max_steps: 4000
-    max_minutes: 55
+    max_steps: 1200
+    max_minutes: 50
     batch_size: 8
     n_points: 512
     n_query: 512

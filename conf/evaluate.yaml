@@ -20,5 +20,7 @@ eval:
   localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000}
   patch_match: {voxel: 0.005, ransac_iters: 20000}
   threads: 2
-  record: false           # Rerun .rrd per trial under out_dir/recordings/
-  record_every: 5         # log every k-th optimisation iteration (bounds the file size)
+  record: false           # per-trial recordings under out_dir/recordings/ (trial_NNNN.rrd / .mcap)
+  record_formats: [rrd, mcap]   # Rerun optimisation trace, MCAP rollout (Foxglove schemas)
+  record_every: 5         # .rrd: log every k-th optimisation iteration (bounds the file size)
+  record_sim_every: 10    # .mcap: log the poses every k-th physics step of the success check

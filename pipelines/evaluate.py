@@ -70,6 +70,52 @@ def predictor(cfg: DictConfig, task):
     return None   # oracle: handled with the true poses in evaluate()
 
 
+def provenance(cfg: DictConfig, task) -> dict:
+    """Git revision, config hash and the sha256 of every file the method reads (lineage walks these)."""
+    from rndf.io import sha256_file
+    from rndf.provenance import config_hash, git_revision
+
+    inputs = []
+    if cfg.eval.method == "rndf":
+        inputs += [cfg.eval.parent_checkpoint, cfg.eval.child_checkpoint, cfg.eval.targets]
+    elif cfg.eval.method == "patch_match":
+        inputs += [str(p) for p in sorted(Path(cfg.eval.demos_dir).glob("demo_*.mcap"))]
+    for role in ("parent", "child"):
+        side = cfg.task[role]
+        if not side.get("mesh_dir"):
+            inputs.append(str(Path(cfg.objects_dir) / side.category / "manifest.json"))
+    resolved = OmegaConf.to_container(cfg, resolve=True)
+    return {**git_revision(), "config_sha256": config_hash(resolved), "stage": "evaluate",
+            "inputs": {p: sha256_file(p) for p in inputs if Path(p).is_file()}}
+
+
+def _recording_for(cfg: DictConfig, task, out: Path, prov: dict):
+    """Per-trial recorders when eval.record is on: Rerun trace and/or MCAP rollout."""
+    from rndf.errors import RndfError
+    from rndf.recording import RolloutWriter, TrialRecorder, TrialRecording
+
+    formats = list(cfg.eval.record_formats)
+    unknown = sorted(set(formats) - {"rrd", "mcap"})
+    if unknown or not formats:
+        raise RndfError(f"eval.record_formats must list rrd and/or mcap, not {formats}")
+    flat = {k: v for k, v in prov.items() if k != "inputs"}
+    flat.update({f"sha256:{p}": h for p, h in prov["inputs"].items()})
+
+    def recording_for(i: int):
+        name = f"{task.name}-{cfg.eval.method}-{cfg.eval.pose}-{i:04d}"
+        rrd = mcap = None
+        if "rrd" in formats:
+            rrd = TrialRecorder(out / "recordings" / f"trial_{i:04d}.rrd", every=int(cfg.eval.record_every),
+                                recording_id=name)
+        if "mcap" in formats:
+            trial = {"task": task.name, "method": cfg.eval.method, "pose": cfg.eval.pose, "trial": i,
+                     "seed": cfg.eval.seed}
+            mcap = RolloutWriter(out / "recordings" / f"trial_{i:04d}.mcap", trial, flat,
+                                 every=int(cfg.eval.record_sim_every))
+        return TrialRecording(rrd, mcap)
+    return recording_for
+
+
 def evaluate(cfg: DictConfig) -> dict:
     import numpy as np
     import torch
@@ -86,24 +132,19 @@ def evaluate(cfg: DictConfig) -> dict:
     if predict is None:
         predict = _oracle_predictor(task, scene_cfg)
     out = ensure_dir(cfg.eval.out_dir)
-    recorder_for = None
-    if cfg.eval.record:
-        from rndf.recording import TrialRecorder
-
-        def recorder_for(i):
-            return TrialRecorder(out / "recordings" / f"trial_{i:04d}.rrd", every=int(cfg.eval.record_every),
-                                 recording_id=f"{task.name}-{cfg.eval.method}-{cfg.eval.pose}-{i}")
+    prov = provenance(cfg, task)
+    recorder_for = _recording_for(cfg, task, out, prov) if cfg.eval.record else None
     records = run_trials(task, cfg.eval.pose, predict, parents, children, scene_cfg,
                          int(cfg.eval.n_trials), int(cfg.eval.seed), recorder_for=recorder_for)
     metrics = summarise(records, task.name, cfg.eval.pose, cfg.eval.method)
+    metrics["provenance"] = prov
     with atomic_path(out / "trials.jsonl") as tmp:
         tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in records))
     write_json(out / "metrics.json", metrics)
     table = markdown_table([metrics])
     with atomic_path(out / "table.md") as tmp:
         tmp.write_text(table + "\n")
-    metrics["table"] = table
-    return metrics
+    return {**metrics, "table": table}
 
 
 def _oracle_predictor(task, scene_cfg):

@@ -86,8 +86,9 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
               seed: int, index: int, recorder=None) -> dict:
     """One trial; any failure (bad cloud, failed inference) is recorded, never raised.
 
-    With a `recorder` (`rndf.recording.TrialRecorder`) the clouds, the optimisation (for
-    predictors that accept `recorder=`) and the outcome are recorded."""
+    With a `recorder` (`rndf.recording.TrialRecording`, or one of the recorders it holds) the
+    clouds, the optimisation (for predictors that accept `recorder=`), the prediction, the
+    physics of the success check and the outcome are recorded."""
     rng = rng_for(seed, "evaluate", task.name, mode, index)
     t0 = time.perf_counter()
     record: dict = {"trial": index, "success": False}
@@ -107,10 +108,15 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
         record["inference_seconds"] = time.perf_counter() - t1
         record["T_B"] = np.asarray(T_B).tolist()
         record["info"] = info
+        trace = None
+        if recorder is not None:
+            if hasattr(recorder, "prediction"):
+                recorder.prediction(T_B)
+            trace = getattr(recorder, "sim_trace", None)
         predicted = T_B @ setup.child_pose
         child_judged = setup.parent_judged @ np.linalg.inv(setup.parent_pose) @ predicted
         result = check_success(scene, setup.parent, setup.child, setup.parent_judged, child_judged,
-                               task.success)
+                               task.success, trace=trace, trace_every=getattr(recorder, "trace_every", 10))
         out = result.to_dict()
         out.pop("final_child_pose")
         record.update(out)
@@ -122,7 +128,8 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
             record.setdefault(c, False)
     if recorder is not None:
         recorder.outcome(T_B, child_points, record)
-        record["recording"] = str(recorder.close())
+        closed = recorder.close()
+        record["recordings"] = [str(p) for p in (closed if isinstance(closed, list) else [closed])]
     record["seconds"] = time.perf_counter() - t0
     return record
 

@@ -53,16 +53,36 @@ def flipped(pose: np.ndarray, centre_local: np.ndarray, lift: float) -> np.ndarr
     return back @ flip @ to_centre @ pose
 
 
+def _run(scene: Scene, n: int, phase: str, pb: int, cb: int, trace, every: int) -> None:
+    """Step physics n times; with `trace`, report the poses at step 0, every `every` and the last."""
+    if trace is None:
+        scene.step(n)
+        return
+    dt = float(scene.cfg["physics"]["time_step"])
+    trace(phase, 0, dt, scene.pose(pb), scene.pose(cb))
+    done = 0
+    while done < n:
+        k = min(every, n - done)
+        scene.step(k)
+        done += k
+        trace(phase, done, dt, scene.pose(pb), scene.pose(cb))
+
+
 def check_success(scene: Scene, parent: ObjectInstance, child: ObjectInstance, parent_pose: np.ndarray,
-                  child_pose: np.ndarray, spec: SuccessSpec, max_penetration: float = 0.005) -> SuccessResult:
-    """Run the check in `scene` (bodies are added and removed again); poses are 4x4 world poses."""
+                  child_pose: np.ndarray, spec: SuccessSpec, max_penetration: float = 0.005,
+                  trace=None, trace_every: int = 10) -> SuccessResult:
+    """Run the check in `scene` (bodies are added and removed again); poses are 4x4 world poses.
+
+    `trace(phase, step, dt, parent_pose, child_pose)`, when given, sees the bodies during the
+    settle (phase "settle") and the upside-down check ("upside_down") every `trace_every` steps;
+    it does not change the physics."""
     pb = scene.add_object(parent, parent_pose, fixed=True)
     cb = scene.add_object(child, child_pose, fixed=False)
     try:
         scene.step(1)   # contact queries reflect the last step
         scene.set_pose(cb, child_pose)
         depth = scene.penetration(pb, cb)
-        scene.step(spec.settle_steps)
+        _run(scene, spec.settle_steps, "settle", pb, cb, trace, trace_every)
         touches_parent = scene.touching(pb, cb, spec.contact_margin)
         touches_table = scene.table_id is not None and scene.touching(cb, scene.table_id, spec.contact_margin)
         final = scene.pose(cb)
@@ -79,7 +99,7 @@ def check_success(scene: Scene, parent: ObjectInstance, child: ObjectInstance, p
         # (world normals, warm-started impulses), which would hold the child up against gravity
         scene.remove(cb)
         cb = scene.add_object(child, parent_flipped @ np.linalg.inv(parent_pose) @ child_pose)
-        scene.step(spec.flip_steps)
+        _run(scene, spec.flip_steps, "upside_down", pb, cb, trace, trace_every)
         fell_away = not scene.touching(pb, cb, 0.0)
     finally:
         scene.remove(cb)
