@@ -28,9 +28,15 @@ def build(cfg: DictConfig):
     targets = build_targets(task.name, parent, child, demos, int(cfg.n_query), float(cfg.query_std),
                             int(cfg.rounds), LocalizeSettings(**OmegaConf.to_container(cfg.localize)),
                             seed=int(cfg.seed))
+    from rndf.provenance import config_hash, git_revision
+
+    inputs = [cfg.parent_checkpoint, cfg.child_checkpoint,
+              *(str(p) for p in sorted(Path(cfg.demos_dir).glob("demo_*.mcap")))]
+    # `inputs` is what `python -m pipelines.lineage` walks
     targets.meta.update(parent_checkpoint_sha256=sha256_file(cfg.parent_checkpoint),
                         child_checkpoint_sha256=sha256_file(cfg.child_checkpoint),
-                        demos_sha256={p.name: sha256_file(p) for p in sorted(Path(cfg.demos_dir).glob("demo_*.mcap"))})
+                        inputs={p: sha256_file(p) for p in inputs}, **git_revision(),
+                        config_sha256=config_hash(OmegaConf.to_container(cfg, resolve=True)))
     targets.save(cfg.out_path)
     return targets
 

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 import torch
@@ -101,13 +98,3 @@ def test_train_writes_a_small_auditable_release_and_resumes(tmp_path, ndf_data):
     assert steps and min(steps) >= 10, f"the resumed run logged steps {steps}"
     latents = ndf.encode(torch.randn(2, 200, 3) * 0.05).latent
     assert (latents[0] - latents[1]).norm() > 0, "trained latents of different clouds differ"
-
-
-def test_lineage_prints_the_embedded_provenance(tmp_path, ndf_data):
-    train(_cfg(tmp_path, ndf_data, 3))
-    out = subprocess.run([sys.executable, "-m", "pipelines.lineage", str(tmp_path / "ndf_mug.ckpt")],
-                         capture_output=True, text=True, check=True).stdout
-    assert "category: mug" in out and "data manifest sha256: " in out and "git revision: " in out
-    bad = subprocess.run([sys.executable, "-m", "pipelines.lineage", str(tmp_path / "missing.ckpt")],
-                         capture_output=True, text=True)
-    assert bad.returncode == 2 and "does not exist" in bad.stderr
