@@ -6,7 +6,7 @@ stages:
     foreach: ${categories}
     do:
       cmd: >-
-        python -m pipelines.make_objects category=${item} profile=${profile.name} seed=${seed}
+        python -m pipelines.make_objects params_file=params.yaml category=${item} profile=${profile.name} seed=${seed}
         data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/objects/${item}
       deps:
         - rndf/objects
@@ -25,7 +25,7 @@ stages:
     foreach: ${categories}
     do:
       cmd: >-
-        python -m pipelines.make_sdf category=${item} profile=${profile.name} seed=${seed}
+        python -m pipelines.make_sdf params_file=params.yaml category=${item} profile=${profile.name} seed=${seed}
         data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/sdf/${item}
       deps:
         - rndf/sdf.py
@@ -45,7 +45,7 @@ stages:
     foreach: ${categories}
     do:
       cmd: >-
-        python -m pipelines.make_ndf_data category=${item} profile=${profile.name} seed=${seed}
+        python -m pipelines.make_ndf_data params_file=params.yaml category=${item} profile=${profile.name} seed=${seed}
         data_root=${data_root} n_workers=2 hydra.run.dir=outputs/hydra/dvc/ndf_data/${item}
       deps:
         - rndf/data/ndf_samples.py
@@ -69,7 +69,7 @@ stages:
     foreach: ${categories}
     do:
       cmd: >-
-        python -m pipelines.train_ndf category=${item} profile=${profile.name} seed=${seed}
+        python -m pipelines.train_ndf params_file=params.yaml category=${item} profile=${profile.name} seed=${seed}
         data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/train_ndf/${item}
       deps:
         - rndf/models
@@ -91,7 +91,7 @@ stages:
     foreach: ${categories}
     do:
       cmd: >-
-        python -m pipelines.eval_ndf category=${item} profile=${profile.name} seed=${seed}
+        python -m pipelines.eval_ndf params_file=params.yaml category=${item} profile=${profile.name} seed=${seed}
         data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/eval_ndf/${item}
       deps:
         - rndf/evaluation
@@ -113,7 +113,7 @@ stages:
       bottle_in_container: {parent: container, child: bottle}
     do:
       cmd: >-
-        python -m pipelines.make_demos task=${key} profile=${profile.name} seed=${seed}
+        python -m pipelines.make_demos params_file=params.yaml task=${key} profile=${profile.name} seed=${seed}
         data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/demos/${key}
       deps:
         - rndf/demos
@@ -137,7 +137,7 @@ stages:
       bottle_in_container: {parent: container, child: bottle}
     do:
       cmd: >-
-        python -m pipelines.build_targets task=${key} profile=${profile.name} seed=${seed}
+        python -m pipelines.build_targets params_file=params.yaml task=${key} profile=${profile.name} seed=${seed}
         data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/build_targets/${key}
       deps:
         - rndf/inference
@@ -156,7 +156,7 @@ stages:
       pose: [upright, arbitrary, both_arbitrary]
       method: [rndf, patch_match]
     cmd: >-
-      python -m pipelines.evaluate task=${item.task} eval.pose=${item.pose} eval.method=${item.method}
+      python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=${item.method}
       profile=${profile.name} seed=${seed} data_root=${data_root}
       eval.out_dir=metrics/evaluate/${item.task}/${item.method}_${item.pose}
       hydra.run.dir=outputs/hydra/dvc/evaluate/${item.task}_${item.method}_${item.pose}

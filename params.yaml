@@ -93,6 +93,7 @@ model:
   canonical_descriptor_weight: 30.0
 seed: 0
 data_root: data
+params_file: null
 categories:
 - mug
 - bowl

@@ -4,8 +4,9 @@
 
 Uses freshly initialised NDFs of the chosen size (speed does not depend on the weights), targets
 built from the task's demos (data/demos/<task>, `dvc repro demos`), and the evaluation harness on
-upright test trials: once without recording, once with `TrialRecorder` (every 5th iteration).
-Prints seconds per trial, inference seconds, and the .rrd sizes.
+upright test trials: once without recording, once recording as `eval.record=true` does (a Rerun
+trace every 5th iteration and an MCAP rollout every 10th physics step). Prints seconds per
+trial, inference seconds, and the file sizes.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from rndf.evaluation.relational import run_trials
 from rndf.inference.relation import LocalizeSettings, build_targets, infer_relation
 from rndf.models import NDF, NDFConfig
 from rndf.objects.instance import list_instances
-from rndf.recording import TrialRecorder
+from rndf.recording import RolloutWriter, TrialRecorder, TrialRecording
 from rndf.tasks import load_task
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,15 +37,24 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=3)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("/tmp/rndf_relation_speed"))
+    ap.add_argument("--release", action="store_true",
+                    help="use the committed models/ndf_<category>.ckpt and models/targets_<task>.pt")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     task = load_task(args.task)
     model = NDFConfig.from_dict(OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / f"{args.model}.yaml")))
-    torch.manual_seed(0)
-    parent, child = NDF(model, task.parent).eval(), NDF(model, task.child).eval()
     settings = LocalizeSettings()   # the evaluation defaults: 10 inits x 150 iterations, 1000 points
-    targets = build_targets(task.name, parent, child, read_demos(ROOT / "data" / "demos" / task.name)[:2],
-                            rounds=0, settings=settings)
+    if args.release:
+        from rndf.inference.relation import Relation
+
+        rel = Relation.load(task.name, ROOT / "models", settings)
+        parent, child, targets = rel.parent_ndf, rel.child_ndf, rel.targets
+        args.model = "release checkpoints"
+    else:
+        torch.manual_seed(0)
+        parent, child = NDF(model, task.parent).eval(), NDF(model, task.child).eval()
+        targets = build_targets(task.name, parent, child, read_demos(ROOT / "data" / "demos" / task.name)[:2],
+                                rounds=0, settings=settings)
     scene = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "scene" / "reference.yaml"))
     objects = ROOT / "data" / "objects"
     parents, children = list_instances(objects / task.parent, "test"), list_instances(objects / task.child, "test")
@@ -55,21 +65,27 @@ def main() -> None:
     predict.accepts_recorder = True
 
     rows = []
-    for label, factory in (("not recorded", None),
-                           ("recorded", lambda i: TrialRecorder(args.out / f"trial_{i}.rrd", every=5))):
+    def recording(i):
+        return TrialRecording(TrialRecorder(args.out / f"trial_{i}.rrd", every=5),
+                              RolloutWriter(args.out / f"trial_{i}.mcap", {"trial": i}, {}, every=10))
+
+    for label, factory in (("not recorded", None), ("recorded (.rrd + .mcap)", recording)):
         t0 = time.perf_counter()
         recs = run_trials(task, "upright", predict, parents, children, scene, args.trials, seed=0,
                           recorder_for=factory)
         wall = (time.perf_counter() - t0) / args.trials
         inf = float(np.mean([r["inference_seconds"] for r in recs]))
-        size = np.mean([Path(r["recording"]).stat().st_size for r in recs]) / 2**20 if factory else 0.0
-        rows.append((label, wall, inf, size))
+        sizes = {}
+        for r in recs:
+            for path in r.get("recordings", []):
+                sizes.setdefault(Path(path).suffix, []).append(Path(path).stat().st_size / 2**20)
+        rows.append((label, wall, inf, {k: float(np.mean(v)) for k, v in sizes.items()}))
     print(f"{args.task}, model={args.model}, {settings.n_inits} inits x {settings.n_iters} iterations, "
           f"{len(targets.query)} queries, {args.trials} upright trials, {args.threads} threads\n")
-    print("| | s / trial | inference s / trial | .rrd MiB / trial |")
-    print("|---|---|---|---|")
+    print("| | s / trial | inference s / trial | .rrd MiB / trial | .mcap MiB / trial |")
+    print("|---|---|---|---|---|")
     for label, wall, inf, size in rows:
-        print(f"| {label} | {wall:.2f} | {inf:.2f} | {size:.1f} |")
+        print(f"| {label} | {wall:.2f} | {inf:.2f} | {size.get('.rrd', 0):.2f} | {size.get('.mcap', 0):.2f} |")
     print(f"\nrecording costs {100 * (rows[1][1] / rows[0][1] - 1):+.1f}% wall time per trial")
 
 

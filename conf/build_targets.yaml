@@ -13,3 +13,5 @@ query_std: 0.02          # metres; the spec's real-world values are 0.015-0.025
 rounds: 3                # Q, alternating-minimisation rounds across demos (0: the labelled demo alone)
 localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000}
 threads: 2
+record: false            # Rerun .rrd of the alignment (demos, query set per round, losses)
+record_path: recordings/targets_${task.name}.rrd

@@ -7,6 +7,8 @@ defaults:
 
 seed: 0
 data_root: data
+# DVC stages pass params_file=params.yaml: its values (what `dvc exp run -S` changed) win
+params_file: null
 categories: [mug, bowl, bottle, rack, container]
 # What of a query's canonical coordinates a rotation-equivariant model can know, per category
 # (the NDF's optional canonical-coordinate loss): none = all three (the generator fixes a

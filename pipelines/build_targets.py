@@ -25,9 +25,16 @@ def build(cfg: DictConfig):
     parent = load_ndf(cfg.parent_checkpoint, category=task.parent)
     child = load_ndf(cfg.child_checkpoint, category=task.child)
     demos = read_demos(cfg.demos_dir, task=task.name)
+    recorder = None
+    if cfg.record:
+        from rndf.recording.rerun_targets import TargetsRecorder
+
+        recorder = TargetsRecorder(cfg.record_path)
     targets = build_targets(task.name, parent, child, demos, int(cfg.n_query), float(cfg.query_std),
                             int(cfg.rounds), LocalizeSettings(**OmegaConf.to_container(cfg.localize)),
-                            seed=int(cfg.seed))
+                            seed=int(cfg.seed), recorder=recorder)
+    if recorder is not None:
+        print(f"build_targets: recorded the alignment to {recorder.close()}")
     from rndf.provenance import config_hash, git_revision
 
     inputs = [cfg.parent_checkpoint, cfg.child_checkpoint,

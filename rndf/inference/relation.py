@@ -103,13 +103,14 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
 
 def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n_query: int = 500,
                   query_std: float = 0.02, rounds: int = 3, settings: LocalizeSettings | None = None,
-                  seed: int = 0) -> RelationTargets:
+                  seed: int = 0, recorder=None) -> RelationTargets:
     """Target descriptors from demonstrations, aligned across them by alternating minimisation.
 
     The demo carrying the keypoint x_AB gives the reference query pose (X translated to x_AB).
     Each round localises X on every demo's parent cloud against the current mean target and
     re-averages both objects' descriptors at the found poses (`rounds` = Q; 0 uses the labelled
-    demo alone)."""
+    demo alone). `recorder` (`rndf.recording.rerun_targets.TargetsRecorder`) records the demos
+    and the query set's pose on each in each round."""
     s = settings or LocalizeSettings()
     labelled = [d for d in demos if d.keypoint is not None]
     if not labelled:
@@ -127,6 +128,10 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
     ref = demos.index(labelled[0])
     ref_pose = make_pose(None, labelled[0].keypoint)
     z_a, z_b = both_at(ref, ref_pose)
+    if recorder is not None:
+        for k, d in enumerate(demos):
+            recorder.demo(k, clouds[k][0], clouds[k][1], d.keypoint)
+        recorder.query_on(0, ref, transform_points(ref_pose, query), None)
     poses = {ref: ref_pose}
     losses: list[list[float]] = []
     for q in range(rounds):
@@ -135,6 +140,8 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
             res = localize(parent_ndf, clouds[k][0], query, z_a, s, seed=seed * 1000 + q * 100 + k)
             poses[k] = res.pose
             round_losses.append(res.loss)
+            if recorder is not None:
+                recorder.query_on(q + 1, k, transform_points(res.pose, query), res.loss)
             a, b = both_at(k, res.pose)
             za_all.append(a)
             zb_all.append(b)

@@ -117,3 +117,57 @@ def test_dvc_demo_stages_use_the_task_configs_categories():
     for name, cats in tasks.items():
         spec = load_task(name)
         assert (cats["parent"], cats["child"]) == (spec.parent, spec.child)
+
+
+def test_dvc_exp_run_set_changes_what_runs_and_exp_show_lists_the_metrics(tmp_path):
+    """`dvc exp run -S key=value` recomposes params.yaml from conf/ (DVC's Hydra integration) and
+    reruns what the change touches; `dvc exp show` puts the experiments' metrics side by side."""
+    import json
+
+    work = tmp_path / "proj"
+    work.mkdir()
+    for name in ("conf", "pipelines", "rndf"):
+        shutil.copytree(REPO / name, work / name, ignore=shutil.ignore_patterns("__pycache__"))
+    for name in ("dvc.yaml", ".dvcignore"):
+        shutil.copy(REPO / name, work / name)
+    (work / ".gitignore").write_text("outputs/\n__pycache__/\n")
+    dvc = str(Path(sys.executable).parent / "dvc")
+    run(["git", "init", "-q"], work)
+    run(["git", "config", "user.email", "test@rndf"], work)
+    run(["git", "config", "user.name", "rndf test"], work)
+    run([dvc, "init", "-q"], work)
+    run([dvc, "config", "hydra.enabled", "true"], work)
+    run([sys.executable, "-m", "pipelines.export_params", "profile=quick", "categories=[mug]"], work)
+    run(["git", "add", "-A"], work)
+    run(["git", "commit", "-qm", "init"], work)
+    base = ["-S", "profile=quick", "-S", "categories=[mug]"]
+    for steps in (2, 3):
+        run([dvc, "exp", "run", "-q", "train_ndf@mug", *base, "-S", f"profile.train_ndf.max_steps={steps}",
+             "-n", f"steps{steps}"], work)
+        params = yaml.safe_load((work / "params.yaml").read_text())
+        assert params["profile"]["name"] == "quick" and params["profile"]["train_ndf"]["max_steps"] == steps
+        metrics = json.loads((work / "models" / "ndf_mug.metrics.json").read_text())
+        assert metrics["steps"] == steps
+    shown = json.loads(run([dvc, "exp", "show", "--json"], work).stdout)
+    steps_by_name = {}
+    for commit in shown:
+        for exp in commit.get("experiments") or []:
+            for rev in exp.get("revs", []):
+                data = rev.get("data") or {}
+                m = (data.get("metrics") or {}).get("models/ndf_mug.metrics.json", {}).get("data", {})
+                if rev.get("name"):
+                    steps_by_name[rev["name"]] = m.get("steps")
+    assert steps_by_name == {"steps2": 2, "steps3": 3}, steps_by_name
+    table = run([dvc, "exp", "show", "--no-pager", "--md", "--only-changed"], work).stdout
+    assert "steps2" in table and "steps3" in table
+
+
+def test_multirun_sweeps_an_evaluation_over_tasks(tmp_path, objects_dir):
+    stage("evaluate", "--multirun", "task=bowl_on_mug,bottle_in_container", "eval.method=oracle",
+          "eval.n_trials=1", f"objects_dir={objects_dir}", f"eval.out_dir={tmp_path}/sweep/${{task.name}}",
+          cwd=tmp_path)
+    import json
+
+    for task in ("bowl_on_mug", "bottle_in_container"):
+        m = json.loads((tmp_path / "sweep" / task / "metrics.json").read_text())
+        assert m["task"] == task and m["n_trials"] == 1 and m["success_rate"] == 1.0

@@ -61,3 +61,23 @@ def test_truncated_or_missing_recording_is_a_clear_error(tmp_path):
         summarise_rrd(bad)
     with pytest.raises(RndfError, match="does not exist"):
         summarise_rrd(tmp_path / "none.rrd")
+
+
+def test_target_building_recording_has_each_demo_and_each_round(tmp_path, objects_dir, scene_cfg):
+    from rndf.recording.rerun_targets import TargetsRecorder
+
+    task = load_task("bowl_on_mug")
+    mugs, bowls = list_instances(objects_dir / "mug"), list_instances(objects_dir / "bowl")
+    make_demos(task, mugs, bowls, scene_cfg, 2, 1, tmp_path / "demos", {})
+    torch.manual_seed(0)
+    mug, bowl = NDF(TINY, "mug").eval(), NDF(TINY, "bowl").eval()
+    rec = TargetsRecorder(tmp_path / "targets.rrd")
+    build_targets(task.name, mug, bowl, read_demos(tmp_path / "demos"), n_query=20, rounds=2, settings=S,
+                  recorder=rec)
+    summary = summarise_rrd(rec.close())
+    for k in range(2):
+        assert summary[f"/demos/demo_{k:03d}/parent/cloud"]["static"]
+        assert summary[f"/align/loss/demo_{k:03d}"]["rows"] == 2                      # rounds 1, 2
+        assert "align_round" in summary[f"/demos/demo_{k:03d}/query"]["timelines"]
+    assert summary["/demos/demo_000/query"]["rows"] == 3                              # + the reference
+    assert "/demos/demo_000/keypoint" in summary and "/demos/demo_001/keypoint" not in summary
