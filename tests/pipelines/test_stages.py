@@ -84,13 +84,19 @@ def test_params_yaml_matches_conf():
         "params.yaml drifted from conf/: run `python -m pipelines.export_params`"
 
 
-def test_dvc_repro_offline_is_reproducible(tmp_path):
+def _project_copy(tmp_path: Path) -> Path:
+    """The code, configs and dvc.yaml of this project in a fresh directory (no data, no git)."""
     work = tmp_path / "proj"
     work.mkdir()
     for name in ("conf", "pipelines", "rndf"):
         shutil.copytree(REPO / name, work / name, ignore=shutil.ignore_patterns("__pycache__"))
     for name in ("dvc.yaml", ".dvcignore"):
         shutil.copy(REPO / name, work / name)
+    return work
+
+
+def test_dvc_repro_offline_is_reproducible(tmp_path):
+    work = _project_copy(tmp_path)
     dvc = str(Path(sys.executable).parent / "dvc")
     run([dvc, "init", "--no-scm", "-q"], work)
     run([sys.executable, "-m", "pipelines.export_params", "profile=quick", "categories=[mug,container]"],
@@ -124,12 +130,7 @@ def test_dvc_exp_run_set_changes_what_runs_and_exp_show_lists_the_metrics(tmp_pa
     reruns what the change touches; `dvc exp show` puts the experiments' metrics side by side."""
     import json
 
-    work = tmp_path / "proj"
-    work.mkdir()
-    for name in ("conf", "pipelines", "rndf"):
-        shutil.copytree(REPO / name, work / name, ignore=shutil.ignore_patterns("__pycache__"))
-    for name in ("dvc.yaml", ".dvcignore"):
-        shutil.copy(REPO / name, work / name)
+    work = _project_copy(tmp_path)
     (work / ".gitignore").write_text("outputs/\n__pycache__/\n")
     dvc = str(Path(sys.executable).parent / "dvc")
     run(["git", "init", "-q"], work)

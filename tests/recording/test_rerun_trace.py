@@ -22,12 +22,17 @@ TINY = NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, k
 S = LocalizeSettings(n_inits=3, n_iters=12, n_points=200)
 
 
-def test_recorded_trial_reads_back_with_every_init_and_iteration(tmp_path, objects_dir, scene_cfg):
+def _bowl_on_mug(tmp_path, objects_dir, scene_cfg, n_demos, seed):
+    """The task, its instances, `n_demos` demos (of `seed`) and two untrained tiny NDFs."""
     task = load_task("bowl_on_mug")
     mugs, bowls = list_instances(objects_dir / "mug"), list_instances(objects_dir / "bowl")
-    make_demos(task, mugs, bowls, scene_cfg, 1, 0, tmp_path / "demos", {})
+    make_demos(task, mugs, bowls, scene_cfg, n_demos, seed, tmp_path / "demos", {})
     torch.manual_seed(0)
-    mug, bowl = NDF(TINY, "mug").eval(), NDF(TINY, "bowl").eval()
+    return task, mugs, bowls, NDF(TINY, "mug").eval(), NDF(TINY, "bowl").eval()
+
+
+def test_recorded_trial_reads_back_with_every_init_and_iteration(tmp_path, objects_dir, scene_cfg):
+    task, mugs, bowls, mug, bowl = _bowl_on_mug(tmp_path, objects_dir, scene_cfg, 1, 0)
     targets = build_targets(task.name, mug, bowl, read_demos(tmp_path / "demos"), n_query=20, rounds=0,
                             settings=S)
 
@@ -66,11 +71,7 @@ def test_truncated_or_missing_recording_is_a_clear_error(tmp_path):
 def test_target_building_recording_has_each_demo_and_each_round(tmp_path, objects_dir, scene_cfg):
     from rndf.recording.rerun_targets import TargetsRecorder
 
-    task = load_task("bowl_on_mug")
-    mugs, bowls = list_instances(objects_dir / "mug"), list_instances(objects_dir / "bowl")
-    make_demos(task, mugs, bowls, scene_cfg, 2, 1, tmp_path / "demos", {})
-    torch.manual_seed(0)
-    mug, bowl = NDF(TINY, "mug").eval(), NDF(TINY, "bowl").eval()
+    task, _, _, mug, bowl = _bowl_on_mug(tmp_path, objects_dir, scene_cfg, 2, 1)
     rec = TargetsRecorder(tmp_path / "targets.rrd")
     build_targets(task.name, mug, bowl, read_demos(tmp_path / "demos"), n_query=20, rounds=2, settings=S,
                   recorder=rec)
