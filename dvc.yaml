@@ -72,7 +72,11 @@ stages:
         python -m pipelines.train_ndf params_file=params.yaml category=${item} profile=${profile.name} seed=${seed}
         data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/train_ndf/${item}
       deps:
-        - rndf/models
+        - rndf/models/ndf.py
+        - rndf/models/vn.py
+        - rndf/models/lit.py
+        - rndf/models/train.py
+        - rndf/models/checkpoint.py
         - rndf/data/ndf_dataset.py
         - pipelines/train_ndf.py
         - ${data_root}/ndf_data/${item}
