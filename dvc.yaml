@@ -154,11 +154,38 @@ stages:
       outs:
         - models/targets_${key}.pt:
             cache: false
+  train_ebm:
+    foreach:
+      mug_on_rack: {parent: rack, child: mug}
+      bowl_on_mug: {parent: mug, child: bowl}
+      bottle_in_container: {parent: container, child: bottle}
+    do:
+      cmd: >-
+        python -m pipelines.train_ebm params_file=params.yaml task=${key} profile=${profile.name} seed=${seed}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/train_ebm/${key}
+      deps:
+        - rndf/models/ebm.py
+        - rndf/models/ebm_train.py
+        - rndf/data/ebm_samples.py
+        - pipelines/train_ebm.py
+        - conf/train_ebm.yaml
+        - models/ndf_${item.parent}.ckpt
+        - models/ndf_${item.child}.ckpt
+        - ${data_root}/demos/${key}
+      params:
+        - seed
+        - profile.train_ebm
+      outs:
+        - models/ebm_${key}.ckpt:
+            cache: false
+      metrics:
+        - models/ebm_${key}.metrics.json:
+            cache: false
   evaluate:
     matrix:
       task: [mug_on_rack, bowl_on_mug, bottle_in_container]
       pose: [upright, arbitrary, both_arbitrary]
-      method: [rndf, patch_match]
+      method: [rndf, rndf_ebm, patch_match]
     cmd: >-
       python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=${item.method}
       profile=${profile.name} seed=${seed} data_root=${data_root}

@@ -42,6 +42,14 @@ profile:
     n_iters: 150
   evaluate:
     n_trials: 100
+  train_ebm:
+    max_steps: 1000
+    max_minutes: 25
+    batch_size: 8
+    lr: 0.001
+    val_every: 250
+    val_batches: 2
+    log_every: 10
 scene:
   table:
     top_height: 1.0

@@ -7,7 +7,7 @@ defaults:
 
 objects_dir: ${objects.out_dir}
 eval:
-  method: rndf            # rndf | patch_match | oracle (semantic frames: checks the harness)
+  method: rndf            # rndf | rndf_ebm | patch_match | oracle (semantic frames: checks the harness)
   pose: upright           # upright | arbitrary | both_arbitrary
   n_trials: ${profile.evaluate.n_trials}
   seed: 123
@@ -16,6 +16,8 @@ eval:
   parent_checkpoint: models/ndf_${task.parent.category}.ckpt
   child_checkpoint: models/ndf_${task.child.category}.ckpt
   targets: models/targets_${task.name}.pt
+  ebm: models/ebm_${task.name}.ckpt          # rndf_ebm: the relation energy (pipelines.train_ebm)
+  refine: {steps: 8, n_parent_points: 1000, gain_scale: 1.0}  # rndf_ebm: energy descent after R-NDF
   demos_dir: ${data_root}/demos/${task.name}
   localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000}
   patch_match: {voxel: 0.005, ransac_iters: 20000}

@@ -10,7 +10,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from pipelines._run import stage_main
 
-METHODS = ("rndf", "patch_match", "oracle")
+METHODS = ("rndf", "rndf_ebm", "patch_match", "oracle")
 
 
 def _instances(cfg: DictConfig, role: str):
@@ -36,12 +36,14 @@ def _instances(cfg: DictConfig, role: str):
 
 
 def predictor(cfg: DictConfig, task):
+    import numpy as np
+
     from rndf.errors import RndfError
 
     method = cfg.eval.method
     if method not in METHODS:
         raise RndfError(f"eval.method must be one of {', '.join(METHODS)}, not '{method}'")
-    if method == "rndf":
+    if method in ("rndf", "rndf_ebm"):
         from rndf.inference.relation import LocalizeSettings, RelationTargets, infer_relation
         from rndf.models import load_ndf
 
@@ -50,11 +52,25 @@ def predictor(cfg: DictConfig, task):
         targets = RelationTargets.load(cfg.eval.targets, task=task.name)
         targets.check_models(parent_ndf, child_ndf)
         settings = LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize))
+        refiner = None
+        if method == "rndf_ebm":
+            from rndf.inference.refine import EnergyRefiner, RefineSettings
+
+            refiner = EnergyRefiner(cfg.eval.ebm, task.name, parent_ndf, child_ndf,
+                                    RefineSettings(**OmegaConf.to_container(cfg.eval.refine)))
 
         def predict(parent_points, child_points, seed, recorder=None):
             res = infer_relation(parent_ndf, child_ndf, targets, parent_points, child_points, settings, seed,
                                  recorder)
-            return res.T_B, {"parent_loss": res.parent_frame.loss, "child_loss": res.child_frame.loss}
+            info = {"parent_loss": res.parent_frame.loss, "child_loss": res.child_frame.loss}
+            if refiner is None:
+                return res.T_B, info
+            ref = refiner(parent_points, child_points, res.T_B, seed)
+            D = ref.correction
+            info.update(T_B_before_refinement=res.T_B.tolist(), energies=ref.energies,
+                        correction_m=float(np.linalg.norm(D[:3, 3])),
+                        correction_deg=float(np.degrees(np.arccos(np.clip((np.trace(D[:3, :3]) - 1) / 2, -1, 1)))))
+            return ref.T_B, info
         predict.accepts_recorder = True
         return predict
     if method == "patch_match":
@@ -76,8 +92,10 @@ def provenance(cfg: DictConfig, task) -> dict:
     from rndf.provenance import config_hash, git_revision
 
     inputs = []
-    if cfg.eval.method == "rndf":
+    if cfg.eval.method in ("rndf", "rndf_ebm"):
         inputs += [cfg.eval.parent_checkpoint, cfg.eval.child_checkpoint, cfg.eval.targets]
+    if cfg.eval.method == "rndf_ebm":
+        inputs.append(cfg.eval.ebm)
     elif cfg.eval.method == "patch_match":
         inputs += [str(p) for p in sorted(Path(cfg.eval.demos_dir).glob("demo_*.mcap"))]
     for role in ("parent", "child"):

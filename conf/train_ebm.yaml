@@ -1,0 +1,34 @@
+# python -m pipelines.train_ebm task=mug_on_rack      (spec A3; profile.train_ebm sizes the run)
+defaults:
+  - config
+  - task: mug_on_rack
+  - _self_
+
+demos_dir: ${data_root}/demos/${task.name}
+parent_checkpoint: models/ndf_${task.parent.category}.ckpt
+child_checkpoint: models/ndf_${task.child.category}.ckpt
+out_path: models/ebm_${task.name}.ckpt
+run_dir: outputs/train_ebm/${task.name}     # CSV logs
+threads: 2
+# the energy and its refinement (rndf/models/ebm.py); changing any of these changes the checkpoint
+ebm:
+  hidden: 128
+  features: 6
+  n_points: 128                 # child points the energy sees (spec: 1000; CPU default)
+  steps: 8                      # unrolled gradient steps (spec A3)
+  step_gain_translation: 0.3    # initial step gains, learned (the spec's fixed 10 / 20 saturate
+  step_gain_rotation: 30.0      #   the bounded steps for an energy of learned scale)
+  max_step_translation: 0.02    # metres per step (tanh bound)
+  max_step_rotation: 0.1        # radians per step
+# demo augmentation and the perturbation undone (rndf/data/ebm_samples.py)
+augment:
+  n_parent_points: 1000
+  scale_spread: 0.1
+  skew: 0.05
+  occlusion_p: 0.5
+  camera_distance: 1.0
+  cut_p: 0.3
+  cut_keep_min: 0.6
+  noise_std: 0.002
+  max_translation: 0.05
+  max_rotation_deg: 15.0

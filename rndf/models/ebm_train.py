@@ -1,0 +1,167 @@
+"""Training and release files of a task's relation energy (spec A3).
+
+`EBMModule` trains `RelationEnergy` through the unrolled refinement: a batch of augmented demo
+configurations with the child perturbed, `steps` gradient steps on the energy (kept in the
+autograd graph), and the loss = mean over the steps of the Chamfer distance between the refined
+and the true child clouds (Chamfer, so that a symmetric child turned about its axis is not
+penalised). Both NDFs are frozen.
+
+`train_ebm(cfg)` is the pure entry point (`pipelines.train_ebm` wraps it): it writes
+`models/ebm_<task>.ckpt` with the config, the EBM config, the sha256 of both NDF checkpoints and
+of every demo (`inputs`, walked by `pipelines.lineage`) and the git revision.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import lightning as L
+import torch
+from lightning.pytorch.loggers import CSVLogger
+from omegaconf import DictConfig, OmegaConf
+from torch.utils.data import DataLoader
+
+from rndf.errors import RndfError
+from rndf.io import atomic_path, sha256_file, write_json
+from rndf.models.ebm import EBMConfig, Refiner, RelationEnergy
+from rndf.models.ndf import NDF
+
+EBM_FORMAT = "rndf-ebm/1"
+
+
+def chamfer(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """(B, M, 3), (B, K, 3) -> (B,) symmetric mean nearest-neighbour distance (metres)."""
+    d = torch.cdist(a, b)
+    return 0.5 * (d.min(dim=2).values.mean(1) + d.min(dim=1).values.mean(1))
+
+
+def _frozen(ndf: NDF) -> NDF:
+    for p in ndf.parameters():
+        p.requires_grad_(False)
+    return ndf.eval()
+
+
+class EBMModule(L.LightningModule):
+    def __init__(self, parent_ndf: NDF, child_ndf: NDF, cfg: EBMConfig, lr: float, max_steps: int):
+        super().__init__()
+        self.parent_ndf, self.child_ndf = _frozen(parent_ndf), _frozen(child_ndf)
+        self.energy = RelationEnergy(cfg, parent_ndf.descriptor_dim, child_ndf.descriptor_dim)
+        self.refiner = Refiner(self.energy, self.parent_ndf)
+        self.lr, self.max_steps = lr, max_steps
+
+    def _refine(self, batch, create_graph: bool):
+        with torch.no_grad():
+            enc = self.parent_ndf.encode(batch["parent"])
+            child_desc = self.child_ndf.descriptors(batch["child_start"], batch["child_start"])
+            if not bool(self.energy.fitted):
+                self.energy.fit_input_scale(self.parent_ndf.descriptors_from(enc, batch["child_start"]), child_desc)
+        with torch.enable_grad():
+            _, _, energies, trail, _ = self.refiner.run(enc, batch["child_start"], child_desc,
+                                                        create_graph=create_graph)
+        return energies, trail
+
+    def training_step(self, batch, batch_idx):
+        energies, trail = self._refine(batch, create_graph=True)
+        errors = torch.stack([chamfer(p, batch["child_true"]) for p in trail[1:]])   # (steps, B)
+        loss = errors.mean()
+        self.log_dict({"train/loss": loss, "train/final_chamfer": errors[-1].mean(),
+                       "train/start_chamfer": chamfer(trail[0].detach(), batch["child_true"]).mean()},
+                      batch_size=len(errors[0]))
+        return loss
+
+    def validation_step(self, batch, batch_idx):
+        energies, trail = self._refine(batch, create_graph=False)
+        start = chamfer(trail[0], batch["child_true"]).mean()
+        final = chamfer(trail[-1].detach(), batch["child_true"]).mean()
+        self.log_dict({"val/start_chamfer": start, "val/final_chamfer": final,
+                       "val/energy_drop": (energies[0] - energies[-1]).mean()}, batch_size=len(trail[0]))
+
+    def configure_optimizers(self):
+        opt = torch.optim.Adam(self.energy.parameters(), lr=self.lr)
+
+        def cosine(step: int) -> float:
+            return 0.1 + 0.45 * (1 + math.cos(math.pi * min(step, self.max_steps) / max(1, self.max_steps)))
+        return {"optimizer": opt, "lr_scheduler": {"scheduler": torch.optim.lr_scheduler.LambdaLR(opt, cosine),
+                                                   "interval": "step"}}
+
+
+# -- release files ------------------------------------------------------------------------------
+def save_ebm(path: str | Path, energy: RelationEnergy, task: str, parent_category: str, child_category: str,
+             config: dict, inputs: dict, provenance: dict, metrics: dict) -> None:
+    payload = {"format": EBM_FORMAT, "task": task, "parent_category": parent_category,
+               "child_category": child_category, "ebm_config": energy.cfg.to_dict(),
+               "parent_dim": energy.parent_dim, "child_dim": energy.child_dim,
+               "state_dict": {k: v.detach().float().cpu().clone() for k, v in energy.state_dict().items()},
+               "config": config, "inputs": inputs, "provenance": provenance, "metrics": metrics}
+    with atomic_path(path) as tmp:
+        torch.save(payload, tmp)
+
+
+def load_ebm(path: str | Path, task: str | None = None) -> tuple[RelationEnergy, dict]:
+    """(energy in eval mode, the release payload without weights); clear errors for a wrong file."""
+    from rndf.models.checkpoint import read_payload
+
+    p = read_payload(path, EBM_FORMAT, "relation energy", "train it (python -m pipelines.train_ebm task=<task>)")
+    if task is not None and p["task"] != task:
+        raise RndfError(f"relation energy {path} was trained for task '{p['task']}', not '{task}'")
+    energy = RelationEnergy(EBMConfig.from_dict(p["ebm_config"]), int(p["parent_dim"]), int(p["child_dim"]))
+    try:
+        energy.load_state_dict(p["state_dict"])
+    except RuntimeError as exc:
+        raise RndfError(f"relation energy {path}: weights do not fit its config ({exc})") from None
+    meta = {k: v for k, v in p.items() if k != "state_dict"}
+    return energy.eval(), meta
+
+
+def check_energy_fits(meta: dict, parent_ndf: NDF, child_ndf: NDF, path: str = "relation energy") -> None:
+    for role, ndf in (("parent", parent_ndf), ("child", child_ndf)):
+        if ndf.category != meta[f"{role}_category"]:
+            raise RndfError(f"{path} needs a {meta[f'{role}_category']} NDF as {role}, got {ndf.category}")
+        if ndf.descriptor_dim != meta[f"{role}_dim"]:
+            raise RndfError(f"{path}: the {role} NDF gives {ndf.descriptor_dim}-dimensional descriptors, the "
+                            f"energy was trained on {meta[f'{role}_dim']}; retrain it with these checkpoints")
+
+
+# -- entry point --------------------------------------------------------------------------------
+def train_ebm(cfg: DictConfig) -> dict:
+    """Train the relation energy of `cfg.task`; returns the release metrics."""
+    from rndf.data.ebm_samples import AugmentConfig, EBMSamples
+    from rndf.demos import read_demos
+    from rndf.models import load_ndf
+    from rndf.provenance import git_revision
+    from rndf.tasks.spec import TaskSpec
+
+    t0 = time.perf_counter()
+    provenance = git_revision()
+    torch.set_num_threads(int(cfg.threads))
+    L.seed_everything(int(cfg.seed), workers=True, verbose=False)
+    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    tc = cfg.profile.train_ebm
+    parent = load_ndf(cfg.parent_checkpoint, category=task.parent)
+    child = load_ndf(cfg.child_checkpoint, category=task.child)
+    demo_paths = sorted(Path(cfg.demos_dir).glob("demo_*.mcap"))
+    demos = read_demos(cfg.demos_dir, task=task.name)
+    ebm_cfg = EBMConfig.from_dict(OmegaConf.to_container(cfg.ebm, resolve=True))
+    aug = AugmentConfig(**OmegaConf.to_container(cfg.augment, resolve=True), n_child_points=ebm_cfg.n_points)
+    steps, batch = int(tc.max_steps), int(tc.batch_size)
+    train_set = EBMSamples(demos, aug, steps * batch, int(cfg.seed), "train")
+    val_set = EBMSamples(demos, aug, int(tc.val_batches) * batch, int(cfg.seed) + 1, "val")
+    module = EBMModule(parent, child, ebm_cfg, float(tc.lr), steps)
+    trainer = L.Trainer(max_steps=steps, max_time={"minutes": float(tc.max_minutes)},
+                        val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
+                        logger=CSVLogger(cfg.run_dir, name="logs"), enable_progress_bar=False,
+                        enable_model_summary=False, enable_checkpointing=False,
+                        log_every_n_steps=int(tc.log_every), accelerator="cpu", devices=1,
+                        deterministic=True, num_sanity_val_steps=0, inference_mode=False)
+    trainer.fit(module, DataLoader(train_set, batch_size=batch, shuffle=False),
+                DataLoader(val_set, batch_size=batch))
+    val = trainer.validate(module, DataLoader(val_set, batch_size=batch), verbose=False)[0]
+    metrics = {k: float(v) for k, v in val.items()}
+    metrics.update(steps=int(trainer.global_step), train_minutes=(time.perf_counter() - t0) / 60)
+    inputs = {p: sha256_file(p) for p in [cfg.parent_checkpoint, cfg.child_checkpoint, *map(str, demo_paths)]}
+    save_ebm(cfg.out_path, module.energy, task.name, task.parent, task.child,
+             OmegaConf.to_container(cfg, resolve=True), inputs, provenance, metrics)
+    write_json(Path(cfg.out_path).with_suffix(".metrics.json"), metrics)
+    return metrics

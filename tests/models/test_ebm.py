@@ -1,0 +1,139 @@
+"""The relation energy: pose algebra, augmentation determinism, training through the unrolled
+refinement, release files and their errors, test-time refinement."""
+
+from __future__ import annotations
+
+import types
+
+import numpy as np
+import pytest
+import torch
+
+from rndf.data.ebm_samples import AugmentConfig, EBMSamples, augment_scene
+from rndf.errors import RndfError
+from rndf.inference.refine import RefineSettings, refine_relation
+from rndf.models import NDF, NDFConfig
+from rndf.models.ebm import EBMConfig, Refiner, RelationEnergy, euler_matrix, motion_matrix, move
+from rndf.models.ebm_train import EBMModule, chamfer, check_energy_fits, load_ebm, save_ebm
+
+TINY = NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, knn=8,
+                 normalize_scale=True, normalize_latent=True)
+
+
+def _demo(rng):
+    parent = rng.normal(size=(600, 3)) * [0.05, 0.05, 0.1]
+    child = rng.normal(size=(300, 3)) * 0.02 + [0.08, 0.0, 0.1]
+    return types.SimpleNamespace(parent_final_cloud=parent, child_final_cloud=child)
+
+
+def test_motion_matrix_is_the_rigid_motion_that_move_applies():
+    torch.manual_seed(0)
+    r, t = torch.randn(4, 3) * 0.3, torch.randn(4, 3) * 0.05
+    R = euler_matrix(r)
+    assert torch.allclose(R @ R.transpose(1, 2), torch.eye(3).expand(4, 3, 3), atol=1e-6)
+    assert torch.allclose(torch.linalg.det(R), torch.ones(4), atol=1e-6)
+    pts = torch.randn(4, 10, 3)
+    pivot = pts.mean(1, keepdim=True)
+    T = motion_matrix(pivot, t, r)
+    assert torch.allclose(move(pts, pivot, t, r), pts @ T[:, :3, :3].transpose(1, 2) + T[:, None, :3, 3], atol=1e-6)
+    assert torch.allclose(move(pts, pivot, t, r).mean(1), pivot[:, 0] + t, atol=1e-6)   # about the centroid
+
+
+def test_samples_are_deterministic_augmented_and_perturbed_within_bounds():
+    rng = np.random.default_rng(0)
+    cfg = AugmentConfig(n_parent_points=400, n_child_points=64, occlusion_p=1.0, cut_p=1.0)
+    ds = EBMSamples([_demo(rng)], cfg, 10, seed=3)
+    a, b = ds[4], EBMSamples([_demo(np.random.default_rng(0))], cfg, 10, seed=3)[4]
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert not torch.equal(ds[5]["child_true"], a["child_true"])
+    assert a["parent"].shape == (400, 3) and a["child_start"].shape == (64, 3)
+    shift = (a["child_start"].mean(0) - a["child_true"].mean(0)).abs()
+    assert (shift <= cfg.max_translation + 1e-6).all() and shift.norm() > 0
+    p, c = augment_scene(*(np.asarray(x) for x in (_demo(rng).parent_final_cloud, _demo(rng).child_final_cloud)),
+                         cfg, np.random.default_rng(1))
+    assert np.isfinite(p).all() and np.isfinite(c).all()
+
+
+class _CoordinateRefiner(Refiner):
+    """The refiner with coordinates relative to the parent's centroid in place of descriptors:
+    a relation an energy can certainly learn, to test the unrolled training itself."""
+
+    def energy_of(self, enc, points, child_desc):
+        return self.energy(10 * (points - enc), child_desc)
+
+
+def test_training_through_the_unrolled_refinement_learns_to_undo_the_perturbation():
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    aug = AugmentConfig(n_parent_points=300, n_child_points=48, occlusion_p=0.0, cut_p=0.0, scale_spread=0.0,
+                        skew=0.0, noise_std=0.0, max_rotation_deg=0.0, max_translation=0.04)
+    demo = _demo(rng)
+    energy = RelationEnergy(EBMConfig(n_points=48, steps=3), 3, 3)
+    refiner = _CoordinateRefiner(energy, None)
+    opt = torch.optim.Adam(energy.parameters(), lr=1e-3)
+
+    def refine(batch, create_graph):
+        centred = 10 * (batch["child_start"] - batch["child_start"].mean(1, keepdim=True))
+        if not bool(energy.fitted):
+            energy.fit_input_scale(10 * (batch["child_start"] - batch["parent"].mean(1, keepdim=True)), centred)
+        return refiner.run(batch["parent"].mean(1, keepdim=True), batch["child_start"], centred,
+                           create_graph=create_graph)[3]
+
+    held_out = next(iter(torch.utils.data.DataLoader(EBMSamples([demo], aug, 16, seed=99), batch_size=16)))
+    start = float(chamfer(held_out["child_start"], held_out["child_true"]).mean())
+    for batch in torch.utils.data.DataLoader(EBMSamples([demo], aug, 200 * 8, seed=0), batch_size=8):
+        trail = refine(batch, True)
+        loss = torch.stack([chamfer(p, batch["child_true"]) for p in trail[1:]]).mean()
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    after = float(chamfer(refine(held_out, False)[-1], held_out["child_true"]).mean())
+    assert after < 0.5 * start, (start, after)
+
+
+def test_one_training_step_on_ndf_descriptors_updates_the_energy_only():
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    module = EBMModule(NDF(TINY, "a"), NDF(TINY, "b"), EBMConfig(n_points=32, steps=2), lr=1e-3, max_steps=1)
+    batch = next(iter(torch.utils.data.DataLoader(
+        EBMSamples([_demo(rng)], AugmentConfig(n_parent_points=200, n_child_points=32), 4, seed=0), batch_size=4)))
+    _, trail = module._refine(batch, create_graph=True)
+    loss = torch.stack([chamfer(p, batch["child_true"]) for p in trail[1:]]).mean()
+    loss.backward()
+    assert torch.isfinite(loss) and bool(module.energy.fitted)
+    assert module.energy.point_mlp[0].weight.grad.abs().sum() > 0 and module.energy.log_gain.grad is not None
+    assert all(p.grad is None for p in (*module.parent_ndf.parameters(), *module.child_ndf.parameters()))
+
+
+def test_release_file_round_trip_and_errors(tmp_path):
+    torch.manual_seed(0)
+    parent, child = NDF(TINY, "mug"), NDF(TINY, "bowl")
+    module = EBMModule(parent, child, EBMConfig(n_points=32, steps=2), 1e-3, 1)
+    path = tmp_path / "ebm_bowl_on_mug.ckpt"
+    save_ebm(path, module.energy, "bowl_on_mug", "mug", "bowl", {}, {}, {}, {})
+    energy, meta = load_ebm(path, task="bowl_on_mug")
+    assert torch.equal(energy.out.weight, module.energy.out.weight)
+    check_energy_fits(meta, parent, child)
+    with pytest.raises(RndfError, match="not 'mug_on_rack'"):
+        load_ebm(path, task="mug_on_rack")
+    with pytest.raises(RndfError, match="needs a mug NDF"):
+        check_energy_fits(meta, NDF(TINY, "rack"), child)
+    wide = NDF(NDFConfig(encoder_width=8, latent_dim=16, decoder_width=24, n_blocks=1, knn=8), "mug")
+    with pytest.raises(RndfError, match="retrain it"):
+        check_energy_fits(meta, wide, child)
+    bad = tmp_path / "bad.ckpt"
+    bad.write_bytes(path.read_bytes()[:200])
+    with pytest.raises(RndfError, match="bad.ckpt"):
+        load_ebm(bad)
+
+    rng = np.random.default_rng(0)
+    demo = _demo(rng)
+    T_B = np.eye(4)
+    T_B[:3, 3] = [0.01, 0.0, 0.0]
+    res = refine_relation(energy, parent.eval(), child.eval(), demo.parent_final_cloud, demo.child_final_cloud,
+                          T_B, RefineSettings(steps=3, n_parent_points=200))
+    assert len(res.energies) == 4 and np.isfinite(res.T_B).all()
+    assert np.allclose(res.T_B, res.correction @ T_B)
+    assert np.allclose(res.T_B[:3, :3] @ res.T_B[:3, :3].T, np.eye(3), atol=1e-6)
+    with pytest.raises(RndfError, match="child point cloud"):
+        refine_relation(energy, parent, child, demo.parent_final_cloud, np.zeros((0, 3)), T_B)
