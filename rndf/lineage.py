@@ -6,6 +6,7 @@ Every artefact records the hashes of what it was made from:
     train / eval_ndf metrics    the checkpoint next to them (embedded metrics, or checkpoint_sha256)
     NDF checkpoint (.ckpt)      config (data_dir), data_manifest_sha256, git revision
     targets (.pt)               meta.inputs {path: sha256} (both checkpoints, the demos)
+    relation energy (ebm_*.ckpt) inputs {path: sha256} (both NDF checkpoints, the demos)
     demo (.mcap)                provenance: the parent's and child's objects manifests
     ndf_data manifest.json      every shard's sha256, the objects and SDF manifests
     objects / sdf manifest.json content_sha256 of the directory
@@ -56,6 +57,8 @@ class Link:
 
 def _kind(path: Path) -> str:
     name = path.name
+    if name.startswith("ebm_") and name.endswith(".ckpt"):
+        return "energy"
     if name.endswith(".ckpt"):
         return "checkpoint"
     if name.startswith("targets_") and name.endswith(".pt"):
@@ -66,6 +69,8 @@ def _kind(path: Path) -> str:
         return "manifest"
     if name.endswith(".eval.json"):
         return "ndf evaluation"
+    if name.startswith("ebm_") and name.endswith(".metrics.json"):
+        return "energy metrics"
     if name.endswith(".metrics.json"):
         return "training metrics"
     if name.endswith(".json"):
@@ -176,6 +181,19 @@ def _training_metrics(full: Path, link: Link, root: Path, seen: dict) -> None:
         link.checks.append(("the same metrics as embedded in " + ckpt.name, OK if same else MISMATCH))
 
 
+def _energy_metrics(full: Path, link: Link, root: Path, seen: dict) -> None:
+    from rndf.models.ebm_train import load_ebm
+
+    ckpt = full.with_name(full.name.replace(".metrics.json", ".ckpt"))
+    metrics = json.loads(full.read_text())
+    link.info = {"steps": metrics.get("steps"), "train_minutes": metrics.get("train_minutes")}
+    sub = walk(str(Path(link.path).with_name(ckpt.name)), None, root, seen)
+    link.children.append(sub)
+    if sub.status == OK:
+        same = load_ebm(ckpt)[1].get("metrics") == metrics
+        link.checks.append(("the same metrics as embedded in " + ckpt.name, OK if same else MISMATCH))
+
+
 def _ndf_evaluation(full: Path, link: Link, root: Path, seen: dict) -> None:
     data = json.loads(full.read_text())
     link.info = {"category": data.get("category"),
@@ -208,6 +226,17 @@ def _targets(full: Path, link: Link, root: Path, seen: dict) -> None:
     if not inputs:
         raise RndfError(f"targets {full} record no inputs (built before lineage was recorded? rebuild them)")
     for path, sha in sorted(inputs.items()):
+        _child(link, path, sha, root, seen)
+
+
+def _energy(full: Path, link: Link, root: Path, seen: dict) -> None:
+    from rndf.models.ebm_train import load_ebm
+
+    _, meta = load_ebm(full)
+    prov = meta.get("provenance", {})
+    link.info = {"task": meta["task"], "git_rev": prov.get("git_rev", "unknown"),
+                 "steps": meta.get("metrics", {}).get("steps")}
+    for path, sha in sorted(meta.get("inputs", {}).items()):
         _child(link, path, sha, root, seen)
 
 
@@ -248,8 +277,8 @@ def _manifest(full: Path, link: Link, root: Path, seen: dict) -> None:
         link.checks.append(("directory content", OK if same else MISMATCH))
 
 
-_READERS = {"metrics": _metrics, "training metrics": _training_metrics, "ndf evaluation": _ndf_evaluation,
-            "checkpoint": _checkpoint, "targets": _targets, "demo": _mcap, "rollout": _mcap,
+_READERS = {"metrics": _metrics, "training metrics": _training_metrics, "energy metrics": _energy_metrics, "ndf evaluation": _ndf_evaluation,
+            "checkpoint": _checkpoint, "energy": _energy, "targets": _targets, "demo": _mcap, "rollout": _mcap,
             "manifest": _manifest}
 
 

@@ -137,3 +137,40 @@ def test_release_file_round_trip_and_errors(tmp_path):
     assert np.allclose(res.T_B[:3, :3] @ res.T_B[:3, :3].T, np.eye(3), atol=1e-6)
     with pytest.raises(RndfError, match="child point cloud"):
         refine_relation(energy, parent, child, demo.parent_final_cloud, np.zeros((0, 3)), T_B)
+
+
+def test_train_ebm_writes_an_auditable_release(tmp_path, objects_dir, scene_cfg):
+    from rndf.demos.make import make_demos
+    from rndf.lineage import walk
+    from rndf.models.checkpoint import save_ndf
+    from rndf.models.ebm_train import train_ebm
+    from rndf.objects.instance import list_instances
+    from rndf.tasks import load_task
+    from tests.conftest import compose_config
+
+    task = load_task("bowl_on_mug")
+    make_demos(task, list_instances(objects_dir / "mug"), list_instances(objects_dir / "bowl"), scene_cfg, 2, 1,
+               tmp_path / "demos", {})
+    from rndf.io import sha256_file
+
+    torch.manual_seed(0)
+    for cat in ("mug", "bowl"):
+        data = tmp_path / "ndf_data" / cat
+        data.mkdir(parents=True)
+        (data / "manifest.json").write_text(f'{{"category": "{cat}"}}')
+        save_ndf(tmp_path / f"ndf_{cat}.ckpt", NDF(TINY, cat), {"data_dir": str(data)},
+                 sha256_file(data / "manifest.json"), {})
+    cfg = compose_config("train_ebm", [
+        "task=bowl_on_mug", "profile=quick", f"demos_dir={tmp_path}/demos", f"run_dir={tmp_path}/run",
+        f"parent_checkpoint={tmp_path}/ndf_mug.ckpt", f"child_checkpoint={tmp_path}/ndf_bowl.ckpt",
+        f"out_path={tmp_path}/ebm_bowl_on_mug.ckpt", "ebm.n_points=32", "ebm.steps=2",
+        "augment.n_parent_points=200"])
+    metrics = train_ebm(cfg)
+    assert metrics["steps"] == 4 and metrics["val/final_chamfer"] > 0
+    energy, meta = load_ebm(tmp_path / "ebm_bowl_on_mug.ckpt", task="bowl_on_mug")
+    assert meta["config"]["profile"]["name"] == "quick" and energy.cfg.n_points == 32
+    assert set(meta["inputs"]) == {f"{tmp_path}/ndf_mug.ckpt", f"{tmp_path}/ndf_bowl.ckpt",
+                                   f"{tmp_path}/demos/demo_000.mcap", f"{tmp_path}/demos/demo_001.mcap"}
+    tree = walk(tmp_path / "ebm_bowl_on_mug.metrics.json")
+    assert tree.children[0].kind == "energy" and len(tree.children[0].children) == 4
+    assert tree.all_match(), tree.problems()
