@@ -9,12 +9,25 @@ from omegaconf import DictConfig, OmegaConf
 from pipelines._run import stage_main
 
 
+def demo_keypoint(demo, task):
+    """x_AB of any demo, as make_demos labels demo 0: the child's relation frame origin, placed."""
+    from pathlib import Path
+
+    from rndf.geometry import transform_points
+    from rndf.objects.instance import ObjectInstance
+
+    child = ObjectInstance.load(Path(demo.child_mesh).with_suffix(".json"))
+    origin, _ = child.frame(task.relation.child_frame)
+    return transform_points(demo.child_final, origin[None])[0]
+
+
 def build(cfg: DictConfig):
     from pathlib import Path
 
     import torch
 
     from rndf.demos import read_demos
+    from rndf.errors import RndfError
     from rndf.inference.relation import LocalizeSettings, build_targets
     from rndf.io import sha256_file
     from rndf.models import load_ndf
@@ -24,7 +37,15 @@ def build(cfg: DictConfig):
     task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
     parent = load_ndf(cfg.parent_checkpoint, category=task.parent)
     child = load_ndf(cfg.child_checkpoint, category=task.child)
+    demo_paths = sorted(Path(cfg.demos_dir).glob("demo_*.mcap"))
     demos = read_demos(cfg.demos_dir, task=task.name)
+    if cfg.n_demos is not None:
+        demos, demo_paths = demos[:int(cfg.n_demos)], demo_paths[:int(cfg.n_demos)]
+    keypoints = None
+    if cfg.alignment == "keypoints":
+        keypoints = [demo_keypoint(d, task) for d in demos]
+    elif cfg.alignment != "rounds":
+        raise RndfError(f"alignment must be rounds or keypoints, not '{cfg.alignment}'")
     recorder = None
     if cfg.record:
         from rndf.recording.rerun_targets import TargetsRecorder
@@ -32,13 +53,12 @@ def build(cfg: DictConfig):
         recorder = TargetsRecorder(cfg.record_path)
     targets = build_targets(task.name, parent, child, demos, int(cfg.n_query), float(cfg.query_std),
                             int(cfg.rounds), LocalizeSettings(**OmegaConf.to_container(cfg.localize)),
-                            seed=int(cfg.seed), recorder=recorder)
+                            seed=int(cfg.seed), recorder=recorder, keypoints=keypoints)
     if recorder is not None:
         print(f"build_targets: recorded the alignment to {recorder.close()}")
     from rndf.provenance import config_hash, git_revision
 
-    inputs = [cfg.parent_checkpoint, cfg.child_checkpoint,
-              *(str(p) for p in sorted(Path(cfg.demos_dir).glob("demo_*.mcap")))]
+    inputs = [cfg.parent_checkpoint, cfg.child_checkpoint, *(str(p) for p in demo_paths)]
     # `inputs` is what `python -m pipelines.lineage` walks
     targets.meta.update(parent_checkpoint_sha256=sha256_file(cfg.parent_checkpoint),
                         child_checkpoint_sha256=sha256_file(cfg.child_checkpoint),

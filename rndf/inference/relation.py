@@ -103,14 +103,19 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
 
 def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n_query: int = 500,
                   query_std: float = 0.02, rounds: int = 3, settings: LocalizeSettings | None = None,
-                  seed: int = 0, recorder=None) -> RelationTargets:
+                  seed: int = 0, recorder=None, keypoints: Sequence[np.ndarray] | None = None
+                  ) -> RelationTargets:
     """Target descriptors from demonstrations, aligned across them by alternating minimisation.
 
     The demo carrying the keypoint x_AB gives the reference query pose (X translated to x_AB).
     Each round localises X on every demo's parent cloud against the current mean target and
     re-averages both objects' descriptors at the found poses (`rounds` = Q; 0 uses the labelled
     demo alone). `recorder` (`rndf.recording.rerun_targets.TargetsRecorder`) records the demos
-    and the query set's pose on each in each round."""
+    and the query set's pose on each in each round.
+
+    `keypoints` (one x_AB per demo) replaces the alignment (the ablation "several demos without
+    alignment"): the query set sits at each demo's own keypoint, unrotated, and the descriptors
+    there are averaged; `rounds` must then be 0."""
     s = settings or LocalizeSettings()
     labelled = [d for d in demos if d.keypoint is not None]
     if not labelled:
@@ -128,11 +133,19 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
     ref = demos.index(labelled[0])
     ref_pose = make_pose(None, labelled[0].keypoint)
     z_a, z_b = both_at(ref, ref_pose)
+    poses = {ref: ref_pose}
+    if keypoints is not None:
+        if rounds:
+            raise RndfError("per-demo keypoints replace the alignment: use rounds=0 with them")
+        if len(keypoints) != len(demos):
+            raise RndfError(f"{len(keypoints)} keypoints for {len(demos)} demos")
+        poses = {k: make_pose(None, np.asarray(kp, float)) for k, kp in enumerate(keypoints)}
+        both = [both_at(k, poses[k]) for k in range(len(demos))]
+        z_a, z_b = np.mean([a for a, _ in both], axis=0), np.mean([b for _, b in both], axis=0)
     if recorder is not None:
         for k, d in enumerate(demos):
             recorder.demo(k, clouds[k][0], clouds[k][1], d.keypoint)
         recorder.query_on(0, ref, transform_points(ref_pose, query), None)
-    poses = {ref: ref_pose}
     losses: list[list[float]] = []
     for q in range(rounds):
         za_all, zb_all, round_losses = [], [], []
@@ -148,6 +161,7 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
         z_a, z_b = np.mean(za_all, axis=0), np.mean(zb_all, axis=0)
         losses.append(round_losses)
     meta = {"n_demos": len(demos), "rounds": rounds, "query_std": query_std, "seed": seed,
+            "alignment": "keypoints" if keypoints is not None else ("rounds" if rounds else "labelled demo"),
             "demo_query_poses": {str(k): v.tolist() for k, v in sorted(poses.items())},
             "alignment_losses": losses,
             "demos": [f"{d.task}/{d.index}:{d.parent_id}+{d.child_id}" for d in demos]}

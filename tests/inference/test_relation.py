@@ -56,3 +56,21 @@ def test_infer_relation_gives_a_rigid_transform_and_checks_models(setup):
         infer_relation(mug, mug, t, d.parent_start_cloud, d.child_start_cloud, FAST)
     with pytest.raises(RndfError, match="empty point cloud"):
         infer_relation(mug, bowl, t, np.zeros((0, 3)), d.child_start_cloud, FAST)
+
+
+def test_unaligned_ablation_averages_descriptors_at_each_demos_keypoint(setup):
+    from pipelines.build_targets import demo_keypoint
+    from rndf.geometry import make_pose, transform_points
+    from rndf.inference.relation import descriptors_at
+
+    task, demos, mug, bowl = setup
+    keypoints = [demo_keypoint(d, task) for d in demos]
+    assert np.allclose(keypoints[0], demos[0].keypoint, atol=1e-6) and demos[1].keypoint is None
+    whole = LocalizeSettings(n_inits=2, n_iters=5, n_points=10**6)     # no subsampling
+    t = build_targets(task.name, mug, bowl, demos, n_query=30, rounds=0, settings=whole, keypoints=keypoints)
+    assert t.meta["alignment"] == "keypoints" and t.meta["alignment_losses"] == []
+    expected = np.mean([descriptors_at(mug, d.parent_final_cloud, transform_points(make_pose(None, kp), t.query))
+                        for d, kp in zip(demos, keypoints)], axis=0)
+    assert np.allclose(t.target_parent, expected, atol=1e-5)
+    with pytest.raises(RndfError, match="rounds=0"):
+        build_targets(task.name, mug, bowl, demos, n_query=30, rounds=1, settings=FAST, keypoints=keypoints)
