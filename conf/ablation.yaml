@@ -1,0 +1,17 @@
+# python -m pipelines.ablation task=mug_on_rack [n_trials=20]   (the paper's Fig. 5a, per task)
+defaults:
+  - config
+  - task: mug_on_rack
+  - _self_
+
+out_dir: metrics/ablation/${task.name}
+poses: [upright, arbitrary]
+n_trials: ${profile.evaluate.n_trials}
+eval_seed: 123
+# each variant: build_targets overrides (null: the release targets models/targets_<task>.pt) and
+# the evaluation method
+variants:
+  one_demo: {targets: {n_demos: 1, rounds: 0}, method: rndf}
+  demos_unaligned: {targets: {rounds: 0, alignment: keypoints}, method: rndf}
+  demos_aligned: {targets: null, method: rndf}
+  demos_aligned_ebm: {targets: null, method: rndf_ebm}

@@ -1,0 +1,69 @@
+"""Stage: the ablation of one task (paper Fig. 5a): one demo; several demos without alignment;
+with alignment; with alignment + EBM refinement, per pose mode, on the same trials.
+
+Writes `<out_dir>/ablation.json` (success rates per variant and pose, with the per-criterion
+rates), `ablation.csv` (for `dvc plots`), `table.md`, and the ablation targets and each
+evaluation's own outputs under `<out_dir>/runs/`.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from omegaconf import DictConfig, OmegaConf
+
+from pipelines._run import stage_main
+
+
+def _compose(name: str, overrides: list[str]) -> DictConfig:
+    from hydra import compose
+
+    return compose(config_name=name, overrides=overrides)
+
+
+def run_ablation(cfg: DictConfig) -> dict:
+    from pipelines.build_targets import build
+    from pipelines.evaluate import evaluate
+    from rndf.evaluation.relational import markdown_table
+    from rndf.io import atomic_path, write_json
+
+    out = Path(cfg.out_dir)
+    runs = out / "runs"
+    base = [f"task={cfg.task.name}", f"profile={cfg.profile.name}", f"seed={cfg.seed}", f"data_root={cfg.data_root}"]
+    results, rows, table = {}, ["variant,pose,success_rate,n_trials"], []
+    for name, variant in cfg.variants.items():
+        targets = f"models/targets_{cfg.task.name}.pt"
+        if variant.targets is not None:
+            targets = str(runs / f"targets_{name}.pt")
+            extra = [f"{k}={v}" for k, v in OmegaConf.to_container(variant.targets).items()]
+            build(_compose("build_targets", [*base, *extra, f"out_path={targets}"]))
+        for pose in cfg.poses:
+            m = evaluate(_compose("evaluate", [*base, f"eval.method={variant.method}", f"eval.pose={pose}",
+                                               f"eval.n_trials={cfg.n_trials}", f"eval.seed={cfg.eval_seed}",
+                                               f"eval.targets={targets}", f"eval.out_dir={runs}/{name}_{pose}"]))
+            m.pop("table")
+            m["variant"] = name
+            results.setdefault(name, {})[pose] = {k: m[k] for k in ("success_rate", "rates", "failures",
+                                                                   "n_trials", "seconds_per_trial")}
+            rows.append(f"{name},{pose},{m['success_rate']:.4f},{m['n_trials']}")
+            table.append({**m, "method": f"{name} ({variant.method})"})
+    write_json(out / "ablation.json", {"task": cfg.task.name, "variants": results})
+    with atomic_path(out / "ablation.csv") as tmp:
+        tmp.write_text("\n".join(rows) + "\n")
+    text = markdown_table(table)
+    with atomic_path(out / "table.md") as tmp:
+        tmp.write_text(text + "\n")
+    return {"variants": results, "table": text}
+
+
+@stage_main("ablation")
+def main(cfg: DictConfig) -> None:
+    t0 = time.perf_counter()
+    res = run_ablation(cfg)
+    print(res["table"])
+    print(f"ablation: {cfg.task.name} in {time.perf_counter() - t0:.0f} s -> {cfg.out_dir}/ablation.json")
+
+
+if __name__ == "__main__":
+    main()

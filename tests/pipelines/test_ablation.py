@@ -1,0 +1,61 @@
+"""The ablation stage end to end on tiny models: ablation targets, evaluations, metrics and plots."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+
+import torch
+from hydra import initialize_config_dir
+
+from rndf.demos.make import make_demos
+from rndf.models import NDF, NDFConfig
+from rndf.models.checkpoint import save_ndf
+from rndf.objects.instance import list_instances
+from rndf.tasks import load_task
+from tests.conftest import CONF
+
+TINY = NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, knn=8,
+                 normalize_scale=True, normalize_latent=True)
+
+
+def test_ablation_writes_one_row_per_variant_and_pose(tmp_path, objects_dir, scene_cfg, monkeypatch):
+    from hydra import compose
+
+    from pipelines.ablation import run_ablation
+
+    for cat in ("mug", "bowl"):
+        shutil.copytree(objects_dir / cat, tmp_path / "data" / "objects" / cat)
+    task = load_task("bowl_on_mug")
+    objects = tmp_path / "data" / "objects"
+    make_demos(task, list_instances(objects / "mug"), list_instances(objects / "bowl"), scene_cfg, 2, 1,
+               tmp_path / "data" / "demos" / "bowl_on_mug", {})
+    torch.manual_seed(0)
+    for cat in ("mug", "bowl"):
+        save_ndf(tmp_path / "models" / f"ndf_{cat}.ckpt", NDF(TINY, cat), {}, "none", {})
+    monkeypatch.chdir(tmp_path)
+    fast = "{n_inits: 2, n_iters: 4, lr: 0.01, n_points: 200}"
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(config_name="ablation", overrides=[
+            "task=bowl_on_mug", "profile=quick", "poses=[upright]", "n_trials=1",
+            "~variants.demos_aligned", "~variants.demos_aligned_ebm"])
+        # the stages' own localisation settings, made tiny through their configs
+        from pipelines import ablation
+
+        original = ablation._compose
+        monkeypatch.setattr(ablation, "_compose", lambda name, o: original(
+            name, [*o, f"localize={fast}" if name == "build_targets" else f"eval.localize={fast}"]))
+        res = run_ablation(cfg)
+    out = tmp_path / "metrics" / "ablation" / "bowl_on_mug"
+    summary = json.loads((out / "ablation.json").read_text())
+    assert set(summary["variants"]) == {"one_demo", "demos_unaligned"}
+    assert summary["variants"]["one_demo"]["upright"]["n_trials"] == 1
+    rows = list(csv.DictReader(open(out / "ablation.csv")))
+    assert [(r["variant"], r["pose"]) for r in rows] == [("one_demo", "upright"), ("demos_unaligned", "upright")]
+    assert (out / "runs" / "targets_one_demo.pt").is_file() and (out / "runs" / "one_demo_upright" / "metrics.json").is_file()
+    from rndf.inference.relation import RelationTargets
+
+    assert RelationTargets.load(out / "runs" / "targets_one_demo.pt").meta["n_demos"] == 1
+    assert RelationTargets.load(out / "runs" / "targets_demos_unaligned.pt").meta["alignment"] == "keypoints"
+    assert "one_demo (rndf)" in res["table"]
