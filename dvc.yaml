@@ -210,3 +210,34 @@ stages:
     metrics:
       - metrics/evaluate/${item.task}/${item.method}_${item.pose}/metrics.json:
           cache: false
+  ablation:
+    foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]
+    do:
+      cmd: >-
+        python -m pipelines.ablation params_file=params.yaml task=${item} profile=${profile.name} seed=${seed}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/ablation/${item}
+      deps:
+        - rndf/evaluation
+        - rndf/inference
+        - pipelines/ablation.py
+        - pipelines/build_targets.py
+        - pipelines/evaluate.py
+        - conf/ablation.yaml
+        - models
+        - ${data_root}/demos/${item}
+        - ${data_root}/objects
+      params:
+        - profile.evaluate
+      outs:
+        - metrics/ablation/${item}/runs:
+            cache: false
+        - metrics/ablation/${item}/table.md:
+            cache: false
+      metrics:
+        - metrics/ablation/${item}/ablation.json:
+            cache: false
+      plots:
+        - metrics/ablation/${item}/ablation.csv:
+            cache: false
+            x: variant
+            y: success_rate
