@@ -31,6 +31,7 @@ class LocalizeSettings:
     n_iters: int = 150
     lr: float = 1e-2
     n_points: int = 1000           # clouds are subsampled to this many points
+    n_query: int | None = None     # localise with this many of the query points (None: all)
     seed: int = 0
 
 
@@ -97,8 +98,27 @@ def descriptors_at(ndf: NDF, points: np.ndarray, query_world: np.ndarray) -> np.
 def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray,
              s: LocalizeSettings, seed: int, callback=None) -> LocalizationResult:
     rng = np.random.default_rng(seed)
+    if s.n_query is not None and s.n_query < len(query):
+        # a random subset of the query set with its target descriptors: the cost of an iteration
+        # is linear in the number of queries; the set stays zero-mean up to the subset's offset,
+        # which the pose absorbs, so the returned pose is that of the whole (zero-mean) set
+        keep = rng.choice(len(query), s.n_query, replace=False)
+        offset = query[keep].mean(0)
+        res = localize_frame(ndf, _subsample(points, s.n_points, rng), query[keep], target[keep],
+                             n_inits=s.n_inits, n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)),
+                             callback=callback)
+        return _shift_query_origin(res, offset)
     return localize_frame(ndf, _subsample(points, s.n_points, rng), query, target, n_inits=s.n_inits,
                           n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)), callback=callback)
+
+
+def _shift_query_origin(res: LocalizationResult, offset: np.ndarray) -> LocalizationResult:
+    """`localize_frame` centres its query set; a subset centred at `offset` (in the whole set's
+    frame) localised at pose T puts the whole set at T @ translate(-offset)."""
+    shift = make_pose(None, -np.asarray(offset, float))
+    res.pose = res.pose @ shift
+    res.init_poses = res.init_poses @ shift
+    return res
 
 
 def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n_query: int = 500,

@@ -74,3 +74,30 @@ def test_unaligned_ablation_averages_descriptors_at_each_demos_keypoint(setup):
     assert np.allclose(t.target_parent, expected, atol=1e-5)
     with pytest.raises(RndfError, match="rounds=0"):
         build_targets(task.name, mug, bowl, demos, n_query=30, rounds=1, settings=FAST, keypoints=keypoints)
+
+
+def test_a_query_subset_localises_the_whole_set(setup):
+    """With n_query < |X| the returned pose is still that of the whole zero-mean query set."""
+    from rndf.geometry import make_pose, transform_points
+    from rndf.inference.relation import localize
+
+    task, demos, mug, _ = setup
+    rng = np.random.default_rng(0)
+    query = rng.normal(size=(80, 3)) * 0.02
+    query -= query.mean(0)
+    truth = make_pose(None, demos[0].parent_final_cloud.mean(0) + [0.0, 0.0, 0.02])
+    from rndf.inference.relation import descriptors_at
+
+    target = descriptors_at(mug, demos[0].parent_final_cloud, transform_points(truth, query))
+    s = LocalizeSettings(n_inits=1, n_iters=0, n_points=10**6, n_query=20)
+    res = localize(mug, demos[0].parent_final_cloud, query, target, s, seed=0)
+    # the same draws as `localize`, then localize_frame on the subset directly (it centres it)
+    from rndf.inference.localize import localize_frame
+
+    draws = np.random.default_rng(0)
+    keep = draws.choice(80, 20, replace=False)
+    direct = localize_frame(mug, demos[0].parent_final_cloud, query[keep], target[keep], n_inits=1, n_iters=0,
+                            lr=s.lr, seed=int(draws.integers(1 << 30)))
+    sub = query[keep]
+    assert np.allclose(transform_points(res.pose, sub), transform_points(direct.pose, sub - sub.mean(0)), atol=1e-9)
+    assert not np.allclose(res.pose, direct.pose)
