@@ -19,7 +19,7 @@ profile:
     image_height: 240
   train_ndf:
     max_steps: 1200
-    max_minutes: 50
+    max_minutes: 75
     batch_size: 8
     n_points: 512
     n_query: 512
