@@ -86,3 +86,26 @@ def test_truncated_or_missing_mcap_is_a_clear_error(tmp_path, objects_dir):
         read_mcap(bad)
     with pytest.raises(RndfError, match="does not exist"):
         read_mcap(tmp_path / "none.mcap")
+
+
+def test_rerun_opens_a_rollout_with_its_own_mcap_loader(tmp_path):
+    """What `rerun trial.mcap` does: Rerun's built-in MCAP data loader decodes every topic."""
+    import rerun as rr
+
+    from rndf.recording import RolloutWriter
+
+    w = RolloutWriter(tmp_path / "trial.mcap", {"trial": 0}, {"git_rev": "x"})
+    w.clouds(np.random.rand(50, 3), np.random.rand(40, 3))
+    w.prediction(np.eye(4))
+    for k in range(3):
+        w.sim_trace("settle", 10 * k, 1 / 240, np.eye(4), np.eye(4))
+    w.outcome(np.eye(4), None, {"success": True})
+    w.close()
+    rec = rr.RecordingStream("rndf-test", recording_id="native", send_properties=False)
+    rec.save(tmp_path / "native.rrd")
+    rec.log_file_from_path(tmp_path / "trial.mcap")
+    rec.flush()
+    rec.disconnect()
+    entities = summarise_rrd(tmp_path / "native.rrd")
+    for topic in ("/parent/cloud", "/child/cloud", "/relation/T_B", "/child/pose", "/outcome", "/check/phase"):
+        assert topic in entities and not entities[topic]["static"], topic
