@@ -24,6 +24,7 @@ def unseen_mugs(tmp_path_factory, ranges):
     return list_instances(root / "mug")
 
 
+@pytest.mark.slow      # ~1 min per frame on 2 cores; the release checkpoint's quality, not the code's
 @pytest.mark.skipif(not CKPT.is_file(), reason="no committed mug checkpoint")
 @pytest.mark.parametrize("frame", ["handle", "rim"])
 def test_mug_frames_transfer_between_unseen_instances_in_arbitrary_poses(frame, unseen_mugs, scene_cfg):
