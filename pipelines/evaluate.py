@@ -36,8 +36,6 @@ def _instances(cfg: DictConfig, role: str):
 
 
 def predictor(cfg: DictConfig, task):
-    import numpy as np
-
     from rndf.errors import RndfError
 
     method = cfg.eval.method
@@ -66,10 +64,8 @@ def predictor(cfg: DictConfig, task):
             if refiner is None:
                 return res.T_B, info
             ref = refiner(parent_points, child_points, res.T_B, seed)
-            D = ref.correction
             info.update(T_B_before_refinement=res.T_B.tolist(), energies=ref.energies,
-                        correction_m=float(np.linalg.norm(D[:3, 3])),
-                        correction_deg=float(np.degrees(np.arccos(np.clip((np.trace(D[:3, :3]) - 1) / 2, -1, 1)))))
+                        refine_shift_m=ref.shift_m, refine_rotation_deg=ref.rotation_deg)
             return ref.T_B, info
         predict.accepts_recorder = True
         return predict

@@ -26,6 +26,8 @@ class RefineResult:
     T_B: np.ndarray                       # refined 4x4 world transform of the child
     correction: np.ndarray                # the rigid motion applied after the prediction (4x4)
     energies: list = field(default_factory=list)   # energy before and after every step
+    shift_m: float = 0.0                  # how far the child's centroid moved
+    rotation_deg: float = 0.0             # how far the child turned (about its centroid)
 
 
 def refine_relation(energy: RelationEnergy, parent_ndf: NDF, child_ndf: NDF, parent_points, child_points,
@@ -58,7 +60,9 @@ def refine_relation(energy: RelationEnergy, parent_ndf: NDF, child_ndf: NDF, par
     D = motion_matrix(pivot.double(), t.double(), r.double())[0].numpy()
     if not np.isfinite(D).all():
         raise RndfError("energy refinement diverged (non-finite pose); check the energy checkpoint")
-    return RefineResult(D @ np.asarray(T_B, float), D, [float(e) for e in energies[:, 0]])
+    angle = float(np.degrees(np.arccos(np.clip((np.trace(D[:3, :3]) - 1) / 2, -1.0, 1.0))))
+    return RefineResult(D @ np.asarray(T_B, float), D, [float(e) for e in energies[:, 0]],
+                        float(np.linalg.norm(t.double().numpy())), angle)
 
 
 class EnergyRefiner:

@@ -134,6 +134,9 @@ def test_release_file_round_trip_and_errors(tmp_path):
                           T_B, RefineSettings(steps=3, n_parent_points=200))
     assert len(res.energies) == 4 and np.isfinite(res.T_B).all()
     assert np.allclose(res.T_B, res.correction @ T_B)
+    centre = (np.asarray(demo.child_final_cloud) + T_B[:3, 3]).mean(0)
+    assert res.shift_m >= 0 and res.rotation_deg >= 0
+    assert np.linalg.norm(res.correction[:3, :3] @ centre + res.correction[:3, 3] - centre) < res.shift_m + 0.01
     assert np.allclose(res.T_B[:3, :3] @ res.T_B[:3, :3].T, np.eye(3), atol=1e-6)
     with pytest.raises(RndfError, match="child point cloud"):
         refine_relation(energy, parent, child, demo.parent_final_cloud, np.zeros((0, 3)), T_B)
