@@ -144,7 +144,10 @@ stages:
         python -m pipelines.build_targets params_file=params.yaml task=${key} profile=${profile.name} seed=${seed}
         data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/build_targets/${key}
       deps:
-        - rndf/inference
+        - rndf/inference/relation.py
+        - rndf/inference/localize.py
+        - rndf/inference/objective.py
+        - rndf/inference/so3.py
         - rndf/demos
         - pipelines/build_targets.py
         - conf/build_targets.yaml
