@@ -69,8 +69,6 @@ def _kind(path: Path) -> str:
         return "manifest"
     if name.endswith(".eval.json"):
         return "ndf evaluation"
-    if name.startswith("ebm_") and name.endswith(".metrics.json"):
-        return "energy metrics"
     if name.endswith(".metrics.json"):
         return "training metrics"
     if name.endswith(".json"):
@@ -167,21 +165,10 @@ def _metrics(full: Path, link: Link, root: Path, seen: dict) -> None:
         _child(link, path, sha, root, seen)
 
 
-def _training_metrics(full: Path, link: Link, root: Path, seen: dict) -> None:
+def _release_metrics(full: Path, link: Link, root: Path, seen: dict) -> None:
+    """`<name>.metrics.json` beside the release `<name>.ckpt` (an NDF, or an `ebm_` energy) that
+    embeds the same metrics."""
     from rndf.models.checkpoint import read_checkpoint
-
-    ckpt = full.with_name(full.name.replace(".metrics.json", ".ckpt"))
-    rel = str(Path(link.path).with_name(ckpt.name))
-    metrics = json.loads(full.read_text())
-    link.info = {"steps": metrics.get("steps"), "train_minutes": metrics.get("train_minutes")}
-    sub = walk(rel, None, root, seen)
-    link.children.append(sub)
-    if sub.status == OK:
-        same = read_checkpoint(ckpt).get("metrics") == metrics
-        link.checks.append(("the same metrics as embedded in " + ckpt.name, OK if same else MISMATCH))
-
-
-def _energy_metrics(full: Path, link: Link, root: Path, seen: dict) -> None:
     from rndf.models.ebm_train import load_ebm
 
     ckpt = full.with_name(full.name.replace(".metrics.json", ".ckpt"))
@@ -190,7 +177,8 @@ def _energy_metrics(full: Path, link: Link, root: Path, seen: dict) -> None:
     sub = walk(str(Path(link.path).with_name(ckpt.name)), None, root, seen)
     link.children.append(sub)
     if sub.status == OK:
-        same = load_ebm(ckpt)[1].get("metrics") == metrics
+        embedded = load_ebm(ckpt)[1] if sub.kind == "energy" else read_checkpoint(ckpt)
+        same = embedded.get("metrics") == metrics
         link.checks.append(("the same metrics as embedded in " + ckpt.name, OK if same else MISMATCH))
 
 
@@ -277,7 +265,7 @@ def _manifest(full: Path, link: Link, root: Path, seen: dict) -> None:
         link.checks.append(("directory content", OK if same else MISMATCH))
 
 
-_READERS = {"metrics": _metrics, "training metrics": _training_metrics, "energy metrics": _energy_metrics, "ndf evaluation": _ndf_evaluation,
+_READERS = {"metrics": _metrics, "training metrics": _release_metrics, "ndf evaluation": _ndf_evaluation,
             "checkpoint": _checkpoint, "energy": _energy, "targets": _targets, "demo": _mcap, "rollout": _mcap,
             "manifest": _manifest}
 

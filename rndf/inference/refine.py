@@ -10,6 +10,7 @@ import torch
 
 from rndf.errors import RndfError
 from rndf.geometry import transform_points
+from rndf.inference.localize import _frozen
 from rndf.models.ebm import Refiner, RelationEnergy, motion_matrix
 from rndf.models.ndf import NDF, check_cloud
 
@@ -46,17 +47,11 @@ def refine_relation(energy: RelationEnergy, parent_ndf: NDF, child_ndf: NDF, par
     refiner = Refiner(energy, parent_ndf)
     P = torch.as_tensor(parent, dtype=dtype)[None]
     C = torch.as_tensor(child, dtype=dtype)[None]
-    frozen = [p for p in (*energy.parameters(), *parent_ndf.parameters()) if p.requires_grad]
-    for p in frozen:
-        p.requires_grad_(False)
-    try:
-        with torch.no_grad():
-            enc = parent_ndf.encode(P)
-            child_desc = child_ndf.descriptors(C, C)
+    with torch.no_grad():
+        enc = parent_ndf.encode(P)
+        child_desc = child_ndf.descriptors(C, C)
+    with _frozen(energy), _frozen(parent_ndf):     # gradients to the motion only
         t, r, energies, _, pivot = refiner.run(enc, C, child_desc, steps=s.steps, gain_scale=s.gain_scale)
-    finally:
-        for p in frozen:
-            p.requires_grad_(True)
     D = motion_matrix(pivot.double(), t.double(), r.double())[0].numpy()
     if not np.isfinite(D).all():
         raise RndfError("energy refinement diverged (non-finite pose); check the energy checkpoint")
