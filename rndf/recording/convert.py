@@ -16,7 +16,7 @@ import rerun as rr
 
 from rndf.errors import RndfError
 from rndf.recording.foxglove import cloud_array, pose_array, read_mcap, transform_array
-from rndf.recording.rerun_trace import COLORS
+from rndf.recording.rerun_trace import COLORS, RrdFile
 
 TIMELINE = "time"
 
@@ -39,10 +39,8 @@ def mcap_to_rrd(path: str | Path, out: str | Path | None = None) -> Path:
     mc = read_mcap(path)
     if not mc.messages:
         raise RndfError(f"MCAP file {path} holds no messages (truncated?)")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp")
-    rec = rr.RecordingStream("rndf", recording_id=path.stem, send_properties=False)
-    rec.save(tmp)
+    f = RrdFile(out, recording_id=path.stem)
+    rec = f.rec
     try:
         for topic, msgs in sorted(mc.messages.items()):
             schema = mc.schemas.get(topic, "")
@@ -60,8 +58,7 @@ def mcap_to_rrd(path: str | Path, out: str | Path | None = None) -> Path:
         for name, record in sorted(mc.metadata.items()):
             rec.log(f"metadata/{name}", rr.TextDocument(json.dumps(record, indent=1, sort_keys=True)),
                     static=True)
-        rec.flush()
-    finally:
+    except BaseException:
         rec.disconnect()
-    tmp.replace(out)
-    return out
+        raise
+    return f.close()

@@ -17,21 +17,17 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from rndf.recording.rerun_trace import COLORS
+from rndf.recording.rerun_trace import COLORS, RrdFile
 
 TIMELINE = "align_round"
 
 
-class TargetsRecorder:
+class TargetsRecorder(RrdFile):
     def __init__(self, path: str | Path, application_id: str = "rndf"):
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.rec = rr.RecordingStream(application_id, recording_id=self.path.stem, send_properties=False)
-        self._tmp = self.path.with_name(f".{self.path.name}.tmp")
         blueprint = rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(name="demos", origin="demos"),
                                                  rrb.TimeSeriesView(name="alignment loss", origin="align"),
                                                  column_shares=[3, 2]), collapse_panels=True)
-        self.rec.save(self._tmp, default_blueprint=blueprint)
+        super().__init__(path, blueprint=blueprint, application_id=application_id)
 
     def demo(self, k: int, parent_points: np.ndarray, child_points: np.ndarray,
              keypoint: np.ndarray | None = None) -> None:
@@ -49,9 +45,3 @@ class TargetsRecorder:
                                                               colors=[40, 200, 80]))
         if loss is not None:
             self.rec.log(f"align/loss/demo_{k:03d}", rr.Scalars(float(loss)))
-
-    def close(self) -> Path:
-        self.rec.flush()
-        self.rec.disconnect()
-        self._tmp.replace(self.path)
-        return self.path

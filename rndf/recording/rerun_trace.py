@@ -35,15 +35,31 @@ def default_blueprint() -> rrb.Blueprint:
                                         column_shares=[3, 2]), collapse_panels=True)
 
 
-class TrialRecorder:
-    def __init__(self, path: str | Path, every: int = 5, application_id: str = "rndf",
-                 recording_id: str | None = None):
-        self.path, self.every = Path(path), max(1, int(every))
+class RrdFile:
+    """A Rerun recording stream saved to `path`: written under a temporary name, renamed into
+    place by `close()`, so a half-written .rrd never carries the final name."""
+
+    def __init__(self, path: str | Path, recording_id: str | None = None, blueprint=None,
+                 application_id: str = "rndf"):
+        self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.rec = rr.RecordingStream(application_id, recording_id=recording_id or self.path.stem,
                                       send_properties=False)
         self._tmp = self.path.with_name(f".{self.path.name}.tmp")
-        self.rec.save(self._tmp, default_blueprint=default_blueprint())
+        self.rec.save(self._tmp, default_blueprint=blueprint)
+
+    def close(self) -> Path:
+        self.rec.flush()
+        self.rec.disconnect()
+        self._tmp.replace(self.path)
+        return self.path
+
+
+class TrialRecorder(RrdFile):
+    def __init__(self, path: str | Path, every: int = 5, application_id: str = "rndf",
+                 recording_id: str | None = None):
+        super().__init__(path, recording_id, default_blueprint(), application_id)
+        self.every = max(1, int(every))
         self._last: dict[str, int] = {}
 
     def clouds(self, parent_points: np.ndarray, child_points: np.ndarray) -> None:
@@ -87,9 +103,3 @@ class TrialRecorder:
                 "error")
         text = json.dumps({k: record[k] for k in keys if k in record}, indent=1, default=str)
         self.rec.log("outcome", rr.TextDocument(text), static=True)
-
-    def close(self) -> Path:
-        self.rec.flush()
-        self.rec.disconnect()
-        self._tmp.replace(self.path)
-        return self.path
