@@ -19,7 +19,7 @@ eval:
   ebm: models/ebm_${task.name}.ckpt          # rndf_ebm: the relation energy (pipelines.train_ebm)
   refine: {steps: 8, n_parent_points: 1000, gain_scale: 1.0}  # rndf_ebm: energy descent after R-NDF
   demos_dir: ${data_root}/demos/${task.name}
-  localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000, n_query: null}   # n_query: a subset of X (speed)
+  localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000, n_query: null, reach: null}   # n_query: a subset of X (speed); reach: keep the query origin within reach x cloud radius
   patch_match: {voxel: 0.005, ransac_iters: 20000}
   threads: 2
   record: false           # per-trial recordings under out_dir/recordings/ (trial_NNNN.rrd / .mcap)

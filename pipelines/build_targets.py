@@ -53,7 +53,8 @@ def build(cfg: DictConfig):
         recorder = TargetsRecorder(cfg.record_path)
     targets = build_targets(task.name, parent, child, demos, int(cfg.n_query), float(cfg.query_std),
                             int(cfg.rounds), LocalizeSettings(**OmegaConf.to_container(cfg.localize)),
-                            seed=int(cfg.seed), recorder=recorder, keypoints=keypoints)
+                            seed=int(cfg.seed), recorder=recorder, keypoints=keypoints,
+                            align_on=str(cfg.align_on), clouds_from=str(cfg.clouds_from))
     if recorder is not None:
         print(f"build_targets: recorded the alignment to {recorder.close()}")
     from rndf.provenance import config_hash, git_revision

@@ -60,7 +60,9 @@ def predictor(cfg: DictConfig, task):
         def predict(parent_points, child_points, seed, recorder=None):
             res = infer_relation(parent_ndf, child_ndf, targets, parent_points, child_points, settings, seed,
                                  recorder)
-            info = {"parent_loss": res.parent_frame.loss, "child_loss": res.child_frame.loss}
+            info = {"parent_loss": res.parent_frame.loss, "child_loss": res.child_frame.loss,
+                    "parent_query_origin": res.parent_frame.pose[:3, 3].tolist(),
+                    "child_query_origin": res.child_frame.pose[:3, 3].tolist()}
             if refiner is None:
                 return res.T_B, info
             ref = refiner(parent_points, child_points, res.T_B, seed)

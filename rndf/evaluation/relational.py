@@ -82,6 +82,34 @@ def observe_pair(scene: Scene, setup: TrialSetup) -> tuple[np.ndarray, np.ndarra
     return clouds[pb], clouds[cb]
 
 
+def frame_errors(task: TaskSpec, setup: TrialSetup, info: Mapping) -> dict:
+    """Where a relational prediction went wrong, from the true poses and semantic frames.
+
+    For predictors that report the origins of their two localised query sets (`info`
+    `parent_query_origin`, `child_query_origin`, world metres): `child_frame_err_m`, the distance
+    from the child's query origin to the child's relation frame origin (x_AB sits there in the
+    demos: the handle centre, the bowl's or bottle's bottom); `parent_frame_err_m`, the distance
+    from the parent's query origin to the line the child frame must reach (the peg's axis for
+    `hang`, the parent frame's axis for `rest_on`; along-line placement is left out, it varies
+    between demos by design)."""
+    out = {}
+    if "child_query_origin" in info:
+        origin, _ = setup.child.frame(task.relation.child_frame)
+        truth = setup.child_pose[:3, :3] @ origin + setup.child_pose[:3, 3]
+        out["child_frame_err_m"] = float(np.linalg.norm(np.asarray(info["child_query_origin"]) - truth))
+    if "parent_query_origin" in info:
+        rel = task.relation
+        origin, axis = setup.parent.frame(rel.parent_frame)
+        if rel.kind == "hang":
+            base, _ = setup.parent.frame(rel.parent_base_frame)
+            axis = origin - base
+        R, t = setup.parent_pose[:3, :3], setup.parent_pose[:3, 3]
+        point, direction = R @ origin + t, R @ (axis / np.linalg.norm(axis))
+        d = np.asarray(info["parent_query_origin"]) - point
+        out["parent_frame_err_m"] = float(np.linalg.norm(d - d.dot(direction) * direction))
+    return out
+
+
 def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, parents, children,
               seed: int, index: int, recorder=None) -> dict:
     """One trial; any failure (bad cloud, failed inference) is recorded, never raised.
@@ -108,6 +136,7 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
         record["inference_seconds"] = time.perf_counter() - t1
         record["T_B"] = np.asarray(T_B).tolist()
         record["info"] = info
+        record.update(frame_errors(task, setup, info))
         trace = None
         if recorder is not None:
             if hasattr(recorder, "prediction"):
@@ -138,12 +167,14 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
     n = len(records)
     rate = lambda key: float(np.mean([bool(r.get(key)) for r in records])) if n else 0.0  # noqa: E731
     inference = [r["inference_seconds"] for r in records if "inference_seconds" in r]
+    diagnostics = {f"median_{k}": float(np.median(v)) for k in ("parent_frame_err_m", "child_frame_err_m")
+                   if (v := [r[k] for r in records if k in r])}
     return {"task": task, "pose": mode, "method": method, "n_trials": n,
             "success_rate": rate("success"), "rates": {c: rate(c) for c in CRITERIA},
             "failures": {c: int(sum(not r.get(c) for r in records)) for c in CRITERIA},
             "errors": int(sum("error" in r for r in records)),
             "seconds_per_trial": float(np.mean([r["seconds"] for r in records])) if n else 0.0,
-            "inference_seconds_per_trial": float(np.mean(inference)) if inference else 0.0}
+            "inference_seconds_per_trial": float(np.mean(inference)) if inference else 0.0, **diagnostics}
 
 
 def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children, scene_cfg: Mapping,

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import contextlib
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 import torch
@@ -20,6 +20,17 @@ from rndf.errors import RndfError
 from rndf.inference.objective import DescriptorMatch
 from rndf.inference.so3 import so3_exp
 from rndf.models.ndf import NDF, check_cloud
+
+
+@dataclass
+class MatchTerm:
+    """One more descriptor-matching term for `localize_frame`: the same posed query set must also
+    have descriptors `target` (M, D) under `ndf` given the cloud `points` (N, 3), weighted."""
+
+    ndf: NDF
+    points: np.ndarray
+    target: np.ndarray
+    weight: float = 1.0
 
 
 @dataclass
@@ -55,24 +66,25 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
                    seed: int = 0, lr: float = 1e-2, translation_range: float = 0.1,
                    init_rotations: np.ndarray | None = None,
                    init_translations: np.ndarray | None = None,
-                   callback: Callable[[int, torch.Tensor, torch.Tensor], None] | None = None
-                   ) -> LocalizationResult:
+                   callback: Callable[[int, torch.Tensor, torch.Tensor], None] | None = None,
+                   also: Sequence[MatchTerm] = (), max_offset: float | None = None) -> LocalizationResult:
     """Localise the canonical (zero-mean) `query` (M, 3) on the cloud `points` (N, 3).
 
     `target` (M, D) are the descriptors the posed query set should have. `init_rotations`
     (k, 3, 3) and `init_translations` (k, 3) replace the first k random initial poses (see
     `procrustes_init`). `callback(iteration, query_points
-    (n_inits, M, 3), losses (n_inits,))` sees every iteration, for recording.
+    (n_inits, M, 3), losses (n_inits,))` sees every iteration, for recording. `also` adds
+    matching terms on other clouds in the same world frame (aligning demonstrations on both
+    objects at once); the loss is then the sum, and random inits still centre on `points`.
+    `max_offset` (metres) keeps the query set's origin within that distance of the cloud's
+    centroid (each Adam step is projected back onto the ball): far from every surface the
+    descriptors flatten out, and a query set that drifts there can reach a lower loss than
+    anywhere on the object.
     """
     dtype = next(ndf.parameters()).dtype
-    pts = _as_tensor(points, "point cloud", dtype)[None]
-    check_cloud(pts)
     q = _as_tensor(query, "query set", dtype)
-    tgt = _as_tensor(target, "target descriptors", dtype)
-    if tgt.shape != (q.shape[0], ndf.descriptor_dim):
-        raise RndfError(f"target descriptors have shape {tuple(tgt.shape)}; expected "
-                        f"({q.shape[0]}, {ndf.descriptor_dim}) for this NDF and query set "
-                        "(were they built with another checkpoint?)")
+    pts, objective = _match_term(MatchTerm(ndf, points, target), q, dtype)
+    terms = [(1.0, objective)] + [(float(m.weight), _match_term(m, q, dtype)[1]) for m in also]
     q = q - q.mean(0)
     rng = np.random.default_rng(seed)
     rots = Rotation.random(n_inits, random_state=rng).as_matrix()
@@ -86,15 +98,23 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
         trans[:k] = np.asarray(init_translations)[:k]
     w = torch.tensor(Rotation.from_matrix(rots).as_rotvec(), dtype=dtype, requires_grad=True)
     t = torch.tensor(trans, dtype=dtype, requires_grad=True)
+    c = torch.as_tensor(centroid, dtype=dtype)
+
+    def leash() -> None:
+        if max_offset is not None:
+            with torch.no_grad():
+                d = t - c
+                t.copy_(c + d * (max_offset / d.norm(dim=-1, keepdim=True).clamp_min(max_offset)))
+    leash()
     opt = torch.optim.Adam([w, t], lr=lr)
-    with torch.no_grad():
-        enc = ndf.encode(pts)
-    objective = DescriptorMatch(ndf, enc, tgt)
     curve = []
-    with _frozen(ndf):      # gradients to the poses only, never to the weights
+    with contextlib.ExitStack() as stack:   # gradients to the poses only, never to the weights
+        for model in {id(n): n for n in (ndf, *(m.ndf for m in also))}.values():
+            stack.enter_context(_frozen(model))
         for it in range(n_iters + 1):
             X = q @ so3_exp(w).transpose(1, 2) + t[:, None, :]
-            losses = objective(X)   # = (ndf.descriptors_from(enc, X) - tgt).abs().mean(dim=(1, 2))
+            # each term = (ndf.descriptors_from(enc, X) - target).abs().mean(dim=(1, 2))
+            losses = sum(weight * term(X) for weight, term in terms)
             curve.append(losses.detach().numpy().copy())
             if callback is not None:
                 callback(it, X.detach(), losses.detach())
@@ -103,12 +123,27 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
             opt.zero_grad()
             losses.sum().backward()
             opt.step()
+            leash()
     final = curve[-1]
     best = int(np.argmin(final))
     poses = np.tile(np.eye(4), (n_inits, 1, 1))
     poses[:, :3, :3] = so3_exp(w.detach()).double().numpy()
     poses[:, :3, 3] = t.detach().double().numpy()
     return LocalizationResult(poses[best], float(final[best]), final, poses, best, np.stack(curve))
+
+
+def _match_term(m: MatchTerm, query: torch.Tensor, dtype: torch.dtype):
+    """(the cloud tensor (1, N, 3), its fused objective) for one matching term, checked."""
+    pts = _as_tensor(m.points, "point cloud", dtype)[None]
+    check_cloud(pts)
+    tgt = _as_tensor(m.target, "target descriptors", dtype)
+    if tgt.shape != (query.shape[0], m.ndf.descriptor_dim):
+        raise RndfError(f"target descriptors have shape {tuple(tgt.shape)}; expected "
+                        f"({query.shape[0]}, {m.ndf.descriptor_dim}) for the {m.ndf.category} NDF and "
+                        "this query set (were they built with another checkpoint?)")
+    with torch.no_grad():
+        enc = m.ndf.encode(pts.to(next(m.ndf.parameters()).dtype))
+    return pts, DescriptorMatch(m.ndf, enc, tgt)
 
 
 def procrustes_init(ndf: NDF, reference_points, reference_frame: np.ndarray, points,

@@ -18,7 +18,7 @@ import torch
 
 from rndf.errors import RndfError
 from rndf.geometry import make_pose, transform_points
-from rndf.inference.localize import LocalizationResult, localize_frame
+from rndf.inference.localize import LocalizationResult, MatchTerm, localize_frame
 from rndf.io import atomic_path
 from rndf.models.ndf import NDF
 
@@ -32,6 +32,7 @@ class LocalizeSettings:
     lr: float = 1e-2
     n_points: int = 1000           # clouds are subsampled to this many points
     n_query: int | None = None     # localise with this many of the query points (None: all)
+    reach: float | None = None     # keep the query origin within reach x the cloud's radius of its centroid
     seed: int = 0
 
 
@@ -96,20 +97,30 @@ def descriptors_at(ndf: NDF, points: np.ndarray, query_world: np.ndarray) -> np.
 
 
 def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray,
-             s: LocalizeSettings, seed: int, callback=None) -> LocalizationResult:
+             s: LocalizeSettings, seed: int, callback=None, also: Sequence[MatchTerm] = ()
+             ) -> LocalizationResult:
     rng = np.random.default_rng(seed)
+    also = [MatchTerm(m.ndf, _subsample(m.points, s.n_points, rng), m.target, m.weight) for m in also]
+    points = _subsample(points, s.n_points, rng)
+    max_offset = None
+    if s.reach is not None:
+        # the cloud's radius about its centroid, robust to a few stray points of the segmentation
+        radius = float(np.quantile(np.linalg.norm(points - points.mean(0), axis=1), 0.98))
+        max_offset = s.reach * radius
     if s.n_query is not None and s.n_query < len(query):
         # a random subset of the query set with its target descriptors: the cost of an iteration
         # is linear in the number of queries; the set stays zero-mean up to the subset's offset,
         # which the pose absorbs, so the returned pose is that of the whole (zero-mean) set
         keep = rng.choice(len(query), s.n_query, replace=False)
         offset = query[keep].mean(0)
-        res = localize_frame(ndf, _subsample(points, s.n_points, rng), query[keep], target[keep],
+        also = [MatchTerm(m.ndf, m.points, np.asarray(m.target)[keep], m.weight) for m in also]
+        res = localize_frame(ndf, points, query[keep], target[keep],
                              n_inits=s.n_inits, n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)),
-                             callback=callback)
+                             callback=callback, also=also, max_offset=max_offset)
         return _shift_query_origin(res, offset)
-    return localize_frame(ndf, _subsample(points, s.n_points, rng), query, target, n_inits=s.n_inits,
-                          n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)), callback=callback)
+    return localize_frame(ndf, points, query, target, n_inits=s.n_inits,
+                          n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)), callback=callback,
+                          also=also, max_offset=max_offset)
 
 
 def _shift_query_origin(res: LocalizationResult, offset: np.ndarray) -> LocalizationResult:
@@ -121,10 +132,20 @@ def _shift_query_origin(res: LocalizationResult, offset: np.ndarray) -> Localiza
     return res
 
 
+def demo_clouds(demo, clouds_from: str = "final") -> tuple[np.ndarray, np.ndarray]:
+    """A demo's (parent, child) clouds in the placed configuration: as observed there (`final`),
+    or observed before placing and moved by each object's own motion (`start`)."""
+    if clouds_from == "final":
+        return demo.parent_final_cloud, demo.child_final_cloud
+    parent_motion = demo.parent_final @ np.linalg.inv(demo.parent_start)
+    return (transform_points(parent_motion, demo.parent_start_cloud),
+            transform_points(demo.T_B, demo.child_start_cloud))
+
+
 def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n_query: int = 500,
                   query_std: float = 0.02, rounds: int = 3, settings: LocalizeSettings | None = None,
-                  seed: int = 0, recorder=None, keypoints: Sequence[np.ndarray] | None = None
-                  ) -> RelationTargets:
+                  seed: int = 0, recorder=None, keypoints: Sequence[np.ndarray] | None = None,
+                  align_on: str = "parent", clouds_from: str = "final") -> RelationTargets:
     """Target descriptors from demonstrations, aligned across them by alternating minimisation.
 
     The demo carrying the keypoint x_AB gives the reference query pose (X translated to x_AB).
@@ -135,7 +156,22 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
 
     `keypoints` (one x_AB per demo) replaces the alignment (the ablation "several demos without
     alignment"): the query set sits at each demo's own keypoint, unrotated, and the descriptors
-    there are averaged; `rounds` must then be 0."""
+    there are averaged; `rounds` must then be 0.
+
+    `align_on`: `parent` localises X on each demo's parent cloud alone (spec A6); `both` matches
+    the parent's and the child's current targets at once (the child is placed in the demo, so
+    the same pose of X must fit both objects). The child's descriptors then agree across demos
+    too, where `parent` alone leaves them blurred by each demo's parent localisation error.
+
+    `clouds_from`: `final` describes both objects by their clouds observed in the placed
+    configuration; `start` by the clouds observed before placing, carried to the placed poses by
+    each object's known motion (the child by T_B). Placed, each object hides part of the other
+    (the bowl covers the mug's opening, the peg the handle); apart, they look as they will at
+    test time, where both are observed apart."""
+    if align_on not in ("parent", "both"):
+        raise RndfError(f"align_on must be parent or both, not '{align_on}'")
+    if clouds_from not in ("final", "start"):
+        raise RndfError(f"clouds_from must be final or start, not '{clouds_from}'")
     s = settings or LocalizeSettings()
     labelled = [d for d in demos if d.keypoint is not None]
     if not labelled:
@@ -143,8 +179,8 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
     rng = np.random.default_rng(seed)
     query = rng.normal(size=(n_query, 3)) * query_std
     query -= query.mean(0)
-    clouds = [(_subsample(d.parent_final_cloud, s.n_points, rng),
-               _subsample(d.child_final_cloud, s.n_points, rng)) for d in demos]
+    clouds = [(_subsample(p, s.n_points, rng), _subsample(c, s.n_points, rng))
+              for p, c in (demo_clouds(d, clouds_from) for d in demos)]
 
     def both_at(k: int, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         world = transform_points(pose, query)
@@ -170,7 +206,8 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
     for q in range(rounds):
         za_all, zb_all, round_losses = [], [], []
         for k in range(len(demos)):
-            res = localize(parent_ndf, clouds[k][0], query, z_a, s, seed=seed * 1000 + q * 100 + k)
+            also = [MatchTerm(child_ndf, clouds[k][1], z_b)] if align_on == "both" else []
+            res = localize(parent_ndf, clouds[k][0], query, z_a, s, seed=seed * 1000 + q * 100 + k, also=also)
             poses[k] = res.pose
             round_losses.append(res.loss)
             if recorder is not None:
@@ -182,6 +219,7 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
         losses.append(round_losses)
     meta = {"n_demos": len(demos), "rounds": rounds, "query_std": query_std, "seed": seed,
             "alignment": "keypoints" if keypoints is not None else ("rounds" if rounds else "labelled demo"),
+            "align_on": align_on, "clouds_from": clouds_from,
             "demo_query_poses": {str(k): v.tolist() for k, v in sorted(poses.items())},
             "alignment_losses": losses,
             "demos": [f"{d.task}/{d.index}:{d.parent_id}+{d.child_id}" for d in demos]}

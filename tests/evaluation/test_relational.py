@@ -64,3 +64,34 @@ def test_bad_inputs_are_clear_errors(tmp_path, objects_dir):
         evaluate(cfg("eval.method=magic"))
     with pytest.raises(RndfError, match="eval.pose"):
         evaluate(cfg("eval.method=oracle", "eval.pose=sideways"))
+
+
+@pytest.mark.parametrize("task_name", ["mug_on_rack", "bowl_on_mug"])
+def test_frame_errors_are_zero_on_the_relation_and_measure_a_lateral_miss(task_name, objects_dir):
+    from rndf.evaluation.relational import TrialSetup, frame_errors
+    from rndf.geometry import make_pose, random_rotation, transform_points
+    from rndf.tasks.oracle import hang_relation
+
+    task = load_task(task_name)
+    parent = list_instances(objects_dir / task.parent)[0]
+    child = list_instances(objects_dir / task.child)[0]
+    rng = np.random.default_rng(0)
+    parent_pose = make_pose(random_rotation(rng), [0.4, 0.1, 0.9])
+    child_pose = make_pose(random_rotation(rng), [0.5, 0.3, 1.1])
+    setup = TrialSetup(parent, child, parent_pose, child_pose, parent_pose)
+    c_origin, _ = child.frame(task.relation.child_frame)
+    if task.relation.kind == "hang":   # the child frame somewhere on the peg
+        goal = transform_points(parent_pose @ hang_relation(parent, child, task.relation, rng), c_origin[None])[0]
+        axis = parent.frame(task.relation.parent_frame)[0] - parent.frame(task.relation.parent_base_frame)[0]
+    else:                              # 3 cm up the rim's axis
+        p_origin, axis = parent.frame(task.relation.parent_frame)
+        goal = transform_points(parent_pose, (p_origin + 0.03 * axis / np.linalg.norm(axis))[None])[0]
+    info = {"parent_query_origin": goal, "child_query_origin": transform_points(child_pose, c_origin[None])[0]}
+    errs = frame_errors(task, setup, info)
+    assert errs["parent_frame_err_m"] < 1e-9 and errs["child_frame_err_m"] < 1e-9
+    across = np.cross(parent_pose[:3, :3] @ axis, [1.0, 0.0, 0.0])
+    across = 0.02 * across / np.linalg.norm(across)
+    errs = frame_errors(task, setup, {"parent_query_origin": goal + across,
+                                      "child_query_origin": info["child_query_origin"] + [0, 0.01, 0]})
+    assert np.isclose(errs["parent_frame_err_m"], 0.02) and np.isclose(errs["child_frame_err_m"], 0.01)
+    assert frame_errors(task, setup, {}) == {}

@@ -74,3 +74,44 @@ def test_localisation_with_the_canonical_descriptor_uses_the_plain_objective():
         d = ndf.descriptors(torch.tensor(cloud[None], dtype=torch.float32),
                             torch.tensor(posed[None], dtype=torch.float32))[0]
     assert abs(float((d - target).abs().mean()) - res.loss) < 1e-4
+
+
+def test_an_extra_matching_term_adds_its_loss_on_its_own_cloud():
+    from rndf.inference.localize import MatchTerm
+
+    torch.manual_seed(0)
+    a = NDF(NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, knn=8)).eval()
+    b = NDF(NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, knn=8)).eval()
+    rng = np.random.default_rng(0)
+    cloud_a, cloud_b = rng.normal(size=(200, 3)) * 0.05, rng.normal(size=(200, 3)) * 0.04 + 0.1
+    query = rng.normal(size=(30, 3)) * 0.02
+    target_a, target_b = rng.normal(size=(30, a.descriptor_dim)), rng.normal(size=(30, b.descriptor_dim))
+    kw = dict(n_inits=3, n_iters=0, seed=4)
+    only_a = localize_frame(a, cloud_a, query, target_a, **kw)
+    only_b = localize_frame(b, cloud_b, query, target_b, translation_range=0.1, **kw,
+                            init_translations=only_a.init_poses[:, :3, 3],
+                            init_rotations=only_a.init_poses[:, :3, :3])
+    both = localize_frame(a, cloud_a, query, target_a, also=[MatchTerm(b, cloud_b, target_b, 0.5)], **kw)
+    assert np.allclose(both.init_losses, only_a.init_losses + 0.5 * only_b.init_losses, atol=1e-6)
+    assert all(p.requires_grad for p in b.parameters())   # frozen only while localising
+    with pytest.raises(RndfError, match="for the mug NDF"):
+        localize_frame(a, cloud_a, query, target_a, also=[MatchTerm(NDF(b.cfg, "mug"), cloud_b, target_a[:, :5])])
+
+
+def test_max_offset_keeps_every_init_within_reach_of_the_cloud():
+    torch.manual_seed(0)
+    ndf = NDF(NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, knn=8,
+                        normalize_scale=True)).eval()
+    rng = np.random.default_rng(0)
+    cloud = rng.normal(size=(200, 3)) * 0.05
+    query = rng.normal(size=(30, 3)) * 0.02
+    query -= query.mean(0)
+    far = query + [0.4, 0.0, 0.0]     # the target lies well away from the object
+    target = ndf.descriptors(torch.tensor(cloud[None], dtype=torch.float32),
+                             torch.tensor(far[None], dtype=torch.float32))[0].detach().numpy()
+    kw = dict(n_inits=4, n_iters=60, lr=2e-2, seed=0, translation_range=0.1)
+    free = localize_frame(ndf, cloud, query, target, **kw)
+    held = localize_frame(ndf, cloud, query, target, max_offset=0.06, **kw)
+    dist = lambda r: np.linalg.norm(r.init_poses[:, :3, 3] - cloud.mean(0), axis=1)  # noqa: E731
+    assert dist(free).max() > 0.1
+    assert dist(held).max() <= 0.06 + 1e-6

@@ -101,3 +101,32 @@ def test_a_query_subset_localises_the_whole_set(setup):
     sub = query[keep]
     assert np.allclose(transform_points(res.pose, sub), transform_points(direct.pose, sub - sub.mean(0)), atol=1e-9)
     assert not np.allclose(res.pose, direct.pose)
+
+
+def test_aligning_on_both_objects_fits_each_demo_on_parent_and_child(setup):
+    task, demos, mug, bowl = setup
+    t = build_targets(task.name, mug, bowl, demos, n_query=40, rounds=1, settings=FAST, align_on="both")
+    assert t.meta["align_on"] == "both" and len(t.meta["alignment_losses"][0]) == len(demos)
+    parent_only = build_targets(task.name, mug, bowl, demos, n_query=40, rounds=1, settings=FAST)
+    # the joint loss adds the child's descriptor distance to the parent's
+    assert min(t.meta["alignment_losses"][0]) > min(parent_only.meta["alignment_losses"][0])
+    with pytest.raises(RndfError, match="align_on must be parent or both"):
+        build_targets(task.name, mug, bowl, demos, n_query=40, rounds=1, settings=FAST, align_on="child")
+
+
+def test_start_clouds_are_carried_to_the_placed_poses(setup):
+    from rndf.inference.relation import demo_clouds
+
+    task, demos, mug, bowl = setup
+    d = demos[0]
+    parent, child = demo_clouds(d, "start")
+    final_parent, final_child = demo_clouds(d, "final")
+    assert final_child is d.child_final_cloud and len(child) == len(d.child_start_cloud)
+    # the same object in the same pose, seen from the same cameras with or without the other in the way
+    for moved, seen in ((parent, final_parent), (child, final_child)):
+        gap = np.linalg.norm(moved[:, None] - seen[None, ::7], axis=-1).min(0)
+        assert np.median(gap) < 0.005
+    t = build_targets(task.name, mug, bowl, demos, n_query=30, rounds=0, settings=FAST, clouds_from="start")
+    assert t.meta["clouds_from"] == "start"
+    with pytest.raises(RndfError, match="clouds_from must be final or start"):
+        build_targets(task.name, mug, bowl, demos, n_query=30, rounds=0, settings=FAST, clouds_from="both")
