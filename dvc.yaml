@@ -85,6 +85,7 @@ stages:
         - model
         - profile.train_ndf
         - canonical_symmetry
+        - train_steps_scale.${item}
       outs:
         - models/ndf_${item}.ckpt:
             cache: false
@@ -170,6 +171,7 @@ stages:
         - rndf/models/ebm.py
         - rndf/models/ebm_train.py
         - rndf/data/ebm_samples.py
+        - rndf/demos
         - pipelines/train_ebm.py
         - conf/train_ebm.yaml
         - models/ndf_${item.parent}.ckpt

@@ -114,6 +114,12 @@ canonical_symmetry:
   bowl: axial
   bottle: axial
   container: box
+train_steps_scale:
+  mug: 2.0
+  rack: 1.0
+  bowl: 2.0
+  bottle: 1.0
+  container: 2.0
 objects:
   out_dir: data/objects
   test_fraction: 0.2

@@ -15,6 +15,10 @@ categories: [mug, bowl, bottle, rack, container]
 # heading: mug handle and rack peg at +x); axial = (radius, height) for shapes of revolution;
 # box = (|x|, |y|, z) for shapes mirror-symmetric in x and y.
 canonical_symmetry: {mug: none, rack: none, bowl: axial, bottle: axial, container: box}
+# NDF training length per category, x profile.train_ndf.max_steps and max_minutes: the mug's
+# handle/rim and the bowl's lateral descriptors were still improving at 1,200 steps, and the
+# container was the weakest (docs/figures.md, "Release NDF checkpoints")
+train_steps_scale: {mug: 2.0, rack: 1.0, bowl: 2.0, bottle: 1.0, container: 2.0}
 
 objects:
   out_dir: ${data_root}/objects

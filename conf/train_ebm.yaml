@@ -10,6 +10,7 @@ child_checkpoint: models/ndf_${task.child.category}.ckpt
 out_path: models/ebm_${task.name}.ckpt
 run_dir: outputs/train_ebm/${task.name}     # CSV logs
 threads: 2
+clouds_from: start              # demo clouds observed apart, moved to the placed poses (as build_targets)
 # the energy and its refinement (rndf/models/ebm.py); changing any of these changes the checkpoint
 ebm:
   hidden: 128

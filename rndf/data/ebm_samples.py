@@ -101,13 +101,16 @@ def perturbation(cfg: AugmentConfig, rng: np.random.Generator) -> tuple[np.ndarr
 
 
 class EBMSamples(Dataset):
-    """`length` deterministic samples drawn from the demos' final configurations."""
+    """`length` deterministic samples drawn from the demos' final configurations.
 
-    def __init__(self, demos: Sequence, cfg: AugmentConfig, length: int, seed: int, tag: str = "train"):
+    `clouds_from` as in `Demo.placed_clouds`: the placed configuration's clouds as observed
+    there (`final`) or observed apart and moved there (`start`)."""
+
+    def __init__(self, demos: Sequence, cfg: AugmentConfig, length: int, seed: int, tag: str = "train",
+                 clouds_from: str = "final"):
         if not demos:
             raise RndfError("no demonstrations to train the relation energy on")
-        self.clouds = [(np.asarray(d.parent_final_cloud, float), np.asarray(d.child_final_cloud, float))
-                       for d in demos]
+        self.clouds = [tuple(np.asarray(c, float) for c in d.placed_clouds(clouds_from)) for d in demos]
         for k, (p, c) in enumerate(self.clouds):
             if len(p) < 32 or len(c) < 32:
                 raise RndfError(f"demo {k}: {len(p)} parent / {len(c)} child points; too few to train on")

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from rndf.errors import RndfError
+from rndf.geometry import transform_points
 from rndf.io import atomic_path
 from rndf.recording.foxglove import (cloud_array, cloud_msg, pose_array, pose_in_frame, read_mcap,
                                      transform_msg)
@@ -55,6 +56,19 @@ class Demo:
     def T_B(self) -> np.ndarray:
         """World transform that moves the child from its start pose to its final pose."""
         return self.child_final @ np.linalg.inv(self.child_start)
+
+    def placed_clouds(self, source: str = "final") -> tuple[np.ndarray, np.ndarray]:
+        """(parent, child) clouds in the placed configuration: as observed there (`final`), or
+        observed before placing and moved by each object's own motion, the child's being T_B
+        (`start`). Placed, each object hides part of the other (the bowl covers the mug's
+        opening, the peg the handle); apart, they look as they do at test time."""
+        if source == "final":
+            return self.parent_final_cloud, self.child_final_cloud
+        if source != "start":
+            raise RndfError(f"clouds_from must be final or start, not '{source}'")
+        parent_motion = self.parent_final @ np.linalg.inv(self.parent_start)
+        return (transform_points(parent_motion, self.parent_start_cloud),
+                transform_points(self.T_B, self.child_start_cloud))
 
 
 # -- files -------------------------------------------------------------------------------------

@@ -132,16 +132,6 @@ def _shift_query_origin(res: LocalizationResult, offset: np.ndarray) -> Localiza
     return res
 
 
-def demo_clouds(demo, clouds_from: str = "final") -> tuple[np.ndarray, np.ndarray]:
-    """A demo's (parent, child) clouds in the placed configuration: as observed there (`final`),
-    or observed before placing and moved by each object's own motion (`start`)."""
-    if clouds_from == "final":
-        return demo.parent_final_cloud, demo.child_final_cloud
-    parent_motion = demo.parent_final @ np.linalg.inv(demo.parent_start)
-    return (transform_points(parent_motion, demo.parent_start_cloud),
-            transform_points(demo.T_B, demo.child_start_cloud))
-
-
 def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n_query: int = 500,
                   query_std: float = 0.02, rounds: int = 3, settings: LocalizeSettings | None = None,
                   seed: int = 0, recorder=None, keypoints: Sequence[np.ndarray] | None = None,
@@ -170,8 +160,6 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
     test time, where both are observed apart."""
     if align_on not in ("parent", "both"):
         raise RndfError(f"align_on must be parent or both, not '{align_on}'")
-    if clouds_from not in ("final", "start"):
-        raise RndfError(f"clouds_from must be final or start, not '{clouds_from}'")
     s = settings or LocalizeSettings()
     labelled = [d for d in demos if d.keypoint is not None]
     if not labelled:
@@ -180,7 +168,7 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
     query = rng.normal(size=(n_query, 3)) * query_std
     query -= query.mean(0)
     clouds = [(_subsample(p, s.n_points, rng), _subsample(c, s.n_points, rng))
-              for p, c in (demo_clouds(d, clouds_from) for d in demos)]
+              for p, c in (d.placed_clouds(clouds_from) for d in demos)]
 
     def both_at(k: int, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         world = transform_points(pose, query)

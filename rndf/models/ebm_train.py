@@ -146,8 +146,9 @@ def train_ebm(cfg: DictConfig) -> dict:
     ebm_cfg = EBMConfig.from_dict(OmegaConf.to_container(cfg.ebm, resolve=True))
     aug = AugmentConfig(**OmegaConf.to_container(cfg.augment, resolve=True), n_child_points=ebm_cfg.n_points)
     steps, batch = int(tc.max_steps), int(tc.batch_size)
-    train_set = EBMSamples(demos, aug, steps * batch, int(cfg.seed), "train")
-    val_set = EBMSamples(demos, aug, int(tc.val_batches) * batch, int(cfg.seed) + 1, "val")
+    clouds_from = str(cfg.get("clouds_from", "final"))
+    train_set = EBMSamples(demos, aug, steps * batch, int(cfg.seed), "train", clouds_from)
+    val_set = EBMSamples(demos, aug, int(tc.val_batches) * batch, int(cfg.seed) + 1, "val", clouds_from)
     module = EBMModule(parent, child, ebm_cfg, float(tc.lr), steps)
     trainer = L.Trainer(max_steps=steps, max_time={"minutes": float(tc.max_minutes)},
                         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,

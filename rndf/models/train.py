@@ -54,6 +54,8 @@ def train(cfg: DictConfig) -> dict:
     torch.set_num_threads(int(cfg.threads))
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
     tc = cfg.profile.train_ndf
+    scale = float(cfg.get("train_steps_scale", {}).get(cfg.category.name, 1.0))
+    max_steps, max_minutes = int(round(int(tc.max_steps) * scale)), float(tc.max_minutes) * scale
     data_dir = Path(cfg.data_dir)
     canonical_weight, frame_weight = float(tc.get("canonical_weight", 0.0)), float(tc.get("frame_weight", 0.0))
     symmetry = str(cfg.canonical_symmetry.get(cfg.category.name, "none"))
@@ -70,7 +72,7 @@ def train(cfg: DictConfig) -> dict:
     val_loader = DataLoader(val_set, batch_size=tc.batch_size)
 
     model_cfg = OmegaConf.to_container(cfg.model, resolve=True)
-    optim = {"lr": tc.lr, "max_steps": tc.max_steps, "warmup_steps": tc.warmup_steps,
+    optim = {"lr": tc.lr, "max_steps": max_steps, "warmup_steps": tc.warmup_steps,
              "final_lr_fraction": tc.final_lr_fraction}
     module = NDFModule(model_cfg, optim, {"clip": tc.sdf_clip, "sign_weight": tc.sign_weight,
                                      "sign_temperature": tc.sign_temperature,
@@ -89,7 +91,7 @@ def train(cfg: DictConfig) -> dict:
     ckpt_cb = ModelCheckpoint(dirpath=run_dir / "checkpoints", save_last=True, save_top_k=0,
                               every_n_train_steps=int(tc.checkpoint_every))
     trainer = L.Trainer(
-        max_steps=int(tc.max_steps), max_time={"minutes": float(tc.max_minutes)},
+        max_steps=max_steps, max_time={"minutes": max_minutes},
         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
         limit_val_batches=int(tc.val_batches), logger=CSVLogger(run_dir, name="logs"),
         callbacks=[ckpt_cb, snapshots, _EpochSeeder()], enable_progress_bar=False, enable_model_summary=False,

@@ -115,12 +115,10 @@ def test_aligning_on_both_objects_fits_each_demo_on_parent_and_child(setup):
 
 
 def test_start_clouds_are_carried_to_the_placed_poses(setup):
-    from rndf.inference.relation import demo_clouds
-
     task, demos, mug, bowl = setup
     d = demos[0]
-    parent, child = demo_clouds(d, "start")
-    final_parent, final_child = demo_clouds(d, "final")
+    parent, child = d.placed_clouds("start")
+    final_parent, final_child = d.placed_clouds("final")
     assert final_child is d.child_final_cloud and len(child) == len(d.child_start_cloud)
     # the same object in the same pose, seen from the same cameras with or without the other in the way
     for moved, seen in ((parent, final_parent), (child, final_child)):

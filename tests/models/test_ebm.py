@@ -23,7 +23,8 @@ TINY = NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, k
 def _demo(rng):
     parent = rng.normal(size=(600, 3)) * [0.05, 0.05, 0.1]
     child = rng.normal(size=(300, 3)) * 0.02 + [0.08, 0.0, 0.1]
-    return types.SimpleNamespace(parent_final_cloud=parent, child_final_cloud=child)
+    return types.SimpleNamespace(parent_final_cloud=parent, child_final_cloud=child,
+                                 placed_clouds=lambda source="final": (parent, child))
 
 
 def test_motion_matrix_is_the_rigid_motion_that_move_applies():

@@ -33,7 +33,8 @@ def _cfg(tmp_path, data_dir, max_steps, extra=()):
     return compose_config("train_ndf", [
         "category=mug", "profile=quick", "model=tiny", f"data_dir={data_dir}",
         f"run_dir={tmp_path}/run", f"release_path={tmp_path}/ndf_mug.ckpt",
-        f"profile.train_ndf.max_steps={max_steps}", "profile.train_ndf.checkpoint_every=5", *extra])
+        f"profile.train_ndf.max_steps={max_steps}", "profile.train_ndf.checkpoint_every=5",
+        "train_steps_scale.mug=1.0", *extra])
 
 
 def test_canonical_targets_put_the_solid_in_the_unit_box(ndf_data, objects_dir):
@@ -98,3 +99,6 @@ def test_train_writes_a_small_auditable_release_and_resumes(tmp_path, ndf_data):
     assert steps and min(steps) >= 10, f"the resumed run logged steps {steps}"
     latents = ndf.encode(torch.randn(2, 200, 3) * 0.05).latent
     assert (latents[0] - latents[1]).norm() > 0, "trained latents of different clouds differ"
+    # a category's train_steps_scale lengthens its run (and its time cap) by that factor
+    third = train(_cfg(tmp_path, ndf_data, 16, ["train_steps_scale.mug=1.5"]))
+    assert third["steps"] == 24

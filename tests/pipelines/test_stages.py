@@ -141,7 +141,7 @@ def test_dvc_exp_run_set_changes_what_runs_and_exp_show_lists_the_metrics(tmp_pa
     run([sys.executable, "-m", "pipelines.export_params", "profile=quick", "categories=[mug]"], work)
     run(["git", "add", "-A"], work)
     run(["git", "commit", "-qm", "init"], work)
-    base = ["-S", "profile=quick", "-S", "categories=[mug]"]
+    base = ["-S", "profile=quick", "-S", "categories=[mug]", "-S", "train_steps_scale.mug=1.0"]
     for steps in (2, 3):
         run([dvc, "exp", "run", "-q", "train_ndf@mug", *base, "-S", f"profile.train_ndf.max_steps={steps}",
              "-n", f"steps{steps}"], work)
