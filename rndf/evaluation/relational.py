@@ -17,7 +17,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from rndf.errors import RndfError
-from rndf.geometry import make_pose, random_rotation, yaw_rotation
+from rndf.geometry import make_pose, random_rotation, transform_points, yaw_rotation
 from rndf.io import rng_for
 from rndf.objects.instance import ObjectInstance
 from rndf.sim import Scene, cameras_from_config
@@ -95,7 +95,7 @@ def frame_errors(task: TaskSpec, setup: TrialSetup, info: Mapping) -> dict:
     out = {}
     if "child_query_origin" in info:
         origin, _ = setup.child.frame(task.relation.child_frame)
-        truth = setup.child_pose[:3, :3] @ origin + setup.child_pose[:3, 3]
+        truth = transform_points(setup.child_pose, origin[None])[0]
         out["child_frame_err_m"] = float(np.linalg.norm(np.asarray(info["child_query_origin"]) - truth))
     if "parent_query_origin" in info:
         rel = task.relation
@@ -103,8 +103,8 @@ def frame_errors(task: TaskSpec, setup: TrialSetup, info: Mapping) -> dict:
         if rel.kind == "hang":
             base, _ = setup.parent.frame(rel.parent_base_frame)
             axis = origin - base
-        R, t = setup.parent_pose[:3, :3], setup.parent_pose[:3, 3]
-        point, direction = R @ origin + t, R @ (axis / np.linalg.norm(axis))
+        point = transform_points(setup.parent_pose, origin[None])[0]
+        direction = setup.parent_pose[:3, :3] @ (axis / np.linalg.norm(axis))
         d = np.asarray(info["parent_query_origin"]) - point
         out["parent_frame_err_m"] = float(np.linalg.norm(d - d.dot(direction) * direction))
     return out

@@ -153,11 +153,7 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
     the same pose of X must fit both objects). The child's descriptors then agree across demos
     too, where `parent` alone leaves them blurred by each demo's parent localisation error.
 
-    `clouds_from`: `final` describes both objects by their clouds observed in the placed
-    configuration; `start` by the clouds observed before placing, carried to the placed poses by
-    each object's known motion (the child by T_B). Placed, each object hides part of the other
-    (the bowl covers the mug's opening, the peg the handle); apart, they look as they will at
-    test time, where both are observed apart."""
+    `clouds_from` (`final` | `start`) picks each demo's clouds, see `Demo.placed_clouds`."""
     if align_on not in ("parent", "both"):
         raise RndfError(f"align_on must be parent or both, not '{align_on}'")
     s = settings or LocalizeSettings()
