@@ -41,6 +41,8 @@ def build(cfg: DictConfig):
     demos = read_demos(cfg.demos_dir, task=task.name)
     if cfg.n_demos is not None:
         demos, demo_paths = demos[:int(cfg.n_demos)], demo_paths[:int(cfg.n_demos)]
+    if cfg.distances_only:
+        return _attach_distances(cfg, task, demos)
     keypoints = None
     if cfg.alignment == "keypoints":
         keypoints = [demo_keypoint(d, task) for d in demos]
@@ -69,10 +71,29 @@ def build(cfg: DictConfig):
     return targets
 
 
+def _attach_distances(cfg: DictConfig, task, demos):
+    """distances_only=true: existing targets (built before the query distances) get them."""
+    from rndf.inference.relation import RelationTargets, attach_query_distances
+    from rndf.provenance import git_revision
+
+    targets = RelationTargets.load(cfg.out_path, task=task.name)
+    attach_query_distances(targets, demos, int(cfg.localize.n_points))
+    targets.meta["query_distances_attached"] = git_revision()
+    targets.save(cfg.out_path)
+    return targets
+
+
 @stage_main("build_targets")
 def main(cfg: DictConfig) -> None:
+    import numpy as np
+
     t0 = time.perf_counter()
     targets = build(cfg)
+    if cfg.distances_only:
+        print(f"build_targets: {targets.task}: query distances attached (median parent "
+              f"{np.median(targets.distance_parent):.4f} m, child {np.median(targets.distance_child):.4f} m) "
+              f"-> {cfg.out_path}")
+        return
     last = targets.meta["alignment_losses"][-1] if targets.meta["alignment_losses"] else []
     print(f"build_targets: {targets.task}: {targets.meta['n_demos']} demos, {targets.meta['rounds']} rounds "
           f"(last-round losses {', '.join(f'{v:.4f}' for v in last)}) in {time.perf_counter() - t0:.1f} s "

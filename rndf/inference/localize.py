@@ -17,7 +17,7 @@ import torch
 from scipy.spatial.transform import Rotation
 
 from rndf.errors import RndfError
-from rndf.inference.objective import DescriptorMatch
+from rndf.inference.objective import DescriptorMatch, SurfaceDistanceMatch
 from rndf.inference.so3 import so3_exp
 from rndf.models.ndf import NDF, check_cloud
 
@@ -31,6 +31,18 @@ class MatchTerm:
     points: np.ndarray
     target: np.ndarray
     weight: float = 1.0
+
+
+@dataclass
+class SurfaceTerm:
+    """A distance term for `localize_frame`: the posed query points should lie at `target` (M,)
+    metres from the nearest point of `points` (N, 3), as the demo's did from the demo cloud
+    (`objective.SurfaceDistanceMatch`), weighted."""
+
+    points: np.ndarray
+    target: np.ndarray
+    weight: float = 1.0
+    clip: float = 0.1
 
 
 @dataclass
@@ -67,7 +79,8 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
                    init_rotations: np.ndarray | None = None,
                    init_translations: np.ndarray | None = None,
                    callback: Callable[[int, torch.Tensor, torch.Tensor], None] | None = None,
-                   also: Sequence[MatchTerm] = (), max_offset: float | None = None) -> LocalizationResult:
+                   also: Sequence[MatchTerm | SurfaceTerm] = (), max_offset: float | None = None
+                   ) -> LocalizationResult:
     """Localise the canonical (zero-mean) `query` (M, 3) on the cloud `points` (N, 3).
 
     `target` (M, D) are the descriptors the posed query set should have. `init_rotations`
@@ -75,7 +88,8 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     `procrustes_init`). `callback(iteration, query_points
     (n_inits, M, 3), losses (n_inits,))` sees every iteration, for recording. `also` adds
     matching terms on other clouds in the same world frame (aligning demonstrations on both
-    objects at once); the loss is then the sum, and random inits still centre on `points`.
+    objects at once) and `SurfaceTerm`s (distances to a cloud, usually `points` itself); the
+    loss is then the weighted sum, and random inits still centre on `points`.
     `max_offset` (metres) keeps the query set's origin within that distance of the cloud's
     centroid (each Adam step is projected back onto the ball): far from every surface the
     descriptors flatten out, and a query set that drifts there can reach a lower loss than
@@ -84,7 +98,7 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     dtype = next(ndf.parameters()).dtype
     q = _as_tensor(query, "query set", dtype)
     pts, objective = _match_term(MatchTerm(ndf, points, target), q, dtype)
-    terms = [(1.0, objective)] + [(float(m.weight), _match_term(m, q, dtype)[1]) for m in also]
+    terms = [(1.0, objective)] + [(float(m.weight), _term(m, q, dtype)) for m in also]
     q = q - q.mean(0)
     rng = np.random.default_rng(seed)
     rots = Rotation.random(n_inits, random_state=rng).as_matrix()
@@ -109,7 +123,7 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     opt = torch.optim.Adam([w, t], lr=lr)
     curve = []
     with contextlib.ExitStack() as stack:   # gradients to the poses only, never to the weights
-        for model in {id(n): n for n in (ndf, *(m.ndf for m in also))}.values():
+        for model in {id(n): n for n in (ndf, *(m.ndf for m in also if isinstance(m, MatchTerm)))}.values():
             stack.enter_context(_frozen(model))
         for it in range(n_iters + 1):
             X = q @ so3_exp(w).transpose(1, 2) + t[:, None, :]
@@ -130,6 +144,18 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     poses[:, :3, :3] = so3_exp(w.detach()).double().numpy()
     poses[:, :3, 3] = t.detach().double().numpy()
     return LocalizationResult(poses[best], float(final[best]), final, poses, best, np.stack(curve))
+
+
+def _term(m: MatchTerm | SurfaceTerm, query: torch.Tensor, dtype: torch.dtype):
+    if isinstance(m, MatchTerm):
+        return _match_term(m, query, dtype)[1]
+    pts = _as_tensor(m.points, "point cloud", dtype)
+    if len(pts) == 0 or not torch.isfinite(pts).all():
+        raise RndfError("surface term: the point cloud is empty or not finite")
+    tgt = torch.as_tensor(np.asarray(m.target), dtype=dtype).reshape(-1)
+    if tgt.shape != (query.shape[0],):
+        raise RndfError(f"surface term: {tgt.shape[0]} target distances for {query.shape[0]} query points")
+    return SurfaceDistanceMatch(pts[None], tgt, m.clip)
 
 
 def _match_term(m: MatchTerm, query: torch.Tensor, dtype: torch.dtype):

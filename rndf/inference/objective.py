@@ -114,3 +114,27 @@ class DescriptorMatch:
             c = self.canonical_weight * self.canonical(torch.relu(parts[-1]))
             losses = losses + (c - self.t_canonical).abs().sum(dim=(1, 2)) / denom
         return losses
+
+
+class SurfaceDistanceMatch:
+    """Mean |d(X) - d*| of posed query sets, d(x) the distance from x to the nearest cloud point.
+
+    The NDF's descriptors saturate away from the surface (the SDF is learned clipped), so a
+    query set can slide off an object into free space at almost no descriptor cost. The
+    distances of the demo's query points to the demo cloud (`target` (M,), metres) pin the set
+    to the surface at the distances it had there; the term is invariant to rigid motions, like
+    the descriptors. Distances are clipped at `clip` metres (both sides) so that one far point
+    does not dominate."""
+
+    def __init__(self, points: torch.Tensor, target: torch.Tensor, clip: float = 0.1):
+        points = points[:1].detach()                                   # (1, N, 3)
+        # centred: world coordinates (~1 m) would cost float32 distances of a few mm their precision
+        self.centre = points.mean(dim=1, keepdim=True)
+        self.points = points - self.centre
+        self.clip = float(clip)
+        self.target = target.to(points.dtype).clamp_max(self.clip)      # (M,)
+
+    def __call__(self, X: torch.Tensor) -> torch.Tensor:
+        d = torch.cdist(X - self.centre, self.points.expand(X.shape[0], -1, -1),
+                        compute_mode="donot_use_mm_for_euclid_dist").min(dim=-1).values  # (K, M)
+        return (d.clamp_max(self.clip) - self.target).abs().mean(dim=-1)

@@ -18,7 +18,7 @@ import torch
 
 from rndf.errors import RndfError
 from rndf.geometry import make_pose, transform_points
-from rndf.inference.localize import LocalizationResult, MatchTerm, localize_frame
+from rndf.inference.localize import LocalizationResult, MatchTerm, SurfaceTerm, localize_frame
 from rndf.io import atomic_path
 from rndf.models.ndf import NDF
 
@@ -33,6 +33,8 @@ class LocalizeSettings:
     n_points: int = 1000           # clouds are subsampled to this many points
     n_query: int | None = None     # localise with this many of the query points (None: all)
     reach: float | None = None     # keep the query origin within reach x the cloud's radius of its centroid
+    surface_weight: float = 0.0    # weight of the query points' distances to the cloud (targets' distance_*)
+    surface_clip: float = 0.1      # metres: distances are clipped here
     seed: int = 0
 
 
@@ -45,6 +47,10 @@ class RelationTargets:
     target_parent: np.ndarray      # (M, D_A)
     target_child: np.ndarray       # (M, D_B)
     meta: dict = field(default_factory=dict)
+    # (M,) metres: each query point's distance to the nearest point of the demos' parent / child
+    # cloud at the aligned poses, averaged over demos (None in targets built before they existed)
+    distance_parent: np.ndarray | None = None
+    distance_child: np.ndarray | None = None
 
     def save(self, path: str | Path) -> None:
         payload = {"format": TARGETS_FORMAT, "task": self.task, "parent_category": self.parent_category,
@@ -53,6 +59,9 @@ class RelationTargets:
                    "target_parent": torch.as_tensor(self.target_parent, dtype=torch.float32),
                    "target_child": torch.as_tensor(self.target_child, dtype=torch.float32),
                    "meta": self.meta}
+        for key in ("distance_parent", "distance_child"):
+            if getattr(self, key) is not None:
+                payload[key] = torch.as_tensor(getattr(self, key), dtype=torch.float32)
         with atomic_path(path) as tmp:
             torch.save(payload, tmp)
 
@@ -64,8 +73,10 @@ class RelationTargets:
                          "build them (python -m pipelines.build_targets task=<task>)")
         if task is not None and p["task"] != task:
             raise RndfError(f"targets {path} were built for task '{p['task']}', not '{task}'")
+        distances = {k: p[k].double().numpy() for k in ("distance_parent", "distance_child") if k in p}
         return cls(p["task"], p["parent_category"], p["child_category"], p["query"].double().numpy(),
-                   p["target_parent"].double().numpy(), p["target_child"].double().numpy(), p["meta"])
+                   p["target_parent"].double().numpy(), p["target_child"].double().numpy(), p["meta"],
+                   **distances)
 
     def check_models(self, parent_ndf: NDF, child_ndf: NDF) -> None:
         for role, ndf, cat, tgt in (("parent", parent_ndf, self.parent_category, self.target_parent),
@@ -88,6 +99,13 @@ def _subsample(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarr
     return points[rng.choice(len(points), n, replace=False)]
 
 
+def cloud_distances(points: np.ndarray, query_world: np.ndarray) -> np.ndarray:
+    """(M,) distance from each query point to the nearest point of the cloud (N, 3)."""
+    from scipy.spatial import cKDTree
+
+    return cKDTree(np.asarray(points, float)).query(np.asarray(query_world, float))[0]
+
+
 def descriptors_at(ndf: NDF, points: np.ndarray, query_world: np.ndarray) -> np.ndarray:
     dtype = next(ndf.parameters()).dtype
     with torch.no_grad():
@@ -97,11 +115,18 @@ def descriptors_at(ndf: NDF, points: np.ndarray, query_world: np.ndarray) -> np.
 
 
 def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray,
-             s: LocalizeSettings, seed: int, callback=None, also: Sequence[MatchTerm] = ()
-             ) -> LocalizationResult:
+             s: LocalizeSettings, seed: int, callback=None, also: Sequence[MatchTerm] = (),
+             distance: np.ndarray | None = None) -> LocalizationResult:
+    """`localize_frame` with the settings `s` on a subsampled cloud. `distance` (M,): the query
+    points' target distances to the cloud, used when `s.surface_weight` > 0."""
     rng = np.random.default_rng(seed)
     also = [MatchTerm(m.ndf, _subsample(m.points, s.n_points, rng), m.target, m.weight) for m in also]
     points = _subsample(points, s.n_points, rng)
+    if s.surface_weight > 0:
+        if distance is None:
+            raise RndfError("localize.surface_weight > 0 needs the targets' query distances; these targets "
+                            "predate them: rebuild them (python -m pipelines.build_targets task=<task>)")
+        also = [*also, SurfaceTerm(points, distance, s.surface_weight, s.surface_clip)]
     max_offset = None
     if s.reach is not None:
         # the cloud's radius about its centroid, robust to a few stray points of the segmentation
@@ -113,7 +138,8 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
         # which the pose absorbs, so the returned pose is that of the whole (zero-mean) set
         keep = rng.choice(len(query), s.n_query, replace=False)
         offset = query[keep].mean(0)
-        also = [MatchTerm(m.ndf, m.points, np.asarray(m.target)[keep], m.weight) for m in also]
+        also = [MatchTerm(m.ndf, m.points, np.asarray(m.target)[keep], m.weight) if isinstance(m, MatchTerm)
+                else SurfaceTerm(m.points, np.asarray(m.target)[keep], m.weight, m.clip) for m in also]
         res = localize_frame(ndf, points, query[keep], target[keep],
                              n_inits=s.n_inits, n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)),
                              callback=callback, also=also, max_offset=max_offset)
@@ -130,6 +156,43 @@ def _shift_query_origin(res: LocalizationResult, offset: np.ndarray) -> Localiza
     res.pose = res.pose @ shift
     res.init_poses = res.init_poses @ shift
     return res
+
+
+def _query_and_clouds(demos: Sequence, n_query: int, query_std: float, n_points: int, seed: int,
+                      clouds_from: str) -> tuple[np.ndarray, list[tuple[np.ndarray, np.ndarray]]]:
+    """The query set and each demo's subsampled (parent, child) clouds, drawn from `seed`."""
+    rng = np.random.default_rng(seed)
+    query = rng.normal(size=(n_query, 3)) * query_std
+    query -= query.mean(0)
+    clouds = [(_subsample(p, n_points, rng), _subsample(c, n_points, rng))
+              for p, c in (d.placed_clouds(clouds_from) for d in demos)]
+    return query, clouds
+
+
+def _query_distances(query: np.ndarray, clouds, poses: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Mean over the demos with a query pose of each query point's distance to their clouds."""
+    placed = {k: transform_points(pose, query) for k, pose in poses.items()}
+    return tuple(np.mean([cloud_distances(clouds[k][j], x) for k, x in sorted(placed.items())], axis=0)
+                 for j in (0, 1))
+
+
+def attach_query_distances(targets: RelationTargets, demos: Sequence, n_points: int) -> RelationTargets:
+    """Give targets built before `distance_parent` / `distance_child` existed their distances,
+    without re-running the alignment: the query set and the subsampled demo clouds are drawn
+    again from the seed in `targets.meta` (checked against the stored query set), and placed
+    at the demo query poses the alignment found. `n_points` is the build's
+    `localize.n_points`. The result equals what a fresh `build_targets` computes."""
+    m = targets.meta
+    if len(demos) != m["n_demos"]:
+        raise RndfError(f"targets of {targets.task} were built from {m['n_demos']} demos, not {len(demos)}")
+    query, clouds = _query_and_clouds(demos, len(targets.query), float(m["query_std"]), n_points,
+                                      int(m["seed"]), m.get("clouds_from", "final"))
+    if not np.allclose(query, targets.query, atol=1e-6):
+        raise RndfError(f"targets of {targets.task}: the query set drawn from their seed differs from the "
+                        "stored one; rebuild them (python -m pipelines.build_targets)")
+    poses = {int(k): np.asarray(v, float) for k, v in m["demo_query_poses"].items()}
+    targets.distance_parent, targets.distance_child = _query_distances(query, clouds, poses)
+    return targets
 
 
 def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n_query: int = 500,
@@ -160,11 +223,7 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
     labelled = [d for d in demos if d.keypoint is not None]
     if not labelled:
         raise RndfError(f"{task}: no demonstration carries the keypoint x_AB")
-    rng = np.random.default_rng(seed)
-    query = rng.normal(size=(n_query, 3)) * query_std
-    query -= query.mean(0)
-    clouds = [(_subsample(p, s.n_points, rng), _subsample(c, s.n_points, rng))
-              for p, c in (d.placed_clouds(clouds_from) for d in demos)]
+    query, clouds = _query_and_clouds(demos, n_query, query_std, s.n_points, seed, clouds_from)
 
     def both_at(k: int, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         world = transform_points(pose, query)
@@ -201,13 +260,14 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
             zb_all.append(b)
         z_a, z_b = np.mean(za_all, axis=0), np.mean(zb_all, axis=0)
         losses.append(round_losses)
+    d_a, d_b = _query_distances(query, clouds, poses)
     meta = {"n_demos": len(demos), "rounds": rounds, "query_std": query_std, "seed": seed,
             "alignment": "keypoints" if keypoints is not None else ("rounds" if rounds else "labelled demo"),
             "align_on": align_on, "clouds_from": clouds_from,
             "demo_query_poses": {str(k): v.tolist() for k, v in sorted(poses.items())},
             "alignment_losses": losses,
             "demos": [f"{d.task}/{d.index}:{d.parent_id}+{d.child_id}" for d in demos]}
-    return RelationTargets(task, parent_ndf.category, child_ndf.category, query, z_a, z_b, meta)
+    return RelationTargets(task, parent_ndf.category, child_ndf.category, query, z_a, z_b, meta, d_a, d_b)
 
 
 @dataclass
@@ -231,9 +291,9 @@ def infer_relation(parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets, pa
     targets.check_models(parent_ndf, child_ndf)
     cb = (lambda role: recorder.localization_callback(role, s.n_iters)) if recorder else (lambda role: None)
     on_parent = localize(parent_ndf, np.asarray(parent_points), targets.query, targets.target_parent, s,
-                         seed=2 * seed, callback=cb("parent"))
+                         seed=2 * seed, callback=cb("parent"), distance=targets.distance_parent)
     on_child = localize(child_ndf, np.asarray(child_points), targets.query, targets.target_child, s,
-                        seed=2 * seed + 1, callback=cb("child"))
+                        seed=2 * seed + 1, callback=cb("child"), distance=targets.distance_child)
     if recorder is not None:
         recorder.localized("parent", on_parent, targets.query)
         recorder.localized("child", on_child, targets.query)

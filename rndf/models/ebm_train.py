@@ -50,6 +50,11 @@ class EBMModule(L.LightningModule):
         self.energy = RelationEnergy(cfg, parent_ndf.descriptor_dim, child_ndf.descriptor_dim)
         self.refiner = Refiner(self.energy, self.parent_ndf)
         self.lr, self.max_steps = lr, max_steps
+        # the validation-best energy (mean final Chamfer): the unrolled refinement can turn
+        # unstable late in a run (measured on bowl_on_mug: better than the start at step 109,
+        # worse from ~150 on), so the release keeps the best state seen, not the last
+        self.best: dict = {"final_chamfer": math.inf, "step": -1, "state": None}
+        self._val_final: list[float] = []
 
     def _refine(self, batch, create_graph: bool):
         with torch.no_grad():
@@ -75,8 +80,17 @@ class EBMModule(L.LightningModule):
         energies, trail = self._refine(batch, create_graph=False)
         start = chamfer(trail[0], batch["child_true"]).mean()
         final = chamfer(trail[-1].detach(), batch["child_true"]).mean()
+        self._val_final.append(float(final))
         self.log_dict({"val/start_chamfer": start, "val/final_chamfer": final,
                        "val/energy_drop": (energies[0] - energies[-1]).mean()}, batch_size=len(trail[0]))
+
+    def on_validation_epoch_end(self):
+        if self._val_final and not self.trainer.sanity_checking:
+            value = sum(self._val_final) / len(self._val_final)
+            if value < self.best["final_chamfer"]:
+                state = {k: v.detach().clone() for k, v in self.energy.state_dict().items()}
+                self.best = {"final_chamfer": value, "step": int(self.global_step), "state": state}
+        self._val_final = []
 
     def configure_optimizers(self):
         opt = torch.optim.Adam(self.energy.parameters(), lr=self.lr)
@@ -155,12 +169,20 @@ def train_ebm(cfg: DictConfig) -> dict:
                         logger=CSVLogger(cfg.run_dir, name="logs"), enable_progress_bar=False,
                         enable_model_summary=False, enable_checkpointing=False,
                         log_every_n_steps=int(tc.log_every), accelerator="cpu", devices=1,
-                        deterministic=True, num_sanity_val_steps=0, inference_mode=False)
+                        deterministic=True, num_sanity_val_steps=0, inference_mode=False,
+                        gradient_clip_val=float(tc.get("grad_clip", 0.0)) or None)
     trainer.fit(module, DataLoader(train_set, batch_size=batch, shuffle=False),
                 DataLoader(val_set, batch_size=batch))
+    last_step = int(trainer.global_step)
+    if bool(tc.get("keep_best", False)):
+        trainer.validate(module, DataLoader(val_set, batch_size=batch), verbose=False)   # the last state too
+        if module.best["state"] is not None:
+            module.energy.load_state_dict(module.best["state"])
     val = trainer.validate(module, DataLoader(val_set, batch_size=batch), verbose=False)[0]
     metrics = {k: float(v) for k, v in val.items()}
-    metrics.update(steps=int(trainer.global_step), train_minutes=(time.perf_counter() - t0) / 60)
+    metrics.update(steps=last_step, train_minutes=(time.perf_counter() - t0) / 60,
+                   released_step=int(module.best["step"]) if bool(tc.get("keep_best", False)) else last_step,
+                   best_val_final_chamfer=float(module.best["final_chamfer"]))
     inputs = {p: sha256_file(p) for p in [cfg.parent_checkpoint, cfg.child_checkpoint, *map(str, demo_paths)]}
     save_ebm(cfg.out_path, module.energy, task.name, task.parent, task.child,
              OmegaConf.to_container(cfg, resolve=True), inputs, provenance, metrics)

@@ -115,3 +115,34 @@ def test_max_offset_keeps_every_init_within_reach_of_the_cloud():
     dist = lambda r: np.linalg.norm(r.init_poses[:, :3, 3] - cloud.mean(0), axis=1)  # noqa: E731
     assert dist(free).max() > 0.1
     assert dist(held).max() <= 0.06 + 1e-6
+
+
+def test_surface_term_adds_its_loss_and_brings_a_drifted_query_set_back_to_the_surface():
+    from rndf.inference.localize import SurfaceTerm
+
+    torch.manual_seed(0)
+    ndf = NDF(NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, knn=8,
+                        normalize_scale=True)).eval()
+    rng = np.random.default_rng(0)
+    sphere = rng.normal(size=(400, 3))
+    cloud = 0.05 * sphere / np.linalg.norm(sphere, axis=1, keepdims=True)
+    query = rng.normal(size=(40, 3)) * 0.01
+    query -= query.mean(0)
+    at = query + [0.05, 0.0, 0.0]          # on the sphere's surface
+    dist = np.linalg.norm(at[:, None] - cloud[None], axis=-1).min(-1)
+    target = ndf.descriptors(torch.tensor(cloud[None], dtype=torch.float32),
+                             torch.tensor(at[None], dtype=torch.float32))[0].detach().numpy()
+    start = dict(init_rotations=np.eye(3)[None].repeat(2, 0), init_translations=np.array([[0.13, 0, 0]] * 2))
+    kw = dict(n_inits=2, seed=0, **start)
+    plain = localize_frame(ndf, cloud, query, target, n_iters=0, **kw)
+    with_term = localize_frame(ndf, cloud, query, target, n_iters=0, also=[SurfaceTerm(cloud, dist, 2.0)], **kw)
+    posed = query + [0.13, 0, 0]
+    d0 = np.linalg.norm(posed[:, None] - cloud[None], axis=-1).min(-1)   # clipped at 10 cm
+    assert d0.max() > 0.1
+    assert np.allclose(with_term.init_losses - plain.init_losses, 2.0 * np.abs(np.minimum(d0, 0.1) - dist).mean(), atol=1e-6)
+    pulled = localize_frame(ndf, cloud, query, target, n_iters=150, lr=5e-3,
+                            also=[SurfaceTerm(cloud, dist, 10.0)], **kw)
+    # 8 cm out, the set comes back to where its points have their target distances
+    assert np.linalg.norm(pulled.pose[:3, 3]) < 0.065
+    with pytest.raises(RndfError, match="3 target distances for 40"):
+        localize_frame(ndf, cloud, query, target, n_iters=0, also=[SurfaceTerm(cloud, dist[:3])], **kw)

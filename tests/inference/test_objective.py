@@ -43,3 +43,21 @@ def test_fused_objective_matches_descriptor_l1_and_its_gradient(radial, canonica
     assert torch.allclose(gw0, gw1, rtol=1e-9, atol=1e-15)
     assert torch.allclose(gt0, gt1, rtol=1e-9, atol=1e-15)
     assert gt0.abs().max() > 0
+
+
+def test_surface_distance_term_matches_nearest_point_distances_and_is_rigid_invariant():
+    from scipy.spatial.transform import Rotation
+
+    from rndf.inference.objective import SurfaceDistanceMatch
+
+    rng = np.random.default_rng(1)
+    cloud = rng.normal(size=(300, 3)) * 0.05
+    X = rng.normal(size=(4, 50, 3)) * 0.06
+    target = rng.uniform(0.0, 0.15, size=50)
+    term = SurfaceDistanceMatch(torch.tensor(cloud[None]), torch.tensor(target), clip=0.1)
+    got = term(torch.tensor(X)).numpy()
+    d = np.linalg.norm(X[:, :, None] - cloud[None, None], axis=-1).min(-1)
+    assert np.allclose(got, np.abs(np.minimum(d, 0.1) - np.minimum(target, 0.1)).mean(-1), atol=1e-12)
+    R, t = Rotation.random(random_state=2).as_matrix(), np.array([0.3, -1.0, 0.7])
+    moved = SurfaceDistanceMatch(torch.tensor((cloud @ R.T + t)[None]), torch.tensor(target), clip=0.1)
+    assert np.allclose(moved(torch.tensor(X @ R.T + t)).numpy(), got, atol=1e-12)

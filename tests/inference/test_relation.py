@@ -38,6 +38,7 @@ def test_targets_are_aligned_over_demos_and_round_trip(setup, tmp_path):
     t.save(tmp_path / "t.pt")
     back = RelationTargets.load(tmp_path / "t.pt", task="bowl_on_mug")
     assert np.allclose(back.target_parent, t.target_parent, atol=1e-6)
+    assert np.allclose(back.distance_child, t.distance_child, atol=1e-6)
     with pytest.raises(RndfError, match="built for task 'bowl_on_mug', not 'mug_on_rack'"):
         RelationTargets.load(tmp_path / "t.pt", task="mug_on_rack")
     (tmp_path / "bad.pt").write_bytes(b"not a checkpoint")
@@ -56,6 +57,28 @@ def test_infer_relation_gives_a_rigid_transform_and_checks_models(setup):
         infer_relation(mug, mug, t, d.parent_start_cloud, d.child_start_cloud, FAST)
     with pytest.raises(RndfError, match="empty point cloud"):
         infer_relation(mug, bowl, t, np.zeros((0, 3)), d.child_start_cloud, FAST)
+
+
+def test_query_distances_are_those_of_the_aligned_demo_poses_and_feed_the_surface_term(setup):
+    from dataclasses import replace
+
+    from rndf.inference.relation import cloud_distances
+
+    task, demos, mug, bowl = setup
+    whole = LocalizeSettings(n_inits=2, n_iters=5, n_points=10**6)     # no subsampling
+    t = build_targets(task.name, mug, bowl, demos, n_query=30, rounds=0, settings=whole, clouds_from="start")
+    ref = next(d for d in demos if d.keypoint is not None)
+    parent, child = ref.placed_clouds("start")
+    at = t.query + ref.keypoint
+    assert np.allclose(t.distance_parent, cloud_distances(parent, at), atol=1e-9)
+    assert np.allclose(t.distance_child, cloud_distances(child, at), atol=1e-9)
+    assert np.median(t.distance_child) < 0.05        # the keypoint sits on the child
+    weighted = replace(FAST, surface_weight=0.5)
+    res = infer_relation(mug, bowl, t, ref.parent_start_cloud, ref.child_start_cloud, weighted)
+    assert np.isfinite(res.parent_frame.loss) and np.isfinite(res.child_frame.loss)
+    t.distance_child = None
+    with pytest.raises(RndfError, match="rebuild them"):
+        infer_relation(mug, bowl, t, ref.parent_start_cloud, ref.child_start_cloud, weighted)
 
 
 def test_unaligned_ablation_averages_descriptors_at_each_demos_keypoint(setup):
@@ -128,3 +151,21 @@ def test_start_clouds_are_carried_to_the_placed_poses(setup):
     assert t.meta["clouds_from"] == "start"
     with pytest.raises(RndfError, match="clouds_from must be final or start"):
         build_targets(task.name, mug, bowl, demos, n_query=30, rounds=0, settings=FAST, clouds_from="both")
+
+
+def test_attached_query_distances_equal_a_fresh_builds(setup):
+    from dataclasses import replace
+
+    from rndf.inference.relation import attach_query_distances
+
+    task, demos, mug, bowl = setup
+    t = build_targets(task.name, mug, bowl, demos, n_query=30, rounds=1, settings=FAST, clouds_from="start")
+    old = replace(t, distance_parent=None, distance_child=None)
+    attach_query_distances(old, demos, FAST.n_points)
+    assert np.array_equal(old.distance_parent, t.distance_parent)
+    assert np.array_equal(old.distance_child, t.distance_child)
+    with pytest.raises(RndfError, match="built from 2 demos, not 1"):
+        attach_query_distances(old, demos[:1], FAST.n_points)
+    old.meta = {**old.meta, "seed": 99}
+    with pytest.raises(RndfError, match="query set drawn from their seed differs"):
+        attach_query_distances(old, demos, FAST.n_points)

@@ -171,6 +171,9 @@ def test_train_ebm_writes_an_auditable_release(tmp_path, objects_dir, scene_cfg)
         "augment.n_parent_points=200"])
     metrics = train_ebm(cfg)
     assert metrics["steps"] == 4 and metrics["val/final_chamfer"] > 0
+    # validated at steps 2 and 4: the release is the better state, and re-validating it agrees
+    assert metrics["released_step"] in (2, 4)
+    assert metrics["val/final_chamfer"] == pytest.approx(metrics["best_val_final_chamfer"], abs=1e-6)
     energy, meta = load_ebm(tmp_path / "ebm_bowl_on_mug.ckpt", task="bowl_on_mug")
     assert meta["config"]["profile"]["name"] == "quick" and energy.cfg.n_points == 32
     assert set(meta["inputs"]) == {f"{tmp_path}/ndf_mug.ckpt", f"{tmp_path}/ndf_bowl.ckpt",

@@ -1,0 +1,84 @@
+"""Localisation errors against `eval.localize.surface_weight`, on TRAIN instances only.
+
+    python benchmarks/surface_weight_sweep.py --task mug_on_rack --weights 0,0.1,0.3,1 --trials 6
+
+The weight of the query points' distance term (`rndf.inference.objective.SurfaceDistanceMatch`)
+is chosen here, never on the test split. Each trial poses a random pair of train instances as
+an upright evaluation trial does (own seed stream, `sweep`), observes them, localises the
+committed targets' query set on both clouds for every weight (same seeds), and measures the
+evaluation's diagnostics (`rndf.evaluation.relational.frame_errors`): the parent's query origin
+from the peg's / rim's axis, the child's from its relation frame. Prints a markdown table:
+median error and the share of gross misses (> 3 cm) per role and weight.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from rndf.evaluation.relational import frame_errors, observe_pair, trial_setup
+from rndf.inference.relation import LocalizeSettings, RelationTargets, localize
+from rndf.io import rng_for
+from rndf.models import load_ndf
+from rndf.objects.instance import list_instances
+from rndf.sim import Scene
+from rndf.tasks.spec import TaskSpec
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--task", default="mug_on_rack")
+    ap.add_argument("--weights", default="0,0.1,0.3,1")
+    ap.add_argument("--trials", type=int, default=6)
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    weights = [float(w) for w in args.weights.split(",")]
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        cfg = compose("evaluate", overrides=[f"task={args.task}"])
+    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    parents = list_instances(Path(cfg.objects_dir) / task.parent, "train")
+    children = list_instances(Path(cfg.objects_dir) / task.child, "train")
+    ndfs = {"parent": load_ndf(cfg.eval.parent_checkpoint, category=task.parent),
+            "child": load_ndf(cfg.eval.child_checkpoint, category=task.child)}
+    targets = RelationTargets.load(cfg.eval.targets, task=task.name)
+    base = LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize))
+    errors = {(role, w): [] for role in ndfs for w in weights}
+    with Scene(OmegaConf.to_container(cfg.scene, resolve=True)) as scene:
+        for i in range(args.trials):
+            rng = rng_for(args.seed, "sweep", task.name, "upright", i)
+            setup = trial_setup(scene, "upright", parents, children, rng)
+            clouds = dict(zip(("parent", "child"), observe_pair(scene, setup)))
+            seed = int(rng.integers(1 << 30))
+            for w in weights:
+                s = replace(base, surface_weight=w)
+                for j, role in enumerate(ndfs):
+                    res = localize(ndfs[role], clouds[role], targets.query, getattr(targets, f"target_{role}"),
+                                   s, seed=2 * seed + j, distance=getattr(targets, f"distance_{role}"))
+                    err = frame_errors(task, setup, {f"{role}_query_origin": res.pose[:3, 3]})
+                    errors[role, w].append(err[f"{role}_frame_err_m"])
+            print(f"trial {i}: " + "  ".join(f"w={w} " + "/".join(f"{errors[r, w][-1] * 100:.1f}" for r in ndfs)
+                                             for w in weights) + " cm (parent/child)", flush=True)
+    print(f"\n{task.name}, train instances, {args.trials} upright trials, {base.n_inits} inits x "
+          f"{base.n_iters} iterations\n")
+    print("| surface_weight | parent median | parent > 3 cm | child median | child > 3 cm |")
+    print("|---|---|---|---|---|")
+    for w in weights:
+        cells = []
+        for role in ndfs:
+            e = np.asarray(errors[role, w])
+            cells += [f"{np.median(e) * 100:.2f} cm", f"{int((e > 0.03).sum())}/{len(e)}"]
+        print(f"| {w:g} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
