@@ -127,14 +127,17 @@ class SurfaceDistanceMatch:
     does not dominate."""
 
     def __init__(self, points: torch.Tensor, target: torch.Tensor, clip: float = 0.1):
-        points = points[:1].detach()                                   # (1, N, 3)
-        # centred: world coordinates (~1 m) would cost float32 distances of a few mm their precision
-        self.centre = points.mean(dim=1, keepdim=True)
-        self.points = points - self.centre
+        from scipy.spatial import cKDTree
+
+        self.points = points[0].detach()                               # (N, 3)
+        self.tree = cKDTree(self.points.double().numpy())
         self.clip = float(clip)
         self.target = target.to(points.dtype).clamp_max(self.clip)      # (M,)
 
     def __call__(self, X: torch.Tensor) -> torch.Tensor:
-        d = torch.cdist(X - self.centre, self.points.expand(X.shape[0], -1, -1),
-                        compute_mode="donot_use_mm_for_euclid_dist").min(dim=-1).values  # (K, M)
+        # the nearest point is found outside autograd (a k-d tree, not a K x M x N distance
+        # matrix); the distance to it carries the gradient, as the minimum's would
+        _, idx = self.tree.query(X.detach().reshape(-1, 3).double().numpy())
+        nearest = self.points[torch.as_tensor(idx)].reshape(X.shape)
+        d = (X - nearest).norm(dim=-1)                                   # (K, M)
         return (d.clamp_max(self.clip) - self.target).abs().mean(dim=-1)
