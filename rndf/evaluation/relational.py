@@ -110,6 +110,15 @@ def frame_errors(task: TaskSpec, setup: TrialSetup, info: Mapping) -> dict:
     return out
 
 
+def _judge_unrefined(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B) -> dict:
+    """The success check of a refining method's pose before its refinement: the same trial
+    judged for R-NDF alone (same localisations), paired with the refined outcome."""
+    predicted = np.asarray(T_B) @ setup.child_pose
+    child_judged = setup.parent_judged @ np.linalg.inv(setup.parent_pose) @ predicted
+    out = check_success(scene, setup.parent, setup.child, setup.parent_judged, child_judged, task.success).to_dict()
+    return {k: out[k] for k in ("success", *CRITERIA)}
+
+
 def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, parents, children,
               seed: int, index: int, recorder=None) -> dict:
     """One trial; any failure (bad cloud, failed inference) is recorded, never raised.
@@ -149,6 +158,8 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
         out = result.to_dict()
         out.pop("final_child_pose")
         record.update(out)
+        if "T_B_before_refinement" in info:
+            record["before_refinement"] = _judge_unrefined(scene, task, setup, info["T_B_before_refinement"])
     except Exception as exc:   # noqa: BLE001 - a failed trial is data, not a crash
         record["error"] = f"{type(exc).__name__}: {exc}"
         if not isinstance(exc, RndfError):
@@ -169,7 +180,17 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
     inference = [r["inference_seconds"] for r in records if "inference_seconds" in r]
     diagnostics = {f"median_{k}": float(np.median(v)) for k in ("parent_frame_err_m", "child_frame_err_m")
                    if (v := [r[k] for r in records if k in r])}
-    return {"task": task, "pose": mode, "method": method, "n_trials": n,
+    paired = {}
+    before = [r["before_refinement"] for r in records if "before_refinement" in r]
+    if before:
+        b_rate = lambda key: float(np.mean([bool(b.get(key)) for b in before]))  # noqa: E731
+        after = {r["trial"]: bool(r.get("success")) for r in records if "before_refinement" in r}
+        b_success = {r["trial"]: bool(r["before_refinement"]["success"]) for r in records if "before_refinement" in r}
+        paired = {"before_refinement": {"n_trials": len(before), "success_rate": b_rate("success"),
+                                        "rates": {c: b_rate(c) for c in CRITERIA},
+                                        "gained": int(sum(after[k] and not b_success[k] for k in after)),
+                                        "lost": int(sum(b_success[k] and not after[k] for k in after))}}
+    return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired,
             "success_rate": rate("success"), "rates": {c: rate(c) for c in CRITERIA},
             "failures": {c: int(sum(not r.get(c) for r in records)) for c in CRITERIA},
             "errors": int(sum("error" in r for r in records)),

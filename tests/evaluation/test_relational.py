@@ -95,3 +95,22 @@ def test_frame_errors_are_zero_on_the_relation_and_measure_a_lateral_miss(task_n
                                       "child_query_origin": info["child_query_origin"] + [0, 0.01, 0]})
     assert np.isclose(errs["parent_frame_err_m"], 0.02) and np.isclose(errs["child_frame_err_m"], 0.01)
     assert frame_errors(task, setup, {}) == {}
+
+
+def test_a_refining_method_is_also_judged_before_its_refinement(objects_dir, scene_cfg):
+    task = load_task("bowl_on_mug")
+    parents, children = list_instances(objects_dir / "mug"), list_instances(objects_dir / "bowl")
+    oracle = _oracle(task, scene_cfg)
+
+    def refined(parent_points, child_points, seed, setup):
+        T_B, _ = oracle(parent_points, child_points, seed, setup)
+        away = np.eye(4)
+        away[:3, 3] = [0.0, 0.12, 0.0]               # beside the mug: no contact
+        return T_B, {"T_B_before_refinement": (away @ T_B).tolist()}
+    refined.needs_truth = True
+    records = run_trials(task, "upright", refined, parents, children, scene_cfg, 2, seed=5)
+    assert all(r["success"] and not r["before_refinement"]["success"] for r in records)
+    assert not any(r["before_refinement"]["contact"] for r in records)
+    m = summarise(records, task.name, "upright", "rndf_ebm")
+    assert m["before_refinement"]["success_rate"] == 0.0 and m["success_rate"] == 1.0
+    assert m["before_refinement"]["gained"] == 2 and m["before_refinement"]["lost"] == 0
