@@ -19,7 +19,9 @@ eval:
   ebm: models/ebm_${task.name}.ckpt          # rndf_ebm: the relation energy (pipelines.train_ebm)
   refine: {steps: 8, n_parent_points: 1000, gain_scale: 1.0}  # rndf_ebm: energy descent after R-NDF
   demos_dir: ${data_root}/demos/${task.name}
-  localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000, n_query: null, reach: null}   # n_query: a subset of X (speed); reach: keep the query origin within reach x cloud radius
+  # n_query: a subset of X (speed); reach: keep the query origin within reach x cloud radius;
+  # surface_weight: the query points' distances to the cloud (chosen on train instances: benchmarks/surface_weight_sweep.py)
+  localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000, n_query: null, reach: null, surface_weight: 0.3, surface_clip: 0.1}
   patch_match: {voxel: 0.005, ransac_iters: 20000}
   threads: 2
   record: false           # per-trial recordings under out_dir/recordings/ (trial_NNNN.rrd / .mcap)

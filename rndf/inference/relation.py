@@ -23,6 +23,7 @@ from rndf.io import atomic_path
 from rndf.models.ndf import NDF
 
 TARGETS_FORMAT = "rndf-targets/1"
+EVAL_SURFACE_WEIGHT = 0.3      # conf/evaluate.yaml eval.localize.surface_weight: `Relation`'s default
 
 
 @dataclass
@@ -312,7 +313,9 @@ class Relation:
                  settings: LocalizeSettings | None = None):
         targets.check_models(parent_ndf, child_ndf)
         self.parent_ndf, self.child_ndf, self.targets = parent_ndf, child_ndf, targets
-        self.settings = settings or LocalizeSettings()
+        # as conf/evaluate.yaml evaluates, when the targets carry the query distances
+        has_distances = targets.distance_parent is not None and targets.distance_child is not None
+        self.settings = settings or LocalizeSettings(surface_weight=EVAL_SURFACE_WEIGHT if has_distances else 0.0)
         self.last: RelationResult | None = None
 
     @classmethod

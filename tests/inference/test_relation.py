@@ -169,3 +169,15 @@ def test_attached_query_distances_equal_a_fresh_builds(setup):
     old.meta = {**old.meta, "seed": 99}
     with pytest.raises(RndfError, match="query set drawn from their seed differs"):
         attach_query_distances(old, demos, FAST.n_points)
+
+
+def test_relation_defaults_to_the_evaluations_surface_weight(setup):
+    from rndf.inference.relation import EVAL_SURFACE_WEIGHT, Relation
+    from tests.conftest import compose_config
+
+    assert compose_config("evaluate").eval.localize.surface_weight == EVAL_SURFACE_WEIGHT > 0
+    task, demos, mug, bowl = setup
+    t = build_targets(task.name, mug, bowl, demos, n_query=20, rounds=0, settings=FAST)
+    assert Relation(mug, bowl, t).settings.surface_weight == EVAL_SURFACE_WEIGHT
+    t.distance_parent = t.distance_child = None         # targets from before the distances
+    assert Relation(mug, bowl, t).settings.surface_weight == 0.0
