@@ -18,7 +18,7 @@ canonical_symmetry: {mug: none, rack: none, bowl: axial, bottle: axial, containe
 # NDF training length per category, x profile.train_ndf.max_steps and max_minutes: the mug's
 # handle/rim and the bowl's lateral descriptors were still improving at 1,200 steps, and the
 # container was the weakest (docs/figures.md, "Release NDF checkpoints")
-train_steps_scale: {mug: 2.0, rack: 1.0, bowl: 2.0, bottle: 1.0, container: 2.0}
+train_steps_scale: {mug: 2.0, rack: 1.0, bowl: 2.0, bottle: 2.0, container: 2.0}
 
 objects:
   out_dir: ${data_root}/objects
