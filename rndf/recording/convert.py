@@ -59,6 +59,6 @@ def mcap_to_rrd(path: str | Path, out: str | Path | None = None) -> Path:
             rec.log(f"metadata/{name}", rr.TextDocument(json.dumps(record, indent=1, sort_keys=True)),
                     static=True)
     except BaseException:
-        rec.disconnect()
+        f.abort()
         raise
     return f.close()

@@ -54,6 +54,13 @@ class RrdFile:
         self._tmp.replace(self.path)
         return self.path
 
+    def abort(self) -> None:
+        """Stop the stream and remove the partial file: nothing is left under either name."""
+        try:
+            self.rec.disconnect()
+        finally:
+            self._tmp.unlink(missing_ok=True)
+
 
 class TrialRecorder(RrdFile):
     def __init__(self, path: str | Path, every: int = 5, application_id: str = "rndf",

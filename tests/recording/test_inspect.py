@@ -60,3 +60,14 @@ def test_commands_name_the_bad_file_and_exit_2(rollout, tmp_path):
     assert not (tmp_path / "cut.rrd").exists()
     with pytest.raises(RndfError, match="cut.mcap"):
         summarise_mcap(bad)
+
+
+def test_a_conversion_that_fails_midway_leaves_no_file_behind(rollout, tmp_path, monkeypatch):
+    import rndf.recording.convert as convert
+
+    def broken(msg):
+        raise RuntimeError("bad cloud")
+    monkeypatch.setattr(convert, "cloud_array", broken)
+    with pytest.raises(RuntimeError, match="bad cloud"):
+        mcap_to_rrd(rollout, tmp_path / "conv" / "trial.rrd")
+    assert list((tmp_path / "conv").iterdir()) == []        # neither trial.rrd nor its .tmp
