@@ -1,0 +1,88 @@
+"""Success of the EBM refinement against its test-time settings, on TRAIN instances only.
+
+    python benchmarks/refine_sweep.py --task mug_on_rack --settings 8:1,8:0.5,8:0.25,4:0.5 --trials 10
+
+`eval.refine.steps` and `eval.refine.gain_scale` are chosen here, never on the test split. Each
+trial poses a random pair of train instances as an evaluation trial does (own seed stream,
+`refine_sweep`), localises once with the evaluation's settings (R-NDF's T_B), then refines that
+T_B with every `steps:gain_scale` setting and judges each pose with the evaluation's success
+check (`0:0` is R-NDF alone). Prints a markdown table: success and failures per criterion.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from rndf.evaluation.relational import observe_pair, trial_setup
+from rndf.inference.refine import EnergyRefiner, RefineSettings
+from rndf.inference.relation import LocalizeSettings, RelationTargets, infer_relation
+from rndf.io import rng_for
+from rndf.models import load_ndf
+from rndf.objects.instance import list_instances
+from rndf.sim import Scene
+from rndf.tasks.spec import TaskSpec
+from rndf.tasks.success import CRITERIA, check_success
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--task", default="mug_on_rack")
+    ap.add_argument("--pose", default="upright")
+    ap.add_argument("--settings", default="0:0,8:1,8:0.5,8:0.25,4:0.5")
+    ap.add_argument("--trials", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=11)
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    settings = [tuple(float(v) for v in s.split(":")) for s in args.settings.split(",")]
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        cfg = compose("evaluate", overrides=[f"task={args.task}"])
+    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    parents = list_instances(Path(cfg.objects_dir) / task.parent, "train")
+    children = list_instances(Path(cfg.objects_dir) / task.child, "train")
+    parent_ndf = load_ndf(cfg.eval.parent_checkpoint, category=task.parent)
+    child_ndf = load_ndf(cfg.eval.child_checkpoint, category=task.child)
+    targets = RelationTargets.load(cfg.eval.targets, task=task.name)
+    localize = LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize))
+    base = RefineSettings(**OmegaConf.to_container(cfg.eval.refine))
+    refiner = EnergyRefiner(cfg.eval.ebm, task.name, parent_ndf, child_ndf, base)
+    outcomes = {s: [] for s in settings}
+    with Scene(OmegaConf.to_container(cfg.scene, resolve=True)) as scene:
+        for i in range(args.trials):
+            rng = rng_for(args.seed, "refine_sweep", task.name, args.pose, i)
+            setup = trial_setup(scene, args.pose, parents, children, rng)
+            parent_points, child_points = observe_pair(scene, setup)
+            seed = int(rng.integers(1 << 30))
+            T_B = infer_relation(parent_ndf, child_ndf, targets, parent_points, child_points, localize, seed).T_B
+            row = []
+            for steps, gain in settings:
+                pose = T_B
+                if steps > 0:
+                    refiner.settings = replace(base, steps=int(steps), gain_scale=gain)
+                    pose = refiner(parent_points, child_points, T_B, seed).T_B
+                child_judged = setup.parent_judged @ np.linalg.inv(setup.parent_pose) @ pose @ setup.child_pose
+                res = check_success(scene, setup.parent, setup.child, setup.parent_judged, child_judged,
+                                    task.success).to_dict()
+                outcomes[steps, gain].append(res)
+                row.append(f"{int(steps)}:{gain:g}={'ok' if res['success'] else 'x'}")
+            print(f"trial {i}: " + " ".join(row), flush=True)
+    print(f"\n{task.name}, {args.pose}, train instances, {args.trials} trials (seed {args.seed})\n")
+    print("| steps | gain_scale | success | " + " | ".join(f"{c} fails" for c in CRITERIA) + " |")
+    print("|---|---|---|" + "---|" * len(CRITERIA))
+    for (steps, gain), rs in outcomes.items():
+        fails = [str(sum(not r[c] for r in rs)) for c in CRITERIA]
+        print(f"| {int(steps)} | {gain:g} | {np.mean([r['success'] for r in rs]) * 100:.0f} % | "
+              + " | ".join(fails) + " |")
+
+
+if __name__ == "__main__":
+    main()
