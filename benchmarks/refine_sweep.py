@@ -41,6 +41,7 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--ebm", default=None, help="an energy other than the release's eval.ebm")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     settings = [tuple(float(v) for v in s.split(":")) for s in args.settings.split(",")]
@@ -54,7 +55,7 @@ def main() -> None:
     targets = RelationTargets.load(cfg.eval.targets, task=task.name)
     localize = LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize))
     base = RefineSettings(**OmegaConf.to_container(cfg.eval.refine))
-    refiner = EnergyRefiner(cfg.eval.ebm, task.name, parent_ndf, child_ndf, base)
+    refiner = EnergyRefiner(args.ebm or cfg.eval.ebm, task.name, parent_ndf, child_ndf, base)
     outcomes = {s: [] for s in settings}
     with Scene(OmegaConf.to_container(cfg.scene, resolve=True)) as scene:
         for i in range(args.trials):
