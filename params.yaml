@@ -47,9 +47,11 @@ profile:
     max_minutes: 25
     batch_size: 8
     lr: 0.001
-    val_every: 250
+    val_every: 50
     val_batches: 2
     log_every: 10
+    grad_clip: 1.0
+    keep_best: true
 scene:
   table:
     top_height: 1.0
@@ -118,7 +120,7 @@ train_steps_scale:
   mug: 2.0
   rack: 1.0
   bowl: 2.0
-  bottle: 1.0
+  bottle: 2.0
   container: 2.0
 objects:
   out_dir: data/objects
