@@ -21,7 +21,7 @@ from omegaconf import OmegaConf
 
 from rndf.demos import read_demos
 from rndf.evaluation.relational import run_trials
-from rndf.inference.relation import LocalizeSettings, build_targets, infer_relation
+from rndf.inference.relation import EVAL_SURFACE_WEIGHT, LocalizeSettings, build_targets, infer_relation
 from rndf.models import NDF, NDFConfig
 from rndf.objects.instance import list_instances
 from rndf.recording import RolloutWriter, TrialRecorder, TrialRecording
@@ -43,7 +43,8 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     task = load_task(args.task)
     model = NDFConfig.from_dict(OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / f"{args.model}.yaml")))
-    settings = LocalizeSettings()   # the evaluation defaults: 10 inits x 150 iterations, 1000 points
+    # the evaluation defaults: 10 inits x 150 iterations, 1000 points, the surface term
+    settings = LocalizeSettings(surface_weight=EVAL_SURFACE_WEIGHT)
     if args.release:
         from rndf.inference.relation import Relation
 
