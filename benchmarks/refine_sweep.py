@@ -13,24 +13,18 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import torch
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from rndf.evaluation.relational import observe_pair, trial_setup
+from _release_on_train import release_on_train
+from rndf.evaluation.relational import judge_relation, observe_pair, trial_setup
 from rndf.inference.refine import EnergyRefiner, RefineSettings
-from rndf.inference.relation import LocalizeSettings, RelationTargets, infer_relation
+from rndf.inference.relation import infer_relation
 from rndf.io import rng_for
-from rndf.models import load_ndf
-from rndf.objects.instance import list_instances
 from rndf.sim import Scene
-from rndf.tasks.spec import TaskSpec
-from rndf.tasks.success import CRITERIA, check_success
-
-ROOT = Path(__file__).resolve().parents[1]
+from rndf.tasks.success import CRITERIA
 
 
 def main() -> None:
@@ -45,15 +39,9 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     settings = [tuple(float(v) for v in s.split(":")) for s in args.settings.split(",")]
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
-        cfg = compose("evaluate", overrides=[f"task={args.task}"])
-    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
-    parents = list_instances(Path(cfg.objects_dir) / task.parent, "train")
-    children = list_instances(Path(cfg.objects_dir) / task.child, "train")
-    parent_ndf = load_ndf(cfg.eval.parent_checkpoint, category=task.parent)
-    child_ndf = load_ndf(cfg.eval.child_checkpoint, category=task.child)
-    targets = RelationTargets.load(cfg.eval.targets, task=task.name)
-    localize = LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize))
+    rel = release_on_train(args.task)
+    cfg, task, parents, children = rel.cfg, rel.task, rel.parents, rel.children
+    parent_ndf, child_ndf, targets, localize = rel.parent_ndf, rel.child_ndf, rel.targets, rel.localize
     base = RefineSettings(**OmegaConf.to_container(cfg.eval.refine))
     refiner = EnergyRefiner(args.ebm or cfg.eval.ebm, task.name, parent_ndf, child_ndf, base)
     outcomes = {s: [] for s in settings}
@@ -70,9 +58,7 @@ def main() -> None:
                 if steps > 0:
                     refiner.settings = replace(base, steps=int(steps), gain_scale=gain)
                     pose = refiner(parent_points, child_points, T_B, seed).T_B
-                child_judged = setup.parent_judged @ np.linalg.inv(setup.parent_pose) @ pose @ setup.child_pose
-                res = check_success(scene, setup.parent, setup.child, setup.parent_judged, child_judged,
-                                    task.success).to_dict()
+                res = judge_relation(scene, task, setup, pose).to_dict()
                 outcomes[steps, gain].append(res)
                 row.append(f"{int(steps)}:{gain:g}={'ok' if res['success'] else 'x'}")
             print(f"trial {i}: " + " ".join(row), flush=True)

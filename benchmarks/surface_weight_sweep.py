@@ -15,22 +15,16 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import torch
-from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
+from _release_on_train import release_on_train
 from rndf.evaluation.relational import frame_errors, observe_pair, trial_setup
-from rndf.inference.relation import LocalizeSettings, RelationTargets, localize
+from rndf.inference.relation import localize
 from rndf.io import rng_for
-from rndf.models import load_ndf
-from rndf.objects.instance import list_instances
 from rndf.sim import Scene
-from rndf.tasks.spec import TaskSpec
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:
@@ -43,15 +37,9 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     weights = [float(w) for w in args.weights.split(",")]
-    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
-        cfg = compose("evaluate", overrides=[f"task={args.task}"])
-    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
-    parents = list_instances(Path(cfg.objects_dir) / task.parent, "train")
-    children = list_instances(Path(cfg.objects_dir) / task.child, "train")
-    ndfs = {"parent": load_ndf(cfg.eval.parent_checkpoint, category=task.parent),
-            "child": load_ndf(cfg.eval.child_checkpoint, category=task.child)}
-    targets = RelationTargets.load(cfg.eval.targets, task=task.name)
-    base = LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize))
+    rel = release_on_train(args.task)
+    cfg, task, parents, children, targets, base = rel.cfg, rel.task, rel.parents, rel.children, rel.targets, rel.localize
+    ndfs = {"parent": rel.parent_ndf, "child": rel.child_ndf}
     errors = {(role, w): [] for role in ndfs for w in weights}
     with Scene(OmegaConf.to_container(cfg.scene, resolve=True)) as scene:
         for i in range(args.trials):

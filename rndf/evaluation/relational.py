@@ -110,12 +110,19 @@ def frame_errors(task: TaskSpec, setup: TrialSetup, info: Mapping) -> dict:
     return out
 
 
+def judge_relation(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B, trace=None, trace_every: int = 10):
+    """The success check of moving the child by T_B: the parent re-posed where it is judged
+    (`setup.parent_judged`) and the child placed relative to it as T_B places it."""
+    predicted = np.asarray(T_B) @ setup.child_pose
+    child_judged = setup.parent_judged @ np.linalg.inv(setup.parent_pose) @ predicted
+    return check_success(scene, setup.parent, setup.child, setup.parent_judged, child_judged, task.success,
+                         trace=trace, trace_every=trace_every)
+
+
 def _judge_unrefined(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B) -> dict:
     """The success check of a refining method's pose before its refinement: the same trial
     judged for R-NDF alone (same localisations), paired with the refined outcome."""
-    predicted = np.asarray(T_B) @ setup.child_pose
-    child_judged = setup.parent_judged @ np.linalg.inv(setup.parent_pose) @ predicted
-    out = check_success(scene, setup.parent, setup.child, setup.parent_judged, child_judged, task.success).to_dict()
+    out = judge_relation(scene, task, setup, T_B).to_dict()
     return {k: out[k] for k in ("success", *CRITERIA)}
 
 
@@ -151,10 +158,7 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
             if hasattr(recorder, "prediction"):
                 recorder.prediction(T_B)
             trace = getattr(recorder, "sim_trace", None)
-        predicted = T_B @ setup.child_pose
-        child_judged = setup.parent_judged @ np.linalg.inv(setup.parent_pose) @ predicted
-        result = check_success(scene, setup.parent, setup.child, setup.parent_judged, child_judged,
-                               task.success, trace=trace, trace_every=getattr(recorder, "trace_every", 10))
+        result = judge_relation(scene, task, setup, T_B, trace, getattr(recorder, "trace_every", 10))
         out = result.to_dict()
         out.pop("final_child_pose")
         record.update(out)
@@ -181,15 +185,13 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
     diagnostics = {f"median_{k}": float(np.median(v)) for k in ("parent_frame_err_m", "child_frame_err_m")
                    if (v := [r[k] for r in records if k in r])}
     paired = {}
-    before = [r["before_refinement"] for r in records if "before_refinement" in r]
-    if before:
-        b_rate = lambda key: float(np.mean([bool(b.get(key)) for b in before]))  # noqa: E731
-        after = {r["trial"]: bool(r.get("success")) for r in records if "before_refinement" in r}
-        b_success = {r["trial"]: bool(r["before_refinement"]["success"]) for r in records if "before_refinement" in r}
-        paired = {"before_refinement": {"n_trials": len(before), "success_rate": b_rate("success"),
+    if judged := [r for r in records if "before_refinement" in r]:
+        b_rate = lambda key: float(np.mean([bool(r["before_refinement"].get(key)) for r in judged]))  # noqa: E731
+        now, then = [bool(r.get("success")) for r in judged], [bool(r["before_refinement"]["success"]) for r in judged]
+        paired = {"before_refinement": {"n_trials": len(judged), "success_rate": b_rate("success"),
                                         "rates": {c: b_rate(c) for c in CRITERIA},
-                                        "gained": int(sum(after[k] and not b_success[k] for k in after)),
-                                        "lost": int(sum(b_success[k] and not after[k] for k in after))}}
+                                        "gained": int(sum(a and not b for a, b in zip(now, then))),
+                                        "lost": int(sum(b and not a for a, b in zip(now, then)))}}
     return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired,
             "success_rate": rate("success"), "rates": {c: rate(c) for c in CRITERIA},
             "failures": {c: int(sum(not r.get(c) for r in records)) for c in CRITERIA},

@@ -150,8 +150,7 @@ def _term(m: MatchTerm | SurfaceTerm, query: torch.Tensor, dtype: torch.dtype):
     if isinstance(m, MatchTerm):
         return _match_term(m, query, dtype)[1]
     pts = _as_tensor(m.points, "point cloud", dtype)
-    if len(pts) == 0 or not torch.isfinite(pts).all():
-        raise RndfError("surface term: the point cloud is empty or not finite")
+    check_cloud(pts[None], "surface term: point cloud", min_points=1)
     tgt = torch.as_tensor(np.asarray(m.target), dtype=dtype).reshape(-1)
     if tgt.shape != (query.shape[0],):
         raise RndfError(f"surface term: {tgt.shape[0]} target distances for {query.shape[0]} query points")

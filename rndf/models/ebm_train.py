@@ -173,15 +173,15 @@ def train_ebm(cfg: DictConfig) -> dict:
                         gradient_clip_val=float(tc.get("grad_clip", 0.0)) or None)
     trainer.fit(module, DataLoader(train_set, batch_size=batch, shuffle=False),
                 DataLoader(val_set, batch_size=batch))
-    last_step = int(trainer.global_step)
-    if bool(tc.get("keep_best", False)):
+    last_step, keep_best = int(trainer.global_step), bool(tc.get("keep_best", False))
+    if keep_best:
         trainer.validate(module, DataLoader(val_set, batch_size=batch), verbose=False)   # the last state too
         if module.best["state"] is not None:
             module.energy.load_state_dict(module.best["state"])
     val = trainer.validate(module, DataLoader(val_set, batch_size=batch), verbose=False)[0]
     metrics = {k: float(v) for k, v in val.items()}
     metrics.update(steps=last_step, train_minutes=(time.perf_counter() - t0) / 60,
-                   released_step=int(module.best["step"]) if bool(tc.get("keep_best", False)) else last_step,
+                   released_step=int(module.best["step"]) if keep_best else last_step,
                    best_val_final_chamfer=float(module.best["final_chamfer"]))
     inputs = {p: sha256_file(p) for p in [cfg.parent_checkpoint, cfg.child_checkpoint, *map(str, demo_paths)]}
     save_ebm(cfg.out_path, module.energy, task.name, task.parent, task.child,

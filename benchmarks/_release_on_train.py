@@ -1,0 +1,40 @@
+"""What the train-instance sweeps share: a task's evaluation config on the train split, its
+instances, and the release NDFs and targets (the evaluation's own loaders)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from hydra import compose, initialize_config_dir
+from omegaconf import DictConfig, OmegaConf
+
+from pipelines.evaluate import _instances
+from rndf.inference.relation import LocalizeSettings, RelationTargets
+from rndf.models import NDF, load_ndf
+from rndf.tasks.spec import TaskSpec
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@dataclass
+class ReleaseOnTrain:
+    cfg: DictConfig
+    task: TaskSpec
+    parents: list
+    children: list
+    parent_ndf: NDF
+    child_ndf: NDF
+    targets: RelationTargets
+    localize: LocalizeSettings       # eval.localize
+
+
+def release_on_train(task_name: str) -> ReleaseOnTrain:
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        cfg = compose("evaluate", overrides=[f"task={task_name}", "eval.split=train"])
+    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    return ReleaseOnTrain(cfg, task, _instances(cfg, "parent"), _instances(cfg, "child"),
+                          load_ndf(cfg.eval.parent_checkpoint, category=task.parent),
+                          load_ndf(cfg.eval.child_checkpoint, category=task.child),
+                          RelationTargets.load(cfg.eval.targets, task=task.name),
+                          LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize)))
