@@ -33,3 +33,9 @@ augment:
   noise_std: 0.002
   max_translation: 0.05
   max_rotation_deg: 15.0
+# the training loss: Chamfer between refined and true child clouds (mean over the unrolled steps)
+# + penetration_weight x mean depth of the refined child points inside the parent (parent NDF's
+# SDF), counted from penetration_margin inside its surface (the NDF's own SDF error near it)
+loss:
+  penetration_weight: 0.0
+  penetration_margin: 0.002

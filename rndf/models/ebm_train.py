@@ -4,7 +4,10 @@
 configurations with the child perturbed, `steps` gradient steps on the energy (kept in the
 autograd graph), and the loss = mean over the steps of the Chamfer distance between the refined
 and the true child clouds (Chamfer, so that a symmetric child turned about its axis is not
-penalised). Both NDFs are frozen.
+penalised), plus, with `penetration_weight` > 0, the mean depth of the refined child points
+inside the parent (the parent NDF's SDF, beyond a margin for its own error): Chamfer alone does
+not tell a refinement that sinks the handle 1 cm into the peg from one that leaves it 1 cm off
+the peg, and the success check does. Both NDFs are frozen.
 
 `train_ebm(cfg)` is the pure entry point (`pipelines.train_ebm` wraps it): it writes
 `models/ebm_<task>.ckpt` with the config, the EBM config, the sha256 of both NDF checkpoints and
@@ -37,6 +40,12 @@ def chamfer(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     return 0.5 * (d.min(dim=2).values.mean(1) + d.min(dim=1).values.mean(1))
 
 
+def penetration(parent_ndf: NDF, enc, points: torch.Tensor, margin: float) -> torch.Tensor:
+    """(B,) mean depth (metres) of `points` (B, M, 3) inside the parent encoded as `enc`, counted
+    from `margin` inside its surface."""
+    return torch.relu(-parent_ndf.sdf_from(enc, points) - margin).mean(dim=1)
+
+
 def _frozen(ndf: NDF) -> NDF:
     for p in ndf.parameters():
         p.requires_grad_(False)
@@ -44,16 +53,18 @@ def _frozen(ndf: NDF) -> NDF:
 
 
 class EBMModule(L.LightningModule):
-    def __init__(self, parent_ndf: NDF, child_ndf: NDF, cfg: EBMConfig, lr: float, max_steps: int):
+    def __init__(self, parent_ndf: NDF, child_ndf: NDF, cfg: EBMConfig, lr: float, max_steps: int,
+                 penetration_weight: float = 0.0, penetration_margin: float = 0.002):
         super().__init__()
+        self.penetration_weight, self.penetration_margin = float(penetration_weight), float(penetration_margin)
         self.parent_ndf, self.child_ndf = _frozen(parent_ndf), _frozen(child_ndf)
         self.energy = RelationEnergy(cfg, parent_ndf.descriptor_dim, child_ndf.descriptor_dim)
         self.refiner = Refiner(self.energy, self.parent_ndf)
         self.lr, self.max_steps = lr, max_steps
-        # the validation-best energy (mean final Chamfer): the unrolled refinement can turn
+        # the validation-best energy (mean final loss): the unrolled refinement can turn
         # unstable late in a run (measured on bowl_on_mug: better than the start at step 109,
         # worse from ~150 on), so the release keeps the best state seen, not the last
-        self.best: dict = {"final_chamfer": math.inf, "step": -1, "state": None}
+        self.best: dict = {"final_loss": math.inf, "final_chamfer": math.inf, "step": -1, "state": None}
         self._val_final: list[float] = []
 
     def _refine(self, batch, create_graph: bool):
@@ -65,31 +76,42 @@ class EBMModule(L.LightningModule):
         with torch.enable_grad():
             _, _, energies, trail, _ = self.refiner.run(enc, batch["child_start"], child_desc,
                                                         create_graph=create_graph)
-        return energies, trail
+        return enc, energies, trail
+
+    def _penetration(self, enc, points: torch.Tensor) -> torch.Tensor:
+        return penetration(self.parent_ndf, enc, points, self.penetration_margin)
 
     def training_step(self, batch, batch_idx):
-        energies, trail = self._refine(batch, create_graph=True)
+        enc, energies, trail = self._refine(batch, create_graph=True)
         errors = torch.stack([chamfer(p, batch["child_true"]) for p in trail[1:]])   # (steps, B)
         loss = errors.mean()
-        self.log_dict({"train/loss": loss, "train/final_chamfer": errors[-1].mean(),
-                       "train/start_chamfer": chamfer(trail[0].detach(), batch["child_true"]).mean()},
-                      batch_size=len(errors[0]))
+        logs = {"train/final_chamfer": errors[-1].mean(),
+                "train/start_chamfer": chamfer(trail[0].detach(), batch["child_true"]).mean()}
+        if self.penetration_weight > 0:
+            depth = torch.stack([self._penetration(enc, p) for p in trail[1:]])     # (steps, B)
+            loss = loss + self.penetration_weight * depth.mean()
+            logs["train/final_penetration"] = depth[-1].mean()
+        self.log_dict({"train/loss": loss, **logs}, batch_size=len(errors[0]))
         return loss
 
     def validation_step(self, batch, batch_idx):
-        energies, trail = self._refine(batch, create_graph=False)
+        enc, energies, trail = self._refine(batch, create_graph=False)
         start = chamfer(trail[0], batch["child_true"]).mean()
         final = chamfer(trail[-1].detach(), batch["child_true"]).mean()
-        self._val_final.append(float(final))
+        with torch.no_grad():
+            depth = [self._penetration(enc, trail[k].detach()).mean() for k in (0, -1)]
+        self._val_final.append((float(final), float(final + self.penetration_weight * depth[1])))
         self.log_dict({"val/start_chamfer": start, "val/final_chamfer": final,
+                       "val/start_penetration": depth[0], "val/final_penetration": depth[1],
                        "val/energy_drop": (energies[0] - energies[-1]).mean()}, batch_size=len(trail[0]))
 
     def on_validation_epoch_end(self):
         if self._val_final and not self.trainer.sanity_checking:
-            value = sum(self._val_final) / len(self._val_final)
-            if value < self.best["final_chamfer"]:
+            chamfer_value, loss_value = (sum(v) / len(self._val_final) for v in zip(*self._val_final))
+            if loss_value < self.best["final_loss"]:
                 state = {k: v.detach().clone() for k, v in self.energy.state_dict().items()}
-                self.best = {"final_chamfer": value, "step": int(self.global_step), "state": state}
+                self.best = {"final_loss": loss_value, "final_chamfer": chamfer_value,
+                             "step": int(self.global_step), "state": state}
         self._val_final = []
 
     def configure_optimizers(self):
@@ -163,7 +185,10 @@ def train_ebm(cfg: DictConfig) -> dict:
     clouds_from = str(cfg.get("clouds_from", "final"))
     train_set = EBMSamples(demos, aug, steps * batch, int(cfg.seed), "train", clouds_from)
     val_set = EBMSamples(demos, aug, int(tc.val_batches) * batch, int(cfg.seed) + 1, "val", clouds_from)
-    module = EBMModule(parent, child, ebm_cfg, float(tc.lr), steps)
+    loss_cfg = cfg.get("loss") or {}
+    module = EBMModule(parent, child, ebm_cfg, float(tc.lr), steps,
+                       penetration_weight=float(loss_cfg.get("penetration_weight", 0.0)),
+                       penetration_margin=float(loss_cfg.get("penetration_margin", 0.002)))
     trainer = L.Trainer(max_steps=steps, max_time={"minutes": float(tc.max_minutes)},
                         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
                         logger=CSVLogger(cfg.run_dir, name="logs"), enable_progress_bar=False,
@@ -182,7 +207,8 @@ def train_ebm(cfg: DictConfig) -> dict:
     metrics = {k: float(v) for k, v in val.items()}
     metrics.update(steps=last_step, train_minutes=(time.perf_counter() - t0) / 60,
                    released_step=int(module.best["step"]) if keep_best else last_step,
-                   best_val_final_chamfer=float(module.best["final_chamfer"]))
+                   best_val_final_chamfer=float(module.best["final_chamfer"]),
+                   best_val_final_loss=float(module.best["final_loss"]))
     inputs = {p: sha256_file(p) for p in [cfg.parent_checkpoint, cfg.child_checkpoint, *map(str, demo_paths)]}
     save_ebm(cfg.out_path, module.energy, task.name, task.parent, task.child,
              OmegaConf.to_container(cfg, resolve=True), inputs, provenance, metrics)

@@ -204,7 +204,10 @@ class NDF(nn.Module):
         """Signed distance (metres) of each query point to the shape seen as `points`."""
         check_cloud(points)
         check_cloud(query, "query points", min_points=1)
-        enc = self.encode(points)
+        return self.sdf_from(self.encode(points), query)
+
+    def sdf_from(self, enc: "Encoded", query: torch.Tensor) -> torch.Tensor:
+        """`sdf` on an encoded cloud (negative inside, metres)."""
         s, _ = self.decode(enc, query)
         return s * enc.unit[..., 0]
 

@@ -14,7 +14,7 @@ from rndf.errors import RndfError
 from rndf.inference.refine import RefineSettings, refine_relation
 from rndf.models import NDF, NDFConfig
 from rndf.models.ebm import EBMConfig, Refiner, RelationEnergy, euler_matrix, motion_matrix, move
-from rndf.models.ebm_train import EBMModule, chamfer, check_energy_fits, load_ebm, save_ebm
+from rndf.models.ebm_train import EBMModule, chamfer, check_energy_fits, load_ebm, penetration, save_ebm
 
 TINY = NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, knn=8,
                  normalize_scale=True, normalize_latent=True)
@@ -98,7 +98,7 @@ def test_one_training_step_on_ndf_descriptors_updates_the_energy_only():
     module = EBMModule(NDF(TINY, "a"), NDF(TINY, "b"), EBMConfig(n_points=32, steps=2), lr=1e-3, max_steps=1)
     batch = next(iter(torch.utils.data.DataLoader(
         EBMSamples([_demo(rng)], AugmentConfig(n_parent_points=200, n_child_points=32), 4, seed=0), batch_size=4)))
-    _, trail = module._refine(batch, create_graph=True)
+    _, _, trail = module._refine(batch, create_graph=True)
     loss = torch.stack([chamfer(p, batch["child_true"]) for p in trail[1:]]).mean()
     loss.backward()
     assert torch.isfinite(loss) and bool(module.energy.fitted)
@@ -181,3 +181,35 @@ def test_train_ebm_writes_an_auditable_release(tmp_path, objects_dir, scene_cfg)
     tree = walk(tmp_path / "ebm_bowl_on_mug.metrics.json")
     assert tree.children[0].kind == "energy" and len(tree.children[0].children) == 4
     assert tree.all_match(), tree.problems()
+
+
+class _BallParent:
+    """A parent whose SDF is a 5 cm ball at the origin."""
+
+    @staticmethod
+    def sdf_from(enc, points):
+        return points.norm(dim=-1) - 0.05
+
+
+def test_penetration_is_the_mean_depth_beyond_the_margin():
+    points = torch.tensor([[[0.02, 0.0, 0.0], [0.0, 0.049, 0.0], [0.0, 0.0, 0.1]]])
+    depth = penetration(_BallParent(), None, points, margin=0.002)
+    assert depth.shape == (1,) and float(depth[0]) == pytest.approx((0.03 - 0.002) / 3, rel=1e-5)
+
+
+def test_the_training_loss_adds_the_weighted_penetration():
+    rng = np.random.default_rng(0)
+    batch = next(iter(torch.utils.data.DataLoader(
+        EBMSamples([_demo(rng)], AugmentConfig(n_parent_points=200, n_child_points=32), 4, seed=0), batch_size=4)))
+    losses = {}
+    for w in (0.0, 10.0):
+        torch.manual_seed(0)
+        module = EBMModule(NDF(TINY, "a"), NDF(TINY, "b"), EBMConfig(n_points=32, steps=2), lr=1e-3, max_steps=1,
+                           penetration_weight=w, penetration_margin=0.0)
+        # every point 10 m deep inside a ball about the parent (an untrained field's sign is arbitrary)
+        module.parent_ndf.sdf_from = lambda enc, p: (p - enc.centre).norm(dim=-1) - 10.0
+        losses[w] = float(module.training_step(batch, 0))
+        enc, _, trail = module._refine(batch, create_graph=False)
+        depth = float(torch.stack([module._penetration(enc, p.detach()) for p in trail[1:]]).mean())
+    assert depth > 9.0
+    assert losses[10.0] == pytest.approx(losses[0.0] + 10.0 * depth, rel=1e-4, abs=1e-7)
