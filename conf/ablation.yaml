@@ -8,6 +8,7 @@ out_dir: metrics/ablation/${task.name}
 poses: [upright, arbitrary]
 n_trials: ${profile.evaluate.n_trials}
 eval_seed: 123
+eval_overrides: []    # more evaluate overrides for every run, last: e.g. "eval_overrides=['eval.threads=1']"
 # each variant: build_targets overrides (null: the release targets models/targets_<task>.pt) and
 # the evaluation method
 variants:

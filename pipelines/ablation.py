@@ -41,7 +41,8 @@ def run_ablation(cfg: DictConfig) -> dict:
         for pose in cfg.poses:
             m = evaluate(_compose("evaluate", [*base, f"eval.method={variant.method}", f"eval.pose={pose}",
                                                f"eval.n_trials={cfg.n_trials}", f"eval.seed={cfg.eval_seed}",
-                                               f"eval.targets={targets}", f"eval.out_dir={runs}/{name}_{pose}"]))
+                                               f"eval.targets={targets}", f"eval.out_dir={runs}/{name}_{pose}",
+                                               *cfg.get("eval_overrides", [])]))
             m.pop("table")
             m["variant"] = name
             results.setdefault(name, {})[pose] = {k: m[k] for k in ("success_rate", "rates", "failures",

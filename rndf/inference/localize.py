@@ -79,7 +79,8 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
                    init_rotations: np.ndarray | None = None,
                    init_translations: np.ndarray | None = None,
                    callback: Callable[[int, torch.Tensor, torch.Tensor], None] | None = None,
-                   also: Sequence[MatchTerm | SurfaceTerm] = (), max_offset: float | None = None
+                   also: Sequence[MatchTerm | SurfaceTerm] = (), max_offset: float | None = None,
+                   prune_after: int | None = None, prune_keep: int | None = None
                    ) -> LocalizationResult:
     """Localise the canonical (zero-mean) `query` (M, 3) on the cloud `points` (N, 3).
 
@@ -94,6 +95,10 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     centroid (each Adam step is projected back onto the ball): far from every surface the
     descriptors flatten out, and a query set that drifts there can reach a lower loss than
     anywhere on the object.
+    `prune_after` / `prune_keep`: after that many iterations only the `prune_keep` inits of
+    lowest loss go on (the rest keep the pose and loss they had then; a callback sees them
+    frozen). Adam works per coordinate, so a kept init follows exactly the trajectory it
+    would have followed unpruned: the result changes only if a dropped init would have won.
     """
     dtype = next(ndf.parameters()).dtype
     q = _as_tensor(query, "query set", dtype)
@@ -122,6 +127,10 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     leash()
     opt = torch.optim.Adam([w, t], lr=lr)
     curve = []
+    alive = np.arange(n_inits)                                   # inits still optimised
+    final = np.full(n_inits, np.nan)
+    held_w, held_t = w.detach().clone(), t.detach().clone()      # every init's latest pose
+    held_X = None
     with contextlib.ExitStack() as stack:   # gradients to the poses only, never to the weights
         for model in {id(n): n for n in (ndf, *(m.ndf for m in also if isinstance(m, MatchTerm)))}.values():
             stack.enter_context(_frozen(model))
@@ -129,21 +138,41 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
             X = q @ so3_exp(w).transpose(1, 2) + t[:, None, :]
             # each term = (ndf.descriptors_from(enc, X) - target).abs().mean(dim=(1, 2))
             losses = sum(weight * term(X) for weight, term in terms)
-            curve.append(losses.detach().numpy().copy())
+            final[alive] = losses.detach().numpy()
+            held_w[alive], held_t[alive] = w.detach(), t.detach()
+            curve.append(final.copy())
             if callback is not None:
-                callback(it, X.detach(), losses.detach())
+                if held_X is None:
+                    held_X = X.detach().clone()
+                held_X[alive] = X.detach()
+                callback(it, held_X.clone(), torch.as_tensor(final.copy()))
             if it == n_iters:
                 break
             opt.zero_grad()
             losses.sum().backward()
             opt.step()
+            if prune_after is not None and it == prune_after and prune_keep is not None and prune_keep < len(alive):
+                keep = np.sort(np.argsort(final[alive], kind="stable")[:max(1, prune_keep)])
+                w, t, opt = _keep_inits(opt, w, t, keep, lr)
+                alive = alive[keep]
             leash()
-    final = curve[-1]
-    best = int(np.argmin(final))
+    best = int(np.nanargmin(final))
     poses = np.tile(np.eye(4), (n_inits, 1, 1))
-    poses[:, :3, :3] = so3_exp(w.detach()).double().numpy()
-    poses[:, :3, 3] = t.detach().double().numpy()
+    poses[:, :3, :3] = so3_exp(held_w).double().numpy()
+    poses[:, :3, 3] = held_t.double().numpy()
     return LocalizationResult(poses[best], float(final[best]), final, poses, best, np.stack(curve))
+
+
+def _keep_inits(opt: torch.optim.Adam, w: torch.Tensor, t: torch.Tensor, keep: np.ndarray, lr: float):
+    """The rows `keep` of the pose parameters, with their Adam moments: a new optimiser that
+    continues exactly as the old one would have for those rows."""
+    idx = torch.as_tensor(keep)
+    new = [p.detach()[idx].clone().requires_grad_(True) for p in (w, t)]
+    opt2 = torch.optim.Adam(new, lr=lr)
+    for old, p in zip((w, t), new):
+        opt2.state[p] = {k: (v[idx].clone() if torch.is_tensor(v) and v.ndim > 0 else v)
+                         for k, v in opt.state[old].items()}
+    return new[0], new[1], opt2
 
 
 def _term(m: MatchTerm | SurfaceTerm, query: torch.Tensor, dtype: torch.dtype):

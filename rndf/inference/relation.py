@@ -36,6 +36,8 @@ class LocalizeSettings:
     reach: float | None = None     # keep the query origin within reach x the cloud's radius of its centroid
     surface_weight: float = 0.0    # weight of the query points' distances to the cloud (targets' distance_*)
     surface_clip: float = 0.1      # metres: distances are clipped here
+    prune_after: int | None = None  # after this many iterations only the prune_keep best inits go on
+    prune_keep: int | None = None
     seed: int = 0
 
 
@@ -143,11 +145,12 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
                 else SurfaceTerm(m.points, np.asarray(m.target)[keep], m.weight, m.clip) for m in also]
         res = localize_frame(ndf, points, query[keep], target[keep],
                              n_inits=s.n_inits, n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)),
-                             callback=callback, also=also, max_offset=max_offset)
+                             callback=callback, also=also, max_offset=max_offset,
+                             prune_after=s.prune_after, prune_keep=s.prune_keep)
         return _shift_query_origin(res, offset)
     return localize_frame(ndf, points, query, target, n_inits=s.n_inits,
                           n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)), callback=callback,
-                          also=also, max_offset=max_offset)
+                          also=also, max_offset=max_offset, prune_after=s.prune_after, prune_keep=s.prune_keep)
 
 
 def _shift_query_origin(res: LocalizationResult, offset: np.ndarray) -> LocalizationResult:

@@ -146,3 +146,29 @@ def test_surface_term_adds_its_loss_and_brings_a_drifted_query_set_back_to_the_s
     assert np.linalg.norm(pulled.pose[:3, 3]) < 0.065
     with pytest.raises(RndfError, match="3 target distances for 40"):
         localize_frame(ndf, cloud, query, target, n_iters=0, also=[SurfaceTerm(cloud, dist[:3])], **kw)
+
+
+def test_pruned_inits_follow_their_unpruned_trajectories_exactly():
+    torch.manual_seed(0)
+    ndf = NDF(NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8,
+                        normalize_scale=True)).eval()
+    rng = np.random.default_rng(0)
+    cloud = rng.normal(size=(300, 3)) * [0.05, 0.03, 0.08]
+    query = rng.normal(size=(60, 3)) * 0.02
+    query -= query.mean(0)
+    target = ndf.descriptors(torch.tensor(cloud[None], dtype=torch.float32),
+                             torch.tensor((query + [0.03, 0.0, 0.05])[None], dtype=torch.float32))[0].detach()
+    seen = []
+    full = localize_frame(ndf, cloud, query, target, n_inits=6, n_iters=40, lr=5e-3, seed=3)
+    pruned = localize_frame(ndf, cloud, query, target, n_inits=6, n_iters=40, lr=5e-3, seed=3,
+                            prune_after=10, prune_keep=2, callback=lambda it, X, losses: seen.append(X.shape))
+    kept = np.argsort(full.loss_curve[10])[:2]
+    dropped = np.setdiff1d(np.arange(6), kept)
+    # the kept inits: the same losses and poses at every iteration, to float precision
+    assert np.allclose(pruned.loss_curve[:, kept], full.loss_curve[:, kept], rtol=1e-5, atol=1e-7)
+    assert np.allclose(pruned.init_poses[kept], full.init_poses[kept], atol=1e-5)
+    # the dropped ones stop where they were at the pruning iteration
+    assert np.allclose(pruned.loss_curve[-1, dropped], full.loss_curve[10, dropped], rtol=1e-5, atol=1e-7)
+    assert np.allclose(pruned.loss_curve[11:, dropped], pruned.loss_curve[10, dropped])
+    assert pruned.best_init in kept and pruned.loss == pytest.approx(full.loss_curve[-1, kept].min(), rel=1e-5)
+    assert seen and all(s == (6, 60, 3) for s in seen)      # a recorder still sees every init

@@ -38,14 +38,16 @@ def test_ablation_writes_one_row_per_variant_and_pose(tmp_path, objects_dir, sce
     fast = "{n_inits: 2, n_iters: 4, lr: 0.01, n_points: 200}"
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose(config_name="ablation", overrides=[
-            "task=bowl_on_mug", "profile=quick", "poses=[upright]", "n_trials=1",
-            "~variants.demos_aligned", "~variants.demos_aligned_ebm"])
-        # the stages' own localisation settings, made tiny through their configs
+            "task=bowl_on_mug", "profile=quick", "poses=[upright]", "n_trials=2",
+            "~variants.demos_aligned", "~variants.demos_aligned_ebm",
+            # eval_overrides come last: the tiny localisation, and one trial instead of n_trials
+            f"eval_overrides=['eval.localize={fast}','eval.n_trials=1']"])
+        # the targets' own localisation settings, made tiny through their config
         from pipelines import ablation
 
         original = ablation._compose
         monkeypatch.setattr(ablation, "_compose", lambda name, o: original(
-            name, [*o, f"localize={fast}" if name == "build_targets" else f"eval.localize={fast}"]))
+            name, [*o, f"localize={fast}"] if name == "build_targets" else o))
         res = run_ablation(cfg)
     out = tmp_path / "metrics" / "ablation" / "bowl_on_mug"
     summary = json.loads((out / "ablation.json").read_text())
