@@ -19,17 +19,23 @@ def test_so3_exp_matches_scipy_and_is_identity_at_zero():
     assert torch.equal(so3_exp(torch.zeros(1, 3)), torch.eye(3)[None])
 
 
-def test_recovers_the_translation_of_the_query_set_from_nearby_starts():
+def _untrained_field_and_target(n_query: int, offset):
+    """(an untrained NDF, a Gaussian cloud, a zero-mean query set, its descriptors at `offset`)."""
     torch.manual_seed(0)
     ndf = NDF(NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8,
                         normalize_scale=True)).eval()
     rng = np.random.default_rng(0)
     cloud = rng.normal(size=(300, 3)) * [0.05, 0.03, 0.08]
-    query = rng.normal(size=(100, 3)) * 0.02
+    query = rng.normal(size=(n_query, 3)) * 0.02
     query -= query.mean(0)
-    offset = np.array([0.03, 0.0, 0.05])
     target = ndf.descriptors(torch.tensor(cloud[None], dtype=torch.float32),
                              torch.tensor((query + offset)[None], dtype=torch.float32))[0].detach()
+    return ndf, cloud, query, target
+
+
+def test_recovers_the_translation_of_the_query_set_from_nearby_starts():
+    offset = np.array([0.03, 0.0, 0.05])
+    ndf, cloud, query, target = _untrained_field_and_target(100, offset)
     R = Rotation.random(random_state=1).as_matrix()
     t = np.array([0.5, -0.2, 1.1])
     moved = cloud @ R.T + t
@@ -149,15 +155,7 @@ def test_surface_term_adds_its_loss_and_brings_a_drifted_query_set_back_to_the_s
 
 
 def test_pruned_inits_follow_their_unpruned_trajectories_exactly():
-    torch.manual_seed(0)
-    ndf = NDF(NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8,
-                        normalize_scale=True)).eval()
-    rng = np.random.default_rng(0)
-    cloud = rng.normal(size=(300, 3)) * [0.05, 0.03, 0.08]
-    query = rng.normal(size=(60, 3)) * 0.02
-    query -= query.mean(0)
-    target = ndf.descriptors(torch.tensor(cloud[None], dtype=torch.float32),
-                             torch.tensor((query + [0.03, 0.0, 0.05])[None], dtype=torch.float32))[0].detach()
+    ndf, cloud, query, target = _untrained_field_and_target(60, np.array([0.03, 0.0, 0.05]))
     seen = []
     full = localize_frame(ndf, cloud, query, target, n_inits=6, n_iters=40, lr=5e-3, seed=3)
     pruned = localize_frame(ndf, cloud, query, target, n_inits=6, n_iters=40, lr=5e-3, seed=3,
