@@ -152,6 +152,7 @@ stages:
         - rndf/demos
         - pipelines/build_targets.py
         - conf/build_targets.yaml
+        - conf/task/${key}.yaml
         - models/ndf_${item.parent}.ckpt
         - models/ndf_${item.child}.ckpt
         - ${data_root}/demos/${key}

@@ -29,10 +29,15 @@ class ReleaseOnTrain:
     localize: LocalizeSettings       # eval.localize
 
 
-def release_on_train(task_name: str) -> ReleaseOnTrain:
+def config_on_split(task_name: str, split: str = "train") -> tuple[DictConfig, TaskSpec]:
+    """The evaluation's config of `task_name` on the instances of `split`, and its task."""
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
-        cfg = compose("evaluate", overrides=[f"task={task_name}", "eval.split=train"])
-    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+        cfg = compose("evaluate", overrides=[f"task={task_name}", f"eval.split={split}"])
+    return cfg, TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+
+
+def release_on_train(task_name: str) -> ReleaseOnTrain:
+    cfg, task = config_on_split(task_name, "train")
     return ReleaseOnTrain(cfg, task, _instances(cfg, "parent"), _instances(cfg, "child"),
                           load_ndf(cfg.eval.parent_checkpoint, category=task.parent),
                           load_ndf(cfg.eval.child_checkpoint, category=task.child),

@@ -4,15 +4,18 @@
 
 Uses freshly initialised NDFs of the chosen size (speed does not depend on the weights), targets
 built from the task's demos (data/demos/<task>, `dvc repro demos`), and the evaluation harness on
-upright test trials: once without recording, once recording as `eval.record=true` does (a Rerun
-trace every 5th iteration and an MCAP rollout every 10th physics step). Prints seconds per
-trial, inference seconds, and the file sizes.
+upright test trials, with the evaluation's localisation settings (`eval.localize` in
+conf/evaluate.yaml): once without recording, once without recording and with every init run to
+the end (no `prune_after`), once recording as `eval.record=true` does (a Rerun trace every 5th
+iteration and an MCAP rollout every 10th physics step). Prints seconds per trial, inference
+seconds, and the file sizes.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +24,7 @@ from omegaconf import OmegaConf
 
 from rndf.demos import read_demos
 from rndf.evaluation.relational import run_trials
-from rndf.inference.relation import EVAL_SURFACE_WEIGHT, LocalizeSettings, build_targets, infer_relation
+from rndf.inference.relation import LocalizeSettings, build_targets, infer_relation
 from rndf.models import NDF, NDFConfig
 from rndf.objects.instance import list_instances
 from rndf.recording import RolloutWriter, TrialRecorder, TrialRecording
@@ -43,8 +46,8 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     task = load_task(args.task)
     model = NDFConfig.from_dict(OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / f"{args.model}.yaml")))
-    # the evaluation defaults: 10 inits x 150 iterations, 1000 points, the surface term
-    settings = LocalizeSettings(surface_weight=EVAL_SURFACE_WEIGHT)
+    # the evaluation's own settings (inits, iterations, points, surface term, pruning)
+    settings = LocalizeSettings(**OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "evaluate.yaml").eval.localize))
     if args.release:
         from rndf.inference.relation import Relation
 
@@ -60,19 +63,25 @@ def main() -> None:
     objects = ROOT / "data" / "objects"
     parents, children = list_instances(objects / task.parent, "test"), list_instances(objects / task.child, "test")
 
-    def predict(p, c, seed, recorder=None):
-        res = infer_relation(parent, child, targets, p, c, settings, seed, recorder)
-        return res.T_B, {}
-    predict.accepts_recorder = True
+    def predictor(s: LocalizeSettings):
+        def predict(p, c, seed, recorder=None):
+            return infer_relation(parent, child, targets, p, c, s, seed, recorder).T_B, {}
+        predict.accepts_recorder = True
+        return predict
 
     rows = []
     def recording(i):
         return TrialRecording(TrialRecorder(args.out / f"trial_{i}.rrd", every=5),
                               RolloutWriter(args.out / f"trial_{i}.mcap", {"trial": i}, {}, every=10))
 
-    for label, factory in (("not recorded", None), ("recorded (.rrd + .mcap)", recording)):
+    unpruned = replace(settings, prune_after=None, prune_keep=None)
+    runs = [("not recorded", settings, None), ("not recorded, every init to the end", unpruned, None),
+            ("recorded (.rrd + .mcap)", settings, recording)]
+    if settings.prune_after is None:
+        runs.pop(1)
+    for label, s, factory in runs:
         t0 = time.perf_counter()
-        recs = run_trials(task, "upright", predict, parents, children, scene, args.trials, seed=0,
+        recs = run_trials(task, "upright", predictor(s), parents, children, scene, args.trials, seed=0,
                           recorder_for=factory)
         wall = (time.perf_counter() - t0) / args.trials
         inf = float(np.mean([r["inference_seconds"] for r in recs]))
@@ -81,13 +90,16 @@ def main() -> None:
             for path in r.get("recordings", []):
                 sizes.setdefault(Path(path).suffix, []).append(Path(path).stat().st_size / 2**20)
         rows.append((label, wall, inf, {k: float(np.mean(v)) for k, v in sizes.items()}))
-    print(f"{args.task}, model={args.model}, {settings.n_inits} inits x {settings.n_iters} iterations, "
+    prune = (f", best {settings.prune_keep} on after {settings.prune_after}" if settings.prune_after is not None else "")
+    print(f"{args.task}, model={args.model}, {settings.n_inits} inits x {settings.n_iters} iterations{prune}, "
           f"{len(targets.query)} queries, {args.trials} upright trials, {args.threads} threads\n")
     print("| | s / trial | inference s / trial | .rrd MiB / trial | .mcap MiB / trial |")
     print("|---|---|---|---|---|")
     for label, wall, inf, size in rows:
         print(f"| {label} | {wall:.2f} | {inf:.2f} | {size.get('.rrd', 0):.2f} | {size.get('.mcap', 0):.2f} |")
-    print(f"\nrecording costs {100 * (rows[1][1] / rows[0][1] - 1):+.1f}% wall time per trial")
+    print(f"\nrecording costs {100 * (rows[-1][1] / rows[0][1] - 1):+.1f}% wall time per trial")
+    if len(rows) == 3:
+        print(f"pruning: {rows[0][1] / rows[1][1]:.2f}x the wall time per trial of every init to the end")
 
 
 if __name__ == "__main__":

@@ -9,10 +9,10 @@ poses: [upright, arbitrary]
 n_trials: ${profile.evaluate.n_trials}
 eval_seed: 123
 eval_overrides: []    # more evaluate overrides for every run, last: e.g. "eval_overrides=['eval.threads=1']"
-# each variant: build_targets overrides (null: the release targets models/targets_<task>.pt) and
-# the evaluation method
+# each variant: build_targets overrides (null, or the task's release construction: the release
+# targets models/targets_<task>.pt) and the evaluation method
 variants:
   one_demo: {targets: {n_demos: 1, rounds: 0}, method: rndf}
   demos_unaligned: {targets: {rounds: 0, alignment: keypoints}, method: rndf}
-  demos_aligned: {targets: null, method: rndf}
-  demos_aligned_ebm: {targets: null, method: rndf_ebm}
+  demos_aligned: {targets: {rounds: 3, alignment: rounds}, method: rndf}
+  demos_aligned_ebm: {targets: {rounds: 3, alignment: rounds}, method: rndf_ebm}

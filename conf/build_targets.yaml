@@ -10,9 +10,10 @@ child_checkpoint: models/ndf_${task.child.category}.ckpt
 out_path: models/targets_${task.name}.pt
 n_query: 500
 query_std: 0.02          # metres; the spec's real-world values are 0.015-0.025
-rounds: 3                # Q, alternating-minimisation rounds across demos (0: the labelled demo alone)
+# rounds and alignment: the task's own choice when its config has `targets:` (conf/task/<task>.yaml)
+rounds: ${oc.select:task.targets.rounds,3}   # Q, alternating-minimisation rounds across demos (0: the labelled demo alone)
 n_demos: null            # use the first n demos (ablation: 1); null = all
-alignment: rounds        # rounds (spec A6) | keypoints (ablation: each demo's own x_AB, averaged; rounds=0)
+alignment: ${oc.select:task.targets.alignment,rounds}   # rounds (spec A6) | keypoints (each demo's own x_AB, averaged; rounds=0)
 align_on: parent         # parent (spec A6: X localised on each demo's parent) | both (parent and child at once)
 clouds_from: start       # start (observed apart, moved to the placed poses: as at test time) | final (as observed placed)
 distances_only: false    # true: add the query distances to targets at out_path built before they existed (no re-alignment)

@@ -21,7 +21,10 @@ eval:
   demos_dir: ${data_root}/demos/${task.name}
   # n_query: a subset of X (speed); reach: keep the query origin within reach x cloud radius;
   # surface_weight: the query points' distances to the cloud (chosen on train instances: benchmarks/surface_weight_sweep.py)
-  localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000, n_query: null, reach: null, surface_weight: 0.3, surface_clip: 0.1}
+  # prune_after / prune_keep: after that many iterations only the best prune_keep inits go on (0.67-0.71x the
+  # localisation time; same poses on 24 of 24 train localisations and 18 of 20 test trials: docs/figures.md, "Init pruning")
+  localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000, n_query: null, reach: null, surface_weight: 0.3, surface_clip: 0.1,
+             prune_after: 50, prune_keep: 5}
   patch_match: {voxel: 0.005, ransac_iters: 20000}
   threads: 2
   record: false           # per-trial recordings under out_dir/recordings/ (trial_NNNN.rrd / .mcap)

@@ -1,6 +1,10 @@
 """Stage: the ablation of one task (paper Fig. 5a): one demo; several demos without alignment;
 with alignment; with alignment + EBM refinement, per pose mode, on the same trials.
 
+A variant whose target settings are the task's release construction (conf/build_targets.yaml
+with the task's `targets:`) evaluates the release targets; variants with the same settings share
+one build.
+
 Writes `<out_dir>/ablation.json` (success rates per variant and pose, with the per-criterion
 rates), `ablation.csv` (for `dvc plots`), `table.md`, and the ablation targets and each
 evaluation's own outputs under `<out_dir>/runs/`.
@@ -32,12 +36,18 @@ def run_ablation(cfg: DictConfig) -> dict:
     runs = out / "runs"
     base = [f"task={cfg.task.name}", f"profile={cfg.profile.name}", f"seed={cfg.seed}", f"data_root={cfg.data_root}"]
     results, rows, table = {}, ["variant,pose,success_rate,n_trials"], []
+    release = _compose("build_targets", base)       # how the release targets are built for this task
+    built: dict[tuple, str] = {}
     for name, variant in cfg.variants.items():
         targets = f"models/targets_{cfg.task.name}.pt"
         if variant.targets is not None:
-            targets = str(runs / f"targets_{name}.pt")
-            extra = [f"{k}={v}" for k, v in OmegaConf.to_container(variant.targets).items()]
-            build(_compose("build_targets", [*base, *extra, f"out_path={targets}"]))
+            changes = OmegaConf.to_container(variant.targets)
+            extra = tuple(f"{k}={v}" for k, v in changes.items())
+            if any(release.get(k) != v for k, v in changes.items()) and extra not in built:
+                built[extra] = str(runs / f"targets_{name}.pt")
+                build(_compose("build_targets", [*base, *extra, f"out_path={built[extra]}"]))
+            # the release's own construction (or one built for an earlier variant) is reused
+            targets = built.get(extra, targets)
         for pose in cfg.poses:
             m = evaluate(_compose("evaluate", [*base, f"eval.method={variant.method}", f"eval.pose={pose}",
                                                f"eval.n_trials={cfg.n_trials}", f"eval.seed={cfg.eval_seed}",

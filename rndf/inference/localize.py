@@ -97,8 +97,10 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     anywhere on the object.
     `prune_after` / `prune_keep`: after that many iterations only the `prune_keep` inits of
     lowest loss go on (the rest keep the pose and loss they had then; a callback sees them
-    frozen). Adam works per coordinate, so a kept init follows exactly the trajectory it
-    would have followed unpruned: the result changes only if a dropped init would have won.
+    frozen). Adam works per coordinate, so a kept init follows the trajectory it would have
+    followed unpruned, up to the float rounding of a smaller batch (which 150 iterations can
+    amplify: measured in docs/figures.md, "Init pruning"); the result changes when a dropped
+    init would have won.
     """
     dtype = next(ndf.parameters()).dtype
     q = _as_tensor(query, "query set", dtype)

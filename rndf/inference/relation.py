@@ -24,6 +24,7 @@ from rndf.models.ndf import NDF
 
 TARGETS_FORMAT = "rndf-targets/1"
 EVAL_SURFACE_WEIGHT = 0.3      # conf/evaluate.yaml eval.localize.surface_weight: `Relation`'s default
+EVAL_PRUNE = (50, 5)           # conf/evaluate.yaml eval.localize.prune_after, prune_keep: `Relation`'s default
 
 
 @dataclass
@@ -318,7 +319,8 @@ class Relation:
         self.parent_ndf, self.child_ndf, self.targets = parent_ndf, child_ndf, targets
         # as conf/evaluate.yaml evaluates, when the targets carry the query distances
         has_distances = targets.distance_parent is not None and targets.distance_child is not None
-        self.settings = settings or LocalizeSettings(surface_weight=EVAL_SURFACE_WEIGHT if has_distances else 0.0)
+        self.settings = settings or LocalizeSettings(surface_weight=EVAL_SURFACE_WEIGHT if has_distances else 0.0,
+                                                     prune_after=EVAL_PRUNE[0], prune_keep=EVAL_PRUNE[1])
         self.last: RelationResult | None = None
 
     @classmethod

@@ -162,7 +162,7 @@ def test_pruned_inits_follow_their_unpruned_trajectories_exactly():
                             prune_after=10, prune_keep=2, callback=lambda it, X, losses: seen.append(X.shape))
     kept = np.argsort(full.loss_curve[10])[:2]
     dropped = np.setdiff1d(np.arange(6), kept)
-    # the kept inits: the same losses and poses at every iteration, to float precision
+    # the kept inits: the same losses and poses at every iteration, to float rounding
     assert np.allclose(pruned.loss_curve[:, kept], full.loss_curve[:, kept], rtol=1e-5, atol=1e-7)
     assert np.allclose(pruned.init_poses[kept], full.init_poses[kept], atol=1e-5)
     # the dropped ones stop where they were at the pruning iteration

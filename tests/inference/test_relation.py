@@ -171,13 +171,16 @@ def test_attached_query_distances_equal_a_fresh_builds(setup):
         attach_query_distances(old, demos, FAST.n_points)
 
 
-def test_relation_defaults_to_the_evaluations_surface_weight(setup):
-    from rndf.inference.relation import EVAL_SURFACE_WEIGHT, Relation
+def test_relation_defaults_to_the_evaluations_surface_weight_and_pruning(setup):
+    from rndf.inference.relation import EVAL_PRUNE, EVAL_SURFACE_WEIGHT, Relation
     from tests.conftest import compose_config
 
-    assert compose_config("evaluate").eval.localize.surface_weight == EVAL_SURFACE_WEIGHT > 0
+    localize = compose_config("evaluate").eval.localize
+    assert localize.surface_weight == EVAL_SURFACE_WEIGHT > 0
+    assert (localize.prune_after, localize.prune_keep) == EVAL_PRUNE
     task, demos, mug, bowl = setup
     t = build_targets(task.name, mug, bowl, demos, n_query=20, rounds=0, settings=FAST)
     assert Relation(mug, bowl, t).settings.surface_weight == EVAL_SURFACE_WEIGHT
+    assert (Relation(mug, bowl, t).settings.prune_after, Relation(mug, bowl, t).settings.prune_keep) == EVAL_PRUNE
     t.distance_parent = t.distance_child = None         # targets from before the distances
     assert Relation(mug, bowl, t).settings.surface_weight == 0.0

@@ -61,3 +61,30 @@ def test_ablation_writes_one_row_per_variant_and_pose(tmp_path, objects_dir, sce
     assert RelationTargets.load(out / "runs" / "targets_one_demo.pt").meta["n_demos"] == 1
     assert RelationTargets.load(out / "runs" / "targets_demos_unaligned.pt").meta["alignment"] == "keypoints"
     assert "one_demo (rndf)" in res["table"]
+
+
+def test_a_variant_built_as_the_release_uses_the_release_targets_and_equal_variants_share_a_build(
+        tmp_path, monkeypatch):
+    from hydra import compose
+
+    import pipelines.build_targets as build_targets
+    import pipelines.evaluate as evaluate
+    from pipelines.ablation import run_ablation
+
+    builds, evaluated = [], []
+    monkeypatch.setattr(build_targets, "build", lambda cfg: builds.append(cfg.out_path))
+    monkeypatch.setattr(evaluate, "evaluate", lambda cfg: evaluated.append((cfg.eval.targets, cfg.eval.method)) or {
+        "table": "", "success_rate": 0.5, "rates": {}, "failures": {}, "n_trials": 2, "seconds_per_trial": 1.0,
+        "task": cfg.task.name, "pose": cfg.eval.pose, "method": cfg.eval.method})
+    monkeypatch.setattr("rndf.evaluation.relational.markdown_table", lambda rows: "table")
+    monkeypatch.chdir(tmp_path)
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(config_name="ablation", overrides=[
+            "task=mug_on_rack", "poses=[upright]", "out_dir=out", "~variants",
+            "+variants={as_release: {targets: {rounds: 3, alignment: rounds}, method: rndf},"
+            " unaligned: {targets: {rounds: 0, alignment: keypoints}, method: rndf},"
+            " unaligned_ebm: {targets: {rounds: 0, alignment: keypoints}, method: rndf_ebm}}"])
+        run_ablation(cfg)
+    assert builds == ["out/runs/targets_unaligned.pt"]
+    assert evaluated == [("models/targets_mug_on_rack.pt", "rndf"), ("out/runs/targets_unaligned.pt", "rndf"),
+                         ("out/runs/targets_unaligned.pt", "rndf_ebm")]
