@@ -22,6 +22,7 @@ import numpy as np
 import torch
 from omegaconf import OmegaConf
 
+from _release_on_train import config_on_split
 from rndf.demos import read_demos
 from rndf.evaluation.relational import run_trials
 from rndf.inference.relation import LocalizeSettings, build_targets, infer_relation
@@ -47,7 +48,7 @@ def main() -> None:
     task = load_task(args.task)
     model = NDFConfig.from_dict(OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / f"{args.model}.yaml")))
     # the evaluation's own settings (inits, iterations, points, surface term, pruning)
-    settings = LocalizeSettings(**OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "evaluate.yaml").eval.localize))
+    settings = LocalizeSettings(**OmegaConf.to_container(config_on_split(task.name, "test")[0].eval.localize))
     if args.release:
         from rndf.inference.relation import Relation
 
@@ -74,11 +75,11 @@ def main() -> None:
         return TrialRecording(TrialRecorder(args.out / f"trial_{i}.rrd", every=5),
                               RolloutWriter(args.out / f"trial_{i}.mcap", {"trial": i}, {}, every=10))
 
-    unpruned = replace(settings, prune_after=None, prune_keep=None)
-    runs = [("not recorded", settings, None), ("not recorded, every init to the end", unpruned, None),
+    pruned = settings.prune_after is not None
+    runs = [("not recorded", settings, None),
+            *([("not recorded, every init to the end", replace(settings, prune_after=None, prune_keep=None), None)]
+              if pruned else []),
             ("recorded (.rrd + .mcap)", settings, recording)]
-    if settings.prune_after is None:
-        runs.pop(1)
     for label, s, factory in runs:
         t0 = time.perf_counter()
         recs = run_trials(task, "upright", predictor(s), parents, children, scene, args.trials, seed=0,
@@ -90,7 +91,7 @@ def main() -> None:
             for path in r.get("recordings", []):
                 sizes.setdefault(Path(path).suffix, []).append(Path(path).stat().st_size / 2**20)
         rows.append((label, wall, inf, {k: float(np.mean(v)) for k, v in sizes.items()}))
-    prune = (f", best {settings.prune_keep} on after {settings.prune_after}" if settings.prune_after is not None else "")
+    prune = f", best {settings.prune_keep} on after {settings.prune_after}" if pruned else ""
     print(f"{args.task}, model={args.model}, {settings.n_inits} inits x {settings.n_iters} iterations{prune}, "
           f"{len(targets.query)} queries, {args.trials} upright trials, {args.threads} threads\n")
     print("| | s / trial | inference s / trial | .rrd MiB / trial | .mcap MiB / trial |")
@@ -98,7 +99,7 @@ def main() -> None:
     for label, wall, inf, size in rows:
         print(f"| {label} | {wall:.2f} | {inf:.2f} | {size.get('.rrd', 0):.2f} | {size.get('.mcap', 0):.2f} |")
     print(f"\nrecording costs {100 * (rows[-1][1] / rows[0][1] - 1):+.1f}% wall time per trial")
-    if len(rows) == 3:
+    if pruned:
         print(f"pruning: {rows[0][1] / rows[1][1]:.2f}x the wall time per trial of every init to the end")
 
 

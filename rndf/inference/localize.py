@@ -158,7 +158,7 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
                 w, t, opt = _keep_inits(opt, w, t, keep, lr)
                 alive = alive[keep]
             leash()
-    best = int(np.nanargmin(final))
+    best = int(np.argmin(final))
     poses = np.tile(np.eye(4), (n_inits, 1, 1))
     poses[:, :3, :3] = so3_exp(held_w).double().numpy()
     poses[:, :3, 3] = held_t.double().numpy()

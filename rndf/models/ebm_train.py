@@ -185,10 +185,9 @@ def train_ebm(cfg: DictConfig) -> dict:
     clouds_from = str(cfg.get("clouds_from", "final"))
     train_set = EBMSamples(demos, aug, steps * batch, int(cfg.seed), "train", clouds_from)
     val_set = EBMSamples(demos, aug, int(tc.val_batches) * batch, int(cfg.seed) + 1, "val", clouds_from)
-    loss_cfg = cfg.get("loss") or {}
     module = EBMModule(parent, child, ebm_cfg, float(tc.lr), steps,
-                       penetration_weight=float(loss_cfg.get("penetration_weight", 0.0)),
-                       penetration_margin=float(loss_cfg.get("penetration_margin", 0.002)))
+                       penetration_weight=float(cfg.loss.penetration_weight),
+                       penetration_margin=float(cfg.loss.penetration_margin))
     trainer = L.Trainer(max_steps=steps, max_time={"minutes": float(tc.max_minutes)},
                         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
                         logger=CSVLogger(cfg.run_dir, name="logs"), enable_progress_bar=False,
