@@ -27,6 +27,7 @@ eval:
              prune_after: 50, prune_keep: 5}
   patch_match: {voxel: 0.005, ransac_iters: 20000}
   threads: 2
+  resume: true            # a killed run (or a longer one) takes the trials in out_dir/trials.partial.jsonl of the same setting
   record: false           # per-trial recordings under out_dir/recordings/ (trial_NNNN.rrd / .mcap)
   record_formats: [rrd, mcap]   # Rerun optimisation trace, MCAP rollout (Foxglove schemas)
   record_every: 5         # .rrd: log every k-th optimisation iteration (bounds the file size)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
@@ -137,6 +138,7 @@ def evaluate(cfg: DictConfig) -> dict:
     import torch
 
     from rndf.evaluation.relational import markdown_table, run_trials, summarise
+    from rndf.tasks.success import CRITERIA
     from rndf.io import atomic_path, ensure_dir, write_json
     from rndf.tasks.spec import TaskSpec
 
@@ -150,9 +152,24 @@ def evaluate(cfg: DictConfig) -> dict:
     out = ensure_dir(cfg.eval.out_dir)
     prov = provenance(cfg, task)
     recorder_for = _recording_for(cfg, task, out, prov) if cfg.eval.record else None
-    records = run_trials(task, cfg.eval.pose, predict, parents, children, scene_cfg,
-                         int(cfg.eval.n_trials), int(cfg.eval.seed), recorder_for=recorder_for)
+    partial = out / PARTIAL
+    key = resume_key(cfg, prov)
+    done = read_partial(partial, key) if cfg.eval.get("resume", True) else {}
+    if done:
+        print(f"evaluate: resuming {partial}: {len(done)} trials already judged")
+    n_trials = int(cfg.eval.n_trials)
+    with open_partial(partial, key, done) as log:
+        def on_trial(rec: dict) -> None:
+            log.write(json.dumps(rec, sort_keys=True) + "\n")
+            log.flush()
+            missed = [c for c in CRITERIA if not rec.get(c)]
+            print(f"trial {rec['trial'] + 1}/{n_trials}: " + ("success" if rec["success"] else
+                  f"failed ({rec.get('error') or ', '.join(missed)})") + f", {rec['seconds']:.1f} s", flush=True)
+
+        records = run_trials(task, cfg.eval.pose, predict, parents, children, scene_cfg, n_trials,
+                             int(cfg.eval.seed), on_trial=on_trial, recorder_for=recorder_for, done=done)
     metrics = summarise(records, task.name, cfg.eval.pose, cfg.eval.method)
+    metrics["resumed_trials"] = sum(r["trial"] in done for r in records)
     metrics["provenance"] = prov
     with atomic_path(out / "trials.jsonl") as tmp:
         tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in records))
@@ -160,7 +177,61 @@ def evaluate(cfg: DictConfig) -> dict:
     table = markdown_table([metrics])
     with atomic_path(out / "table.md") as tmp:
         tmp.write_text(table + "\n")
+    partial.unlink(missing_ok=True)
     return {**metrics, "table": table}
+
+
+# Each judged trial is appended here as it ends, so a killed run (or a later, longer one) resumes.
+PARTIAL = "trials.partial.jsonl"
+# Settings that do not change any trial's outcome: a run differing only in these may resume.
+_NOT_IN_RESUME_KEY = ("n_trials", "threads", "out_dir", "resume", "record", "record_formats", "record_every",
+                      "record_sim_every")
+
+
+def resume_key(cfg: DictConfig, prov: dict) -> str:
+    """The config (less n_trials, threads, output and recording settings) and every input file's hash.
+
+    The code is not in the key: after changing it, run with eval.resume=false."""
+    from rndf.provenance import config_hash
+
+    resolved = OmegaConf.to_container(cfg, resolve=True)
+    resolved.pop("hydra", None)
+    resolved["eval"] = {k: v for k, v in resolved["eval"].items() if k not in _NOT_IN_RESUME_KEY}
+    return config_hash({"config": resolved, "inputs": prov["inputs"]})
+
+
+def read_partial(path: Path, key: str) -> dict[int, dict]:
+    """Trials of an interrupted run with the same resume key (index -> record); {} otherwise."""
+    if not path.is_file():
+        return {}
+    lines = path.read_text().splitlines()
+    try:
+        header = json.loads(lines[0]) if lines else {}
+    except json.JSONDecodeError:
+        header = {}
+    if header.get("resume_key") != key:
+        print(f"evaluate: {path} is from another setting (config or inputs differ); starting afresh")
+        return {}
+    done = {}
+    for line in lines[1:]:
+        try:
+            rec = json.loads(line)
+        except json.JSONDecodeError:   # the last line of a killed run may be cut short
+            continue
+        done[int(rec["trial"])] = rec
+    return done
+
+
+@contextmanager
+def open_partial(path: Path, key: str, done: dict[int, dict]):
+    """The partial log, rewritten (atomically) with its header and the resumed trials, then appended to."""
+    from rndf.io import atomic_path
+
+    with atomic_path(path) as tmp:
+        tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n"
+                               for r in [{"resume_key": key}, *(done[i] for i in sorted(done))]))
+    with path.open("a") as log:
+        yield log
 
 
 def _oracle_predictor(task, scene_cfg):

@@ -202,12 +202,18 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
 
 def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children, scene_cfg: Mapping,
                n_trials: int, seed: int, on_trial: Callable[[dict], None] | None = None,
-               recorder_for: Callable[[int], object] | None = None) -> list[dict]:
+               recorder_for: Callable[[int], object] | None = None,
+               done: Mapping[int, dict] | None = None) -> list[dict]:
+    """Trials 0..n_trials-1; those in `done` (index -> record, from an interrupted run of the same
+    setting) are taken as they are: a trial's randomness depends only on (seed, task, mode, index)."""
     if mode not in POSE_MODES:
         raise RndfError(f"eval.pose must be one of {', '.join(POSE_MODES)}, not '{mode}'")
-    records = []
+    records, done = [], done or {}
     with Scene(scene_cfg) as scene:
         for i in range(n_trials):
+            if i in done:
+                records.append(done[i])
+                continue
             recorder = recorder_for(i) if recorder_for is not None else None
             rec = run_trial(scene, task, mode, predict, parents, children, seed, i, recorder)
             records.append(rec)

@@ -114,3 +114,44 @@ def test_a_refining_method_is_also_judged_before_its_refinement(objects_dir, sce
     m = summarise(records, task.name, "upright", "rndf_ebm")
     assert m["before_refinement"]["success_rate"] == 0.0 and m["success_rate"] == 1.0
     assert m["before_refinement"]["gained"] == 2 and m["before_refinement"]["lost"] == 0
+
+
+def test_a_killed_run_resumes_from_its_partial_log_and_only_with_the_same_setting(tmp_path, objects_dir):
+    import json
+
+    from pipelines.evaluate import PARTIAL, evaluate, provenance, resume_key
+
+    def cfg(out, *extra):
+        return compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=oracle",
+                                           f"eval.out_dir={out}", "eval.n_trials=3", "eval.seed=4", *extra])
+
+    def trials(out):
+        return [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+
+    fresh = tmp_path / "fresh"
+    assert evaluate(cfg(fresh))["resumed_trials"] == 0 and not (fresh / PARTIAL).exists()
+    want = trials(fresh)
+
+    # a run killed after its first trial, in the middle of writing the second
+    killed = tmp_path / "killed"
+    killed.mkdir()
+    c = cfg(killed, "eval.threads=1")
+    marked = {**want[0], "marker": "kept from the partial log"}
+    (killed / PARTIAL).write_text(json.dumps({"resume_key": resume_key(c, provenance(c, None))}) + "\n"
+                                  + json.dumps(marked) + "\n" + '{"trial": 1, "succ')
+    m = evaluate(c)
+    got = trials(killed)
+    assert m["resumed_trials"] == 1 and m["n_trials"] == 3 and not (killed / PARTIAL).exists()
+    assert got[0]["marker"] == "kept from the partial log"
+    strip = lambda r: {k: v for k, v in r.items() if "seconds" not in k and k != "marker"}  # noqa: E731
+    assert [strip(r) for r in got] == [strip(r) for r in want]
+
+    # another seed is another setting: the log is not used
+    other = tmp_path / "other"
+    other.mkdir()
+    c = cfg(other, "eval.seed=5")
+    seed4 = cfg(other)
+    (other / PARTIAL).write_text(json.dumps({"resume_key": resume_key(seed4, provenance(seed4, None))}) + "\n"
+                                 + json.dumps(marked) + "\n")
+    m = evaluate(c)
+    assert m["resumed_trials"] == 0 and "marker" not in trials(other)[0]
