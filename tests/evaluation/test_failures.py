@@ -1,0 +1,62 @@
+"""Failure modes of an evaluation's trials: exclusive, in the check's order; localised misses."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from rndf.errors import RndfError
+from rndf.evaluation.failures import failure_mode, failure_modes, main, read_trials
+
+
+def _trial(i, success, contact=True, upright=True, no_penetration=True, p=0.005, c=0.005, **extra):
+    return {"trial": i, "success": success, "contact": contact, "upright": upright,
+            "no_penetration": no_penetration, "parent_frame_err_m": p, "child_frame_err_m": c, **extra}
+
+
+RECORDS = [
+    _trial(0, True),
+    _trial(1, False, contact=False, no_penetration=False),          # sunk: penetration comes first
+    _trial(2, False, upright=False, c=0.05),                        # the child's localisation missed
+    _trial(3, False, contact=False, upright=False, p=0.03),
+    {"trial": 4, "success": False, "contact": False, "upright": False, "no_penetration": False,
+     "error": "RndfError: empty cloud"},
+]
+
+
+def test_each_failure_has_one_mode_in_the_checks_order():
+    assert [failure_mode(r) for r in RECORDS] == [None, "no_penetration", "upright", "contact", "error"]
+    m = failure_modes(RECORDS, near=0.015)
+    assert m["successes"] == 1 and m["failures"] == {"error": 1, "no_penetration": 1, "contact": 1, "upright": 1}
+    assert m["localised_failures"] == 1     # only trial 1 had both frames within 1.5 cm
+    assert failure_modes(RECORDS, near=0.06)["localised_failures"] == 3
+    assert "before_refinement" not in m
+
+
+def test_a_refined_run_is_also_counted_before_refinement():
+    ok = {"success": True, "contact": True, "upright": True, "no_penetration": True}
+    sunk = {**ok, "success": False, "no_penetration": False}
+    records = [{**RECORDS[0], "before_refinement": sunk}, {**RECORDS[1], "before_refinement": ok},
+               {**RECORDS[2], "before_refinement": ok}]
+    m = failure_modes(records)
+    assert m["successes"] == 1 and m["before_refinement"]["successes"] == 2
+    assert m["before_refinement"]["failures"]["no_penetration"] == 1
+    assert (m["gained"], m["lost"]) == (1, 2)
+
+
+def test_reads_a_finished_run_or_the_partial_log_of_one_going(tmp_path, capsys):
+    done, going = tmp_path / "done", tmp_path / "going"
+    done.mkdir()
+    going.mkdir()
+    (done / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in RECORDS))
+    (going / "trials.partial.jsonl").write_text(json.dumps({"resume_key": "k"}) + "\n"
+                                                + json.dumps(RECORDS[0]) + "\n" + '{"trial": 1, "su')
+    assert len(read_trials(done)) == 5 and [r["trial"] for r in read_trials(going)] == [0]
+    main([str(done), str(going)])
+    table = capsys.readouterr().out
+    assert f"| {done} | 5 | 20% | 1 / 1 / 1 / 1 | 1 |" in table and f"| {going} | 1 | 100% |" in table
+    with pytest.raises(RndfError, match="no trials.jsonl"):
+        read_trials(tmp_path / "none")
+    with pytest.raises(SystemExit, match="failures: error"):
+        main([str(tmp_path / "none")])
