@@ -10,6 +10,9 @@ released child overlaps or interlocks with the parent), `contact` (it did not en
 of their true frames (`parent_frame_err_m`, `child_frame_err_m`): the remaining error is in the
 relative pose itself, not in finding the parts. For a refining method (`before_refinement` in the
 records) the same is counted for the unrefined prediction, with the trials gained and lost.
+The median relation errors (`rndf.evaluation.relational.relation_errors`: the placed child frame
+against the oracle's placements, cm and degrees) come from the records; for runs recorded before
+trials carried them, `--objects-dir data/objects` computes them from each trial's poses and T_B.
 """
 
 from __future__ import annotations
@@ -57,6 +60,50 @@ def read_trials(run_dir: str | Path) -> list[dict]:
     return records
 
 
+def add_relation_errors(records: Sequence[dict], task_name: str, objects_dir: str | Path) -> None:
+    """Fill in `relation_err_m` / `_deg` (and those of `before_refinement`) where a record lacks
+    them, from its instances (by name under objects_dir/<category>/), poses and T_B."""
+    from rndf.evaluation.relational import TrialSetup, relation_errors
+    from rndf.objects.instance import ObjectInstance
+    from rndf.tasks import load_task
+
+    task, instances = load_task(task_name), {}
+
+    def instance(category: str, name: str) -> ObjectInstance:
+        if (category, name) not in instances:
+            path = Path(objects_dir) / category / f"{name}.json"
+            if not path.is_file():
+                raise RndfError(f"{path} does not exist: --objects-dir must hold the instances the trials used")
+            instances[category, name] = ObjectInstance.load(path)
+        return instances[category, name]
+
+    for r in records:
+        if "T_B" not in r:
+            continue
+        setup = TrialSetup(instance(task.parent, r["parent"]), instance(task.child, r["child"]),
+                           np.asarray(r["parent_pose"]), np.asarray(r["child_pose"]), np.asarray(r["parent_pose"]))
+        if "relation_err_m" not in r:
+            r.update(relation_errors(task, setup, r["T_B"]))
+        unrefined = r.get("info", {}).get("T_B_before_refinement")
+        if unrefined is not None and "relation_err_m" not in r.get("before_refinement", {"relation_err_m": 0}):
+            r["before_refinement"].update(relation_errors(task, setup, unrefined))
+
+
+def task_of(run_dir: str | Path) -> str:
+    metrics = Path(run_dir) / "metrics.json"
+    if not metrics.is_file():
+        raise RndfError(f"{run_dir}: no metrics.json (a run still going?) to say its task; pass --task")
+    return json.loads(metrics.read_text())["task"]
+
+
+def _medians(records: Sequence[Mapping]) -> dict:
+    out = {}
+    for key in ("relation_err_m", "relation_err_deg"):
+        v = [r[key] for r in records if key in r]
+        out[f"median_{key}"] = float(np.median(v)) if v else None
+    return out
+
+
 def failure_modes(records: Sequence[Mapping], near: float = 0.015) -> dict:
     """Counts per mode, localised failures, and median frame errors of successes and failures."""
     def summary(outcomes: Sequence[Mapping]) -> dict:
@@ -66,7 +113,7 @@ def failure_modes(records: Sequence[Mapping], near: float = 0.015) -> dict:
         localised = sum(p is not None and c is not None and p <= near and c <= near for p, c in errs)
         return {"n_trials": len(outcomes), "successes": sum(m is None for m in modes),
                 "failures": {m: sum(x == m for x in modes) for m in MODES},
-                "localised_failures": int(localised)}
+                "localised_failures": int(localised), **_medians(outcomes)}
 
     def med(key: str, ok: bool) -> float | None:
         v = [r[key] for r in records if key in r and bool(r.get("success")) == ok]
@@ -87,15 +134,20 @@ def failure_modes(records: Sequence[Mapping], near: float = 0.015) -> dict:
 
 
 def markdown(rows: Sequence[tuple[str, dict]]) -> str:
-    lines = ["| run | trials | success | fails: penetration / contact / upright / error | localised fails |",
-             "|---|---|---|---|---|"]
+    def cm_deg(s: Mapping) -> str:
+        m, d = s.get("median_relation_err_m"), s.get("median_relation_err_deg")
+        return "-" if m is None else f"{100 * m:.2f} cm / {d:.1f} deg"
+
+    lines = ["| run | trials | success | fails: penetration / contact / upright / error | localised fails "
+             "| median relation error |",
+             "|---|---|---|---|---|---|"]
     for name, m in rows:
         for label, s in ((name, m), *(((f"{name} (before refinement)", m["before_refinement"]),)
                                       if "before_refinement" in m else ())):
             f = s["failures"]
             lines.append(f"| {label} | {s['n_trials']} | {100 * s['successes'] / max(s['n_trials'], 1):.0f}% | "
                          f"{f['no_penetration']} / {f['contact']} / {f['upright']} / {f['error']} | "
-                         f"{s['localised_failures']} |")
+                         f"{s['localised_failures']} | {cm_deg(s)} |")
     return "\n".join(lines)
 
 
@@ -104,9 +156,17 @@ def main(argv: Sequence[str] | None = None) -> None:
     ap.add_argument("runs", nargs="+", help="evaluation output directories (eval.out_dir)")
     ap.add_argument("--near", type=float, default=0.015, help="metres: a localisation within this is not a miss")
     ap.add_argument("--json", action="store_true", help="print the counts as JSON instead of a table")
+    ap.add_argument("--task", default=None, help="with --objects-dir, for a run without metrics.json yet")
+    ap.add_argument("--objects-dir", default=None,
+                    help="compute relation errors missing from the records (runs recorded before they were)")
     args = ap.parse_args(argv)
     try:
-        rows = [(str(d), failure_modes(read_trials(d), args.near)) for d in args.runs]
+        rows = []
+        for d in args.runs:
+            records = read_trials(d)
+            if args.objects_dir:
+                add_relation_errors(records, args.task or task_of(d), args.objects_dir)
+            rows.append((str(d), failure_modes(records, args.near)))
     except RndfError as exc:
         raise SystemExit(f"failures: error: {exc}") from None
     print(json.dumps(dict(rows), indent=2) if args.json else markdown(rows))

@@ -110,6 +110,39 @@ def frame_errors(task: TaskSpec, setup: TrialSetup, info: Mapping) -> dict:
     return out
 
 
+def relation_errors(task: TaskSpec, setup: TrialSetup, T_B) -> dict:
+    """How far moving the child by T_B is from the task's oracle relation, in the parent's frame.
+
+    The oracle leaves some freedom (where along the peg, which way through the handle, the spin
+    of a bowl or bottle about its axis, the resting height found by collision), so the pose is
+    compared with the set of oracle placements rather than one of them: `relation_err_m`, the
+    distance from the placed child frame origin to the peg segment the demos use (`hang`; the
+    `along` range of the base -> tip axis) or to the parent frame's axis (`rest_on`; the height
+    along it is left out); `relation_err_deg`, the angle between the placed child frame axis and
+    the peg's axis (either way through) or the parent frame's axis reversed (`rest_on`)."""
+    rel = task.relation
+    placed = np.linalg.inv(setup.parent_pose) @ np.asarray(T_B, float) @ setup.child_pose
+    c_origin, c_axis = setup.child.frame(rel.child_frame)
+    point = placed[:3, :3] @ c_origin + placed[:3, 3]
+    axis = placed[:3, :3] @ (c_axis / np.linalg.norm(c_axis))
+    origin, p_axis = setup.parent.frame(rel.parent_frame)
+    if rel.kind == "hang":
+        base, _ = setup.parent.frame(rel.parent_base_frame)
+        span = origin - base
+        length = float(np.linalg.norm(span))
+        d = span / length
+        lo, hi = rel.along
+        s = float(np.clip((point - base).dot(d), lo * length, hi * length))
+        dist = float(np.linalg.norm(point - (base + s * d)))
+        cos = abs(float(axis.dot(d)))
+    else:
+        d = p_axis / np.linalg.norm(p_axis)
+        v = point - origin
+        dist = float(np.linalg.norm(v - v.dot(d) * d))
+        cos = float(-axis.dot(d))
+    return {"relation_err_m": dist, "relation_err_deg": float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))}
+
+
 def judge_relation(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B, trace=None, trace_every: int = 10):
     """The success check of moving the child by T_B: the parent re-posed where it is judged
     (`setup.parent_judged`) and the child placed relative to it as T_B places it."""
@@ -153,6 +186,7 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
         record["T_B"] = np.asarray(T_B).tolist()
         record["info"] = info
         record.update(frame_errors(task, setup, info))
+        record.update(relation_errors(task, setup, T_B))
         trace = None
         if recorder is not None:
             if hasattr(recorder, "prediction"):
@@ -163,7 +197,9 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
         out.pop("final_child_pose")
         record.update(out)
         if "T_B_before_refinement" in info:
-            record["before_refinement"] = _judge_unrefined(scene, task, setup, info["T_B_before_refinement"])
+            unrefined = info["T_B_before_refinement"]
+            record["before_refinement"] = {**_judge_unrefined(scene, task, setup, unrefined),
+                                           **relation_errors(task, setup, unrefined)}
     except Exception as exc:   # noqa: BLE001 - a failed trial is data, not a crash
         record["error"] = f"{type(exc).__name__}: {exc}"
         if not isinstance(exc, RndfError):
@@ -178,11 +214,15 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
     return record
 
 
+_FRAME_ERRORS = ("parent_frame_err_m", "child_frame_err_m")
+_RELATION_ERRORS = ("relation_err_m", "relation_err_deg")
+
+
 def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dict:
     n = len(records)
     rate = lambda key: float(np.mean([bool(r.get(key)) for r in records])) if n else 0.0  # noqa: E731
     inference = [r["inference_seconds"] for r in records if "inference_seconds" in r]
-    diagnostics = {f"median_{k}": float(np.median(v)) for k in ("parent_frame_err_m", "child_frame_err_m")
+    diagnostics = {f"median_{k}": float(np.median(v)) for k in (*_FRAME_ERRORS, *_RELATION_ERRORS)
                    if (v := [r[k] for r in records if k in r])}
     paired = {}
     if judged := [r for r in records if "before_refinement" in r]:
@@ -190,6 +230,9 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
         now, then = [bool(r.get("success")) for r in judged], [bool(r["before_refinement"]["success"]) for r in judged]
         paired = {"before_refinement": {"n_trials": len(judged), "success_rate": b_rate("success"),
                                         "rates": {c: b_rate(c) for c in CRITERIA},
+                                        **{f"median_{k}": float(np.median(v)) for k in _RELATION_ERRORS
+                                           if (v := [r["before_refinement"][k] for r in judged
+                                                     if k in r["before_refinement"]])},
                                         "gained": int(sum(a and not b for a, b in zip(now, then))),
                                         "lost": int(sum(b and not a for a, b in zip(now, then)))}}
     return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired,

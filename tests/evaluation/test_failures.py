@@ -55,8 +55,42 @@ def test_reads_a_finished_run_or_the_partial_log_of_one_going(tmp_path, capsys):
     assert len(read_trials(done)) == 5 and [r["trial"] for r in read_trials(going)] == [0]
     main([str(done), str(going)])
     table = capsys.readouterr().out
-    assert f"| {done} | 5 | 20% | 1 / 1 / 1 / 1 | 1 |" in table and f"| {going} | 1 | 100% |" in table
+    assert f"| {done} | 5 | 20% | 1 / 1 / 1 / 1 | 1 | - |" in table and f"| {going} | 1 | 100% |" in table
     with pytest.raises(RndfError, match="no trials.jsonl"):
         read_trials(tmp_path / "none")
     with pytest.raises(SystemExit, match="failures: error"):
         main([str(tmp_path / "none")])
+
+
+def test_relation_errors_of_older_records_are_computed_from_their_poses(objects_dir, scene_cfg):
+    import numpy as np
+
+    from pipelines.evaluate import _oracle_predictor
+    from rndf.evaluation.failures import add_relation_errors
+    from rndf.evaluation.relational import run_trials
+    from rndf.objects.instance import list_instances
+    from rndf.tasks import load_task
+
+    task = load_task("bowl_on_mug")
+    oracle = _oracle_predictor(task, scene_cfg)
+
+    def refined(parent_points, child_points, seed, setup):
+        T_B, _ = oracle(parent_points, child_points, seed, setup)
+        away = np.eye(4)
+        away[:3, 3] = [0.05, 0.0, 0.0]
+        return T_B, {"T_B_before_refinement": (away @ T_B).tolist()}
+    refined.needs_truth = True
+    records = run_trials(task, "upright", refined, list_instances(objects_dir / "mug"),
+                         list_instances(objects_dir / "bowl"), scene_cfg, 2, seed=8)
+    want = [(r["relation_err_m"], r["before_refinement"]["relation_err_m"]) for r in records]
+    for r in records:           # as recorded before trials carried them
+        for d in (r, r["before_refinement"]):
+            d.pop("relation_err_m"), d.pop("relation_err_deg")
+    add_relation_errors(records, "bowl_on_mug", objects_dir)
+    assert [(r["relation_err_m"], r["before_refinement"]["relation_err_m"]) for r in records] == want
+    assert all(np.isclose(b, 0.05) and a < 1e-6 for a, b in want)
+    m = failure_modes(records)
+    assert np.isclose(m["before_refinement"]["median_relation_err_m"], 0.05) and m["median_relation_err_m"] < 1e-6
+    missing = {k: v for k, v in records[0].items() if k != "relation_err_m"} | {"parent": "mug_9999"}
+    with pytest.raises(RndfError, match="--objects-dir must hold"):
+        add_relation_errors([missing], "bowl_on_mug", objects_dir)

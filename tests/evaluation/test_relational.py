@@ -66,19 +66,28 @@ def test_bad_inputs_are_clear_errors(tmp_path, objects_dir):
         evaluate(cfg("eval.method=oracle", "eval.pose=sideways"))
 
 
-@pytest.mark.parametrize("task_name", ["mug_on_rack", "bowl_on_mug"])
-def test_frame_errors_are_zero_on_the_relation_and_measure_a_lateral_miss(task_name, objects_dir):
-    from rndf.evaluation.relational import TrialSetup, frame_errors
-    from rndf.geometry import make_pose, random_rotation, transform_points
-    from rndf.tasks.oracle import hang_relation
+def _posed_pair(task_name, objects_dir, seed):
+    """The task's first parent and child instances in random poses, as a trial's setup."""
+    from rndf.evaluation.relational import TrialSetup
+    from rndf.geometry import make_pose, random_rotation
 
     task = load_task(task_name)
     parent = list_instances(objects_dir / task.parent)[0]
     child = list_instances(objects_dir / task.child)[0]
-    rng = np.random.default_rng(0)
+    rng = np.random.default_rng(seed)
     parent_pose = make_pose(random_rotation(rng), [0.4, 0.1, 0.9])
     child_pose = make_pose(random_rotation(rng), [0.5, 0.3, 1.1])
-    setup = TrialSetup(parent, child, parent_pose, child_pose, parent_pose)
+    return task, TrialSetup(parent, child, parent_pose, child_pose, parent_pose), rng
+
+
+@pytest.mark.parametrize("task_name", ["mug_on_rack", "bowl_on_mug"])
+def test_frame_errors_are_zero_on_the_relation_and_measure_a_lateral_miss(task_name, objects_dir):
+    from rndf.evaluation.relational import frame_errors
+    from rndf.geometry import transform_points
+    from rndf.tasks.oracle import hang_relation
+
+    task, setup, rng = _posed_pair(task_name, objects_dir, seed=0)
+    parent, child, parent_pose, child_pose = setup.parent, setup.child, setup.parent_pose, setup.child_pose
     c_origin, _ = child.frame(task.relation.child_frame)
     if task.relation.kind == "hang":   # the child frame somewhere on the peg
         goal = transform_points(parent_pose @ hang_relation(parent, child, task.relation, rng), c_origin[None])[0]
@@ -114,6 +123,47 @@ def test_a_refining_method_is_also_judged_before_its_refinement(objects_dir, sce
     m = summarise(records, task.name, "upright", "rndf_ebm")
     assert m["before_refinement"]["success_rate"] == 0.0 and m["success_rate"] == 1.0
     assert m["before_refinement"]["gained"] == 2 and m["before_refinement"]["lost"] == 0
+    # the relation error: zero for the oracle, the 12 cm sideways for the unrefined pose (the rim's axis is up)
+    assert m["median_relation_err_m"] < 1e-6 and m["median_relation_err_deg"] < 1e-3
+    assert np.isclose(m["before_refinement"]["median_relation_err_m"], 0.12)
+    assert all(np.isclose(r["before_refinement"]["relation_err_m"], 0.12) for r in records)
+
+
+@pytest.mark.parametrize("task_name", ["mug_on_rack", "bowl_on_mug", "bottle_in_container"])
+def test_relation_error_is_zero_on_the_oracle_and_measures_a_shift_and_a_tilt(task_name, objects_dir, scene_cfg):
+    from scipy.spatial.transform import Rotation
+
+    from rndf.evaluation.relational import relation_errors
+    from rndf.geometry import make_pose
+    from rndf.sim import Scene
+    from rndf.tasks.oracle import oracle_relation
+
+    task, setup, rng = _posed_pair(task_name, objects_dir, seed=3)
+    parent, child, parent_pose, child_pose = setup.parent, setup.child, setup.parent_pose, setup.child_pose
+    with Scene(scene_cfg, table=False) as scene:
+        rel = oracle_relation(scene, parent, child, task.relation, rng)
+    T_B = lambda placed: parent_pose @ placed @ np.linalg.inv(child_pose)  # noqa: E731
+    errs = relation_errors(task, setup, T_B(rel))
+    assert errs["relation_err_m"] < 1e-9 and errs["relation_err_deg"] < 1e-4
+
+    if task.relation.kind == "hang":
+        axis = parent.frame(task.relation.parent_frame)[0] - parent.frame(task.relation.parent_base_frame)[0]
+    else:
+        axis = parent.frame(task.relation.parent_frame)[1]
+    across = np.cross(axis, [0.3, -0.5, 0.8])
+    shift = make_pose(np.eye(3), 0.02 * across / np.linalg.norm(across))
+    along = make_pose(np.eye(3), 0.004 * axis / np.linalg.norm(axis))   # the height is free (rest_on), or on the peg
+    errs = relation_errors(task, setup, T_B(shift @ rel))
+    assert np.isclose(errs["relation_err_m"], 0.02) and errs["relation_err_deg"] < 1e-4
+    assert relation_errors(task, setup, T_B(along @ rel))["relation_err_m"] < 1e-9
+
+    # tilt the child by 10 degrees about its frame origin, across its frame axis
+    c_origin, c_axis = child.frame(task.relation.child_frame)
+    tilt = Rotation.from_rotvec(np.radians(10) * np.cross(c_axis, [0.2, 0.9, 0.1]) /
+                                np.linalg.norm(np.cross(c_axis, [0.2, 0.9, 0.1]))).as_matrix()
+    about = make_pose(tilt, c_origin - tilt @ c_origin)
+    errs = relation_errors(task, setup, T_B(rel @ about))
+    assert errs["relation_err_m"] < 1e-9 and np.isclose(errs["relation_err_deg"], 10.0, atol=1e-6)
 
 
 def test_a_killed_run_resumes_from_its_partial_log_and_only_with_the_same_setting(tmp_path, objects_dir):
