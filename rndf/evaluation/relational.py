@@ -214,6 +214,18 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
     return record
 
 
+def energy_curve(records: Sequence[dict]) -> dict:
+    """A refining method's energies along its steps: the mean over the trials at each step (the
+    start first) and the fraction of trials whose energy fell at every step; {} without energies."""
+    curves = [r["info"]["energies"] for r in records if r.get("info", {}).get("energies")]
+    if not curves or len({len(c) for c in curves}) != 1:
+        return {}
+    e = np.asarray(curves, float)
+    return {"energy_curve": e.mean(0).tolist(),
+            "energy_fell_every_step": float(np.mean(np.all(np.diff(e, axis=1) < 0, axis=1))),
+            "energy_trials": len(curves)}
+
+
 _FRAME_ERRORS = ("parent_frame_err_m", "child_frame_err_m")
 _RELATION_ERRORS = ("relation_err_m", "relation_err_deg")
 
@@ -235,7 +247,7 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
                                                      if k in r["before_refinement"]])},
                                         "gained": int(sum(a and not b for a, b in zip(now, then))),
                                         "lost": int(sum(b and not a for a, b in zip(now, then)))}}
-    return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired,
+    return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired, **energy_curve(records),
             "success_rate": rate("success"), "rates": {c: rate(c) for c in CRITERIA},
             "failures": {c: int(sum(not r.get(c) for r in records)) for c in CRITERIA},
             "errors": int(sum("error" in r for r in records)),

@@ -205,3 +205,14 @@ def test_a_killed_run_resumes_from_its_partial_log_and_only_with_the_same_settin
                                  + json.dumps(marked) + "\n")
     m = evaluate(c)
     assert m["resumed_trials"] == 0 and "marker" not in trials(other)[0]
+
+
+def test_the_energy_curve_is_the_mean_over_trials_and_counts_monotone_descents():
+    from rndf.evaluation.relational import energy_curve
+
+    records = [{"info": {"energies": [0.0, -1.0, -2.0]}}, {"info": {"energies": [0.0, -3.0, -2.0]}},
+               {"info": {}}, {"error": "RndfError: empty cloud"}]
+    m = energy_curve(records)
+    assert m["energy_curve"] == [0.0, -2.0, -2.0] and m["energy_fell_every_step"] == 0.5 and m["energy_trials"] == 2
+    assert energy_curve(records[2:]) == {}
+    assert "energy_curve" in summarise([{**r, "seconds": 1.0} for r in records[:2]], "t", "upright", "rndf_ebm")
