@@ -188,6 +188,8 @@ stages:
         - models/ebm_${key}.metrics.json:
             cache: false
   evaluate:
+    # one thread: the committed 100-trial metrics were run so, two at a time on the 2 cores (DVC
+    # repro runs one stage at a time: run two stages' commands side by side, then `dvc commit` them)
     matrix:
       task: [mug_on_rack, bowl_on_mug, bottle_in_container]
       pose: [upright, arbitrary, both_arbitrary]
@@ -195,7 +197,7 @@ stages:
     cmd: >-
       python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=${item.method}
       profile=${profile.name} seed=${seed} data_root=${data_root}
-      eval.out_dir=metrics/evaluate/${item.task}/${item.method}_${item.pose}
+      eval.out_dir=metrics/evaluate/${item.task}/${item.method}_${item.pose} eval.threads=1
       hydra.run.dir=outputs/hydra/dvc/evaluate/${item.task}_${item.method}_${item.pose}
     deps:
       - rndf/evaluation
