@@ -66,9 +66,11 @@ def predictor(cfg: DictConfig, task):
                     "child_query_origin": res.child_frame.pose[:3, 3].tolist()}
             if refiner is None:
                 return res.T_B, info
+            t0 = time.perf_counter()
             ref = refiner(parent_points, child_points, res.T_B, seed)
             info.update(T_B_before_refinement=res.T_B.tolist(), energies=ref.energies,
-                        refine_shift_m=ref.shift_m, refine_rotation_deg=ref.rotation_deg)
+                        refine_shift_m=ref.shift_m, refine_rotation_deg=ref.rotation_deg,
+                        refine_seconds=time.perf_counter() - t0)
             return ref.T_B, info
         predict.accepts_recorder = True
         return predict

@@ -216,14 +216,16 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
 
 def energy_curve(records: Sequence[dict]) -> dict:
     """A refining method's energies along its steps: the mean over the trials at each step (the
-    start first) and the fraction of trials whose energy fell at every step; {} without energies."""
+    start first), the fraction of trials whose energy fell at every step, and the refinement's
+    seconds per trial where recorded; {} without energies."""
     curves = [r["info"]["energies"] for r in records if r.get("info", {}).get("energies")]
     if not curves or len({len(c) for c in curves}) != 1:
         return {}
     e = np.asarray(curves, float)
+    refine = [r["info"]["refine_seconds"] for r in records if "refine_seconds" in r.get("info", {})]
     return {"energy_curve": e.mean(0).tolist(),
             "energy_fell_every_step": float(np.mean(np.all(np.diff(e, axis=1) < 0, axis=1))),
-            "energy_trials": len(curves)}
+            "energy_trials": len(curves), **({"refine_seconds_per_trial": float(np.mean(refine))} if refine else {})}
 
 
 _FRAME_ERRORS = ("parent_frame_err_m", "child_frame_err_m")

@@ -210,9 +210,11 @@ def test_a_killed_run_resumes_from_its_partial_log_and_only_with_the_same_settin
 def test_the_energy_curve_is_the_mean_over_trials_and_counts_monotone_descents():
     from rndf.evaluation.relational import energy_curve
 
-    records = [{"info": {"energies": [0.0, -1.0, -2.0]}}, {"info": {"energies": [0.0, -3.0, -2.0]}},
+    records = [{"info": {"energies": [0.0, -1.0, -2.0], "refine_seconds": 0.5}},
+               {"info": {"energies": [0.0, -3.0, -2.0], "refine_seconds": 1.5}},
                {"info": {}}, {"error": "RndfError: empty cloud"}]
     m = energy_curve(records)
     assert m["energy_curve"] == [0.0, -2.0, -2.0] and m["energy_fell_every_step"] == 0.5 and m["energy_trials"] == 2
+    assert m["refine_seconds_per_trial"] == 1.0
     assert energy_curve(records[2:]) == {}
     assert "energy_curve" in summarise([{**r, "seconds": 1.0} for r in records[:2]], "t", "upright", "rndf_ebm")
