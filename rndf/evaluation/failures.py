@@ -13,6 +13,8 @@ records) the same is counted for the unrefined prediction, with the trials gaine
 The median relation errors (`rndf.evaluation.relational.relation_errors`: the placed child frame
 against the oracle's placements, cm and degrees) come from the records; for runs recorded before
 trials carried them, `--objects-dir data/objects` computes them from each trial's poses and T_B.
+"success, spec's criteria" leaves out the check's limit on the overlap at the released pose
+(`rndf.evaluation.relational.spec_success_rate`): the figure comparable with the paper's.
 """
 
 from __future__ import annotations
@@ -25,8 +27,10 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from rndf.errors import RndfError
+from rndf.evaluation.relational import spec_success_rate
 
 MODES = ("error", "no_penetration", "contact", "upright")
+_FRAME_KEYS = ("parent_frame_err_m", "child_frame_err_m")
 
 
 def failure_mode(record: Mapping) -> str | None:
@@ -113,7 +117,8 @@ def failure_modes(records: Sequence[Mapping], near: float = 0.015) -> dict:
         localised = sum(p is not None and c is not None and p <= near and c <= near for p, c in errs)
         return {"n_trials": len(outcomes), "successes": sum(m is None for m in modes),
                 "failures": {m: sum(x == m for x in modes) for m in MODES},
-                "localised_failures": int(localised), **_medians(outcomes)}
+                "localised_failures": int(localised), "spec_success_rate": spec_success_rate(outcomes),
+                **_medians(outcomes)}
 
     def med(key: str, ok: bool) -> float | None:
         v = [r[key] for r in records if key in r and bool(r.get("success")) == ok]
@@ -124,7 +129,8 @@ def failure_modes(records: Sequence[Mapping], near: float = 0.015) -> dict:
     out["median_err_m"] = {f"{side}_{'success' if ok else 'failure'}": med(f"{side}_frame_err_m", ok)
                            for side in ("parent", "child") for ok in (True, False)}
     if all("before_refinement" in r for r in records) and records:
-        before = [{**r, **r["before_refinement"]} for r in records]
+        # the unrefined outcome with the trial's localisation errors (the same localisations)
+        before = [{**{k: r[k] for k in _FRAME_KEYS if k in r}, **r["before_refinement"]} for r in records]
         out["before_refinement"] = summary(before)
         now = [bool(r.get("success")) for r in records]
         then = [bool(r["before_refinement"].get("success")) for r in records]
@@ -138,16 +144,19 @@ def markdown(rows: Sequence[tuple[str, dict]]) -> str:
         m, d = s.get("median_relation_err_m"), s.get("median_relation_err_deg")
         return "-" if m is None else f"{100 * m:.2f} cm / {d:.1f} deg"
 
+    def pct(v: float | None) -> str:
+        return "-" if v is None else f"{100 * v:.0f}%"
+
     lines = ["| run | trials | success | fails: penetration / contact / upright / error | localised fails "
-             "| median relation error |",
-             "|---|---|---|---|---|---|"]
+             "| median relation error | success, spec's criteria |",
+             "|---|---|---|---|---|---|---|"]
     for name, m in rows:
         for label, s in ((name, m), *(((f"{name} (before refinement)", m["before_refinement"]),)
                                       if "before_refinement" in m else ())):
             f = s["failures"]
             lines.append(f"| {label} | {s['n_trials']} | {100 * s['successes'] / max(s['n_trials'], 1):.0f}% | "
                          f"{f['no_penetration']} / {f['contact']} / {f['upright']} / {f['error']} | "
-                         f"{s['localised_failures']} | {cm_deg(s)} |")
+                         f"{s['localised_failures']} | {cm_deg(s)} | {pct(s['spec_success_rate'])} |")
     return "\n".join(lines)
 
 

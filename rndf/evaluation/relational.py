@@ -156,7 +156,17 @@ def _judge_unrefined(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B) -> di
     """The success check of a refining method's pose before its refinement: the same trial
     judged for R-NDF alone (same localisations), paired with the refined outcome."""
     out = judge_relation(scene, task, setup, T_B).to_dict()
-    return {k: out[k] for k in ("success", *CRITERIA)}
+    return {k: out[k] for k in ("success", *CRITERIA, "fell_away", "penetration_m")}
+
+
+def spec_success_rate(records: Sequence[Mapping]) -> float | None:
+    """Success by the supplementary's criteria alone (A5: contact, upright, and the child falling away
+    with the parent turned over), without this check's limit on the overlap at the released pose
+    (`max_penetration`, 5 mm): the figure to compare with the paper's. None where not recorded."""
+    judged = [r for r in records if "fell_away" in r or "error" in r]
+    if not judged or len(judged) < len(records):
+        return None
+    return float(np.mean([bool(r.get("contact") and r.get("upright") and r.get("fell_away")) for r in judged]))
 
 
 def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, parents, children,
@@ -228,6 +238,10 @@ def energy_curve(records: Sequence[dict]) -> dict:
             "energy_trials": len(curves), **({"refine_seconds_per_trial": float(np.mean(refine))} if refine else {})}
 
 
+def _if_known(key: str, value) -> dict:
+    return {} if value is None else {key: value}
+
+
 _FRAME_ERRORS = ("parent_frame_err_m", "child_frame_err_m")
 _RELATION_ERRORS = ("relation_err_m", "relation_err_deg")
 
@@ -242,7 +256,9 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
     if judged := [r for r in records if "before_refinement" in r]:
         b_rate = lambda key: float(np.mean([bool(r["before_refinement"].get(key)) for r in judged]))  # noqa: E731
         now, then = [bool(r.get("success")) for r in judged], [bool(r["before_refinement"]["success"]) for r in judged]
+        unrefined = [r["before_refinement"] for r in judged]
         paired = {"before_refinement": {"n_trials": len(judged), "success_rate": b_rate("success"),
+                                        **_if_known("spec_success_rate", spec_success_rate(unrefined)),
                                         "rates": {c: b_rate(c) for c in CRITERIA},
                                         **{f"median_{k}": float(np.median(v)) for k in _RELATION_ERRORS
                                            if (v := [r["before_refinement"][k] for r in judged
@@ -250,7 +266,8 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
                                         "gained": int(sum(a and not b for a, b in zip(now, then))),
                                         "lost": int(sum(b and not a for a, b in zip(now, then)))}}
     return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired, **energy_curve(records),
-            "success_rate": rate("success"), "rates": {c: rate(c) for c in CRITERIA},
+            "success_rate": rate("success"), **_if_known("spec_success_rate", spec_success_rate(records)),
+            "rates": {c: rate(c) for c in CRITERIA},
             "failures": {c: int(sum(not r.get(c) for r in records)) for c in CRITERIA},
             "errors": int(sum("error" in r for r in records)),
             "seconds_per_trial": float(np.mean([r["seconds"] for r in records])) if n else 0.0,

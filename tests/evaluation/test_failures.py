@@ -94,3 +94,16 @@ def test_relation_errors_of_older_records_are_computed_from_their_poses(objects_
     missing = {k: v for k, v in records[0].items() if k != "relation_err_m"} | {"parent": "mug_9999"}
     with pytest.raises(RndfError, match="--objects-dir must hold"):
         add_relation_errors([missing], "bowl_on_mug", objects_dir)
+
+
+def test_the_unrefined_outcome_is_not_mixed_with_the_refined_one():
+    refined_ok = {**_trial(0, True), "fell_away": True}
+    # recorded before the unrefined outcome kept fell_away: its spec rate is unknown, not the refined one's
+    older = {**refined_ok, "before_refinement": {"success": False, "contact": True, "upright": True,
+                                                 "no_penetration": False}}
+    m = failure_modes([older])
+    assert m["spec_success_rate"] == 1.0 and m["before_refinement"]["spec_success_rate"] is None
+    newer = {**older, "before_refinement": {**older["before_refinement"], "fell_away": True, "penetration_m": 0.007}}
+    m = failure_modes([newer])
+    assert m["before_refinement"]["spec_success_rate"] == 1.0 and m["before_refinement"]["successes"] == 0
+    assert m["before_refinement"]["failures"]["no_penetration"] == 1

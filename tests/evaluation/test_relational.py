@@ -123,6 +123,7 @@ def test_a_refining_method_is_also_judged_before_its_refinement(objects_dir, sce
     m = summarise(records, task.name, "upright", "rndf_ebm")
     assert m["before_refinement"]["success_rate"] == 0.0 and m["success_rate"] == 1.0
     assert m["before_refinement"]["gained"] == 2 and m["before_refinement"]["lost"] == 0
+    assert m["spec_success_rate"] == 1.0 and m["before_refinement"]["spec_success_rate"] == 0.0
     # the relation error: zero for the oracle, the 12 cm sideways for the unrefined pose (the rim's axis is up)
     assert m["median_relation_err_m"] < 1e-6 and m["median_relation_err_deg"] < 1e-3
     assert np.isclose(m["before_refinement"]["median_relation_err_m"], 0.12)
@@ -218,3 +219,19 @@ def test_the_energy_curve_is_the_mean_over_trials_and_counts_monotone_descents()
     assert m["refine_seconds_per_trial"] == 1.0
     assert energy_curve(records[2:]) == {}
     assert "energy_curve" in summarise([{**r, "seconds": 1.0} for r in records[:2]], "t", "upright", "rndf_ebm")
+
+
+def test_the_specs_success_rate_leaves_out_only_the_overlap_limit():
+    from rndf.evaluation.relational import spec_success_rate
+
+    ok = {"success": True, "contact": True, "upright": True, "no_penetration": True, "fell_away": True, "seconds": 1}
+    overlapping = {**ok, "success": False, "no_penetration": False, "penetration_m": 0.008}   # fell away, 8 mm in
+    stuck = {**overlapping, "fell_away": False}
+    tilted = {**ok, "success": False, "upright": False}
+    error = {"success": False, "contact": False, "upright": False, "no_penetration": False, "error": "x", "seconds": 1}
+    records = [ok, overlapping, stuck, tilted, error]
+    assert spec_success_rate(records) == 0.4
+    m = summarise(records, "t", "upright", "rndf")
+    assert m["success_rate"] == 0.2 and m["spec_success_rate"] == 0.4
+    older = {k: v for k, v in ok.items() if k != "fell_away"}      # recorded before fell_away was kept
+    assert spec_success_rate([ok, older]) is None and "spec_success_rate" not in summarise([older], "t", "upright", "rndf")
