@@ -162,7 +162,9 @@ def _judge_unrefined(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B) -> di
 def spec_success_rate(records: Sequence[Mapping]) -> float | None:
     """Success by the supplementary's criteria alone (A5: contact, upright, and the child falling away
     with the parent turned over), without this check's limit on the overlap at the released pose
-    (`max_penetration`, 5 mm): the figure to compare with the paper's. None where not recorded."""
+    (`max_penetration`, 5 mm): the paper's rule, for comparison only. In PyBullet the flip test
+    alone passes children sunk 1.5 cm into a peg or a container's floor
+    (benchmarks/sinking_detection.py), so this overstates success. None where not recorded."""
     judged = [r for r in records if "fell_away" in r or "error" in r]
     if not judged or len(judged) < len(records):
         return None
