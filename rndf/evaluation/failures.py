@@ -89,8 +89,9 @@ def add_relation_errors(records: Sequence[dict], task_name: str, objects_dir: st
         if "relation_err_m" not in r:
             r.update(relation_errors(task, setup, r["T_B"]))
         unrefined = r.get("info", {}).get("T_B_before_refinement")
-        if unrefined is not None and "relation_err_m" not in r.get("before_refinement", {"relation_err_m": 0}):
-            r["before_refinement"].update(relation_errors(task, setup, unrefined))
+        before = r.get("before_refinement")
+        if unrefined is not None and before is not None and "relation_err_m" not in before:
+            before.update(relation_errors(task, setup, unrefined))
 
 
 def task_of(run_dir: str | Path) -> str:
@@ -128,12 +129,14 @@ def failure_modes(records: Sequence[Mapping], near: float = 0.015) -> dict:
     out["near_m"] = near
     out["median_err_m"] = {f"{side}_{'success' if ok else 'failure'}": med(f"{side}_frame_err_m", ok)
                            for side in ("parent", "child") for ok in (True, False)}
-    if all("before_refinement" in r for r in records) and records:
-        # the unrefined outcome with the trial's localisation errors (the same localisations)
-        before = [{**{k: r[k] for k in _FRAME_KEYS if k in r}, **r["before_refinement"]} for r in records]
+    if any("before_refinement" in r for r in records):
+        # the unrefined outcome with the trial's localisation errors (the same localisations); a
+        # trial that failed before any prediction failed both ways
+        before = [{**{k: r[k] for k in _FRAME_KEYS if k in r}, **r["before_refinement"]} if "before_refinement" in r
+                  else {"success": False, "error": r.get("error", "no unrefined outcome recorded")} for r in records]
         out["before_refinement"] = summary(before)
         now = [bool(r.get("success")) for r in records]
-        then = [bool(r["before_refinement"].get("success")) for r in records]
+        then = [bool(b.get("success")) for b in before]
         out["gained"] = int(sum(a and not b for a, b in zip(now, then)))
         out["lost"] = int(sum(b and not a for a, b in zip(now, then)))
     return out

@@ -39,6 +39,8 @@ def test_a_refined_run_is_also_counted_before_refinement():
     sunk = {**ok, "success": False, "no_penetration": False}
     records = [{**RECORDS[0], "before_refinement": sunk}, {**RECORDS[1], "before_refinement": ok},
                {**RECORDS[2], "before_refinement": ok}]
+    m = failure_modes([*records, RECORDS[4]])     # and a trial that failed before predicting
+    assert m["before_refinement"]["n_trials"] == 4 and m["before_refinement"]["failures"]["error"] == 1
     m = failure_modes(records)
     assert m["successes"] == 1 and m["before_refinement"]["successes"] == 2
     assert m["before_refinement"]["failures"]["no_penetration"] == 1
