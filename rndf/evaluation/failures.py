@@ -27,10 +27,9 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from rndf.errors import RndfError
-from rndf.evaluation.relational import spec_success_rate
+from rndf.evaluation.relational import FRAME_ERRORS, RELATION_ERRORS, medians, spec_success_rate
 
 MODES = ("error", "no_penetration", "contact", "upright")
-_FRAME_KEYS = ("parent_frame_err_m", "child_frame_err_m")
 
 
 def failure_mode(record: Mapping) -> str | None:
@@ -101,14 +100,6 @@ def task_of(run_dir: str | Path) -> str:
     return json.loads(metrics.read_text())["task"]
 
 
-def _medians(records: Sequence[Mapping]) -> dict:
-    out = {}
-    for key in ("relation_err_m", "relation_err_deg"):
-        v = [r[key] for r in records if key in r]
-        out[f"median_{key}"] = float(np.median(v)) if v else None
-    return out
-
-
 def failure_modes(records: Sequence[Mapping], near: float = 0.015) -> dict:
     """Counts per mode, localised failures, and median frame errors of successes and failures."""
     def summary(outcomes: Sequence[Mapping]) -> dict:
@@ -119,7 +110,7 @@ def failure_modes(records: Sequence[Mapping], near: float = 0.015) -> dict:
         return {"n_trials": len(outcomes), "successes": sum(m is None for m in modes),
                 "failures": {m: sum(x == m for x in modes) for m in MODES},
                 "localised_failures": int(localised), "spec_success_rate": spec_success_rate(outcomes),
-                **_medians(outcomes)}
+                **medians(outcomes, RELATION_ERRORS)}
 
     def med(key: str, ok: bool) -> float | None:
         v = [r[key] for r in records if key in r and bool(r.get("success")) == ok]
@@ -132,7 +123,7 @@ def failure_modes(records: Sequence[Mapping], near: float = 0.015) -> dict:
     if any("before_refinement" in r for r in records):
         # the unrefined outcome with the trial's localisation errors (the same localisations); a
         # trial that failed before any prediction failed both ways
-        before = [{**{k: r[k] for k in _FRAME_KEYS if k in r}, **r["before_refinement"]} if "before_refinement" in r
+        before = [{**{k: r[k] for k in FRAME_ERRORS if k in r}, **r["before_refinement"]} if "before_refinement" in r
                   else {"success": False, "error": r.get("error", "no unrefined outcome recorded")} for r in records]
         out["before_refinement"] = summary(before)
         now = [bool(r.get("success")) for r in records]

@@ -244,16 +244,20 @@ def _if_known(key: str, value) -> dict:
     return {} if value is None else {key: value}
 
 
-_FRAME_ERRORS = ("parent_frame_err_m", "child_frame_err_m")
-_RELATION_ERRORS = ("relation_err_m", "relation_err_deg")
+FRAME_ERRORS = ("parent_frame_err_m", "child_frame_err_m")
+RELATION_ERRORS = ("relation_err_m", "relation_err_deg")
+
+
+def medians(records: Sequence[Mapping], keys: Sequence[str]) -> dict:
+    """`median_<key>` over the records that have the key; keys no record has are left out."""
+    return {f"median_{k}": float(np.median(v)) for k in keys if (v := [r[k] for r in records if k in r])}
 
 
 def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dict:
     n = len(records)
     rate = lambda key: float(np.mean([bool(r.get(key)) for r in records])) if n else 0.0  # noqa: E731
     inference = [r["inference_seconds"] for r in records if "inference_seconds" in r]
-    diagnostics = {f"median_{k}": float(np.median(v)) for k in (*_FRAME_ERRORS, *_RELATION_ERRORS)
-                   if (v := [r[k] for r in records if k in r])}
+    diagnostics = medians(records, (*FRAME_ERRORS, *RELATION_ERRORS))
     paired = {}
     if judged := [r for r in records if "before_refinement" in r]:
         b_rate = lambda key: float(np.mean([bool(r["before_refinement"].get(key)) for r in judged]))  # noqa: E731
@@ -262,9 +266,7 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
         paired = {"before_refinement": {"n_trials": len(judged), "success_rate": b_rate("success"),
                                         **_if_known("spec_success_rate", spec_success_rate(unrefined)),
                                         "rates": {c: b_rate(c) for c in CRITERIA},
-                                        **{f"median_{k}": float(np.median(v)) for k in _RELATION_ERRORS
-                                           if (v := [r["before_refinement"][k] for r in judged
-                                                     if k in r["before_refinement"]])},
+                                        **medians(unrefined, RELATION_ERRORS),
                                         "gained": int(sum(a and not b for a, b in zip(now, then))),
                                         "lost": int(sum(b and not a for a, b in zip(now, then)))}}
     return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired, **energy_curve(records),
