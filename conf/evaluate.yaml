@@ -26,6 +26,12 @@ eval:
   localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000, n_query: null, reach: null, surface_weight: 0.3, surface_clip: 0.1,
              prune_after: 50, prune_keep: 5}
   patch_match: {voxel: 0.005, ransac_iters: 20000}
+  # the final step of every method but the oracle: the shortest push (step 1 mm, up to max_push) that leaves the
+  # child's and the parent's observed points `clearance` outside each other, the insides told from the depth
+  # views (rndf/inference/clearance.py; docs/figures.md "Clearance")
+  clearance: {enabled: true, clearance: 0.002, max_push: 0.015, step: 0.001, n_directions: 64, max_behind: 0.02,
+              n_points: 1500}
+  predictions_from: null  # an rndf / rndf_ebm run dir of the same setting: its localisations are taken, not redone
   threads: 2
   resume: true            # a killed run (or a longer one) takes the trials in out_dir/trials.partial.jsonl of the same setting
   record: false           # per-trial recordings under out_dir/recordings/ (trial_NNNN.rrd / .mcap)

@@ -36,12 +36,51 @@ def _instances(cfg: DictConfig, role: str):
     return found
 
 
+def recorded_localisations(cfg: DictConfig, task):
+    """`eval.predictions_from`: each trial's R-NDF relative pose (and localisation info) from an
+    earlier run of rndf or rndf_ebm on the same setting, index -> (T_B, info, record). The run's
+    task, pose mode, seed and split must be this one's; each record's pair and poses are checked
+    against the trial when it is used."""
+    from rndf.errors import RndfError
+    from rndf.evaluation.trial_log import parse_records
+
+    run = Path(cfg.eval.predictions_from)
+    metrics_path, trials_path = run / "metrics.json", run / "trials.jsonl"
+    if not metrics_path.is_file() or not trials_path.is_file():
+        raise RndfError(f"eval.predictions_from={run}: no metrics.json and trials.jsonl there (a finished "
+                        "evaluation run's directory)")
+    m = json.loads(metrics_path.read_text())
+    want = {"task": task.name, "pose": cfg.eval.pose}
+    got = {"task": m.get("task"), "pose": m.get("pose")}
+    if got != want or m.get("method") not in ("rndf", "rndf_ebm"):
+        raise RndfError(f"eval.predictions_from={run}: a {m.get('method')} run of {got['task']} / {got['pose']}; "
+                        f"reusing localisations needs an rndf or rndf_ebm run of {want['task']} / {want['pose']}")
+    if "seed" in m and (m["seed"], m.get("split")) != (cfg.eval.seed, cfg.eval.split):
+        raise RndfError(f"eval.predictions_from={run}: run with seed {m['seed']} on the {m.get('split')} split, "
+                        f"this evaluation has seed {cfg.eval.seed} on {cfg.eval.split}")
+    out = {}
+    for r in parse_records(trials_path.read_text().splitlines()):
+        if "T_B" not in r:
+            continue
+        info = {k: v for k, v in r.get("info", {}).items() if k in ("parent_loss", "child_loss", "parent_query_origin",
+                                                                     "child_query_origin")}
+        # a placed run keeps the unplaced poses; an rndf_ebm run's R-NDF pose is its unrefined one
+        i = r.get("info", {})
+        T_B = i.get("T_B_before_refinement_before_placement", i.get("T_B_before_refinement",
+                    i.get("T_B_before_placement", r["T_B"])))
+        out[int(r["trial"])] = (T_B, info, r)
+    return out
+
+
 def predictor(cfg: DictConfig, task):
     from rndf.errors import RndfError
 
     method = cfg.eval.method
     if method not in METHODS:
         raise RndfError(f"eval.method must be one of {', '.join(METHODS)}, not '{method}'")
+    if cfg.eval.get("predictions_from") and method not in ("rndf", "rndf_ebm"):
+        raise RndfError(f"eval.predictions_from reuses R-NDF localisations: it needs eval.method rndf or "
+                        f"rndf_ebm, not {method}")
     if method in ("rndf", "rndf_ebm"):
         from rndf.inference.relation import LocalizeSettings, RelationTargets, infer_relation
         from rndf.models import load_ndf
@@ -51,6 +90,7 @@ def predictor(cfg: DictConfig, task):
         targets = RelationTargets.load(cfg.eval.targets, task=task.name)
         targets.check_models(parent_ndf, child_ndf)
         settings = LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize))
+        recorded = recorded_localisations(cfg, task) if cfg.eval.get("predictions_from") else None
         refiner = None
         if method == "rndf_ebm":
             from rndf.inference.refine import EnergyRefiner, RefineSettings
@@ -58,21 +98,35 @@ def predictor(cfg: DictConfig, task):
             refiner = EnergyRefiner(cfg.eval.ebm, task.name, parent_ndf, child_ndf,
                                     RefineSettings(**OmegaConf.to_container(cfg.eval.refine)))
 
-        def predict(parent_points, child_points, seed, recorder=None):
-            res = infer_relation(parent_ndf, child_ndf, targets, parent_points, child_points, settings, seed,
-                                 recorder)
-            info = {"parent_loss": res.parent_frame.loss, "child_loss": res.child_frame.loss,
-                    "parent_query_origin": res.parent_frame.pose[:3, 3].tolist(),
-                    "child_query_origin": res.child_frame.pose[:3, 3].tolist()}
+        def localise(parent_points, child_points, seed, recorder, index, setup):
+            if recorded is None:
+                res = infer_relation(parent_ndf, child_ndf, targets, parent_points, child_points, settings, seed,
+                                     recorder)
+                return res.T_B, {"parent_loss": res.parent_frame.loss, "child_loss": res.child_frame.loss,
+                                 "parent_query_origin": res.parent_frame.pose[:3, 3].tolist(),
+                                 "child_query_origin": res.child_frame.pose[:3, 3].tolist()}
+            if index not in recorded:
+                raise RndfError(f"eval.predictions_from={cfg.eval.predictions_from} has no prediction for trial {index}")
+            T_B, info, r = recorded[index]
+            import numpy as np
+            if (r.get("parent"), r.get("child")) != (setup.parent.name, setup.child.name) or not (
+                    np.allclose(r["parent_pose"], setup.parent_pose) and np.allclose(r["child_pose"], setup.child_pose)):
+                raise RndfError(f"eval.predictions_from={cfg.eval.predictions_from}: trial {index} was another pair or "
+                                "pose (a run of another seed, split or object set)")
+            return np.asarray(T_B, float), {**info, "localisations_from": str(cfg.eval.predictions_from)}
+
+        def predict(parent_points, child_points, seed, recorder=None, index=None, setup=None):
+            T_B, info = localise(parent_points, child_points, seed, recorder, index, setup)
             if refiner is None:
-                return res.T_B, info
+                return T_B, info
             t0 = time.perf_counter()
-            ref = refiner(parent_points, child_points, res.T_B, seed)
-            info.update(T_B_before_refinement=res.T_B.tolist(), energies=ref.energies,
+            ref = refiner(parent_points, child_points, T_B, seed)
+            info.update(T_B_before_refinement=T_B.tolist(), energies=ref.energies,
                         refine_shift_m=ref.shift_m, refine_rotation_deg=ref.rotation_deg,
                         refine_seconds=time.perf_counter() - t0)
             return ref.T_B, info
-        predict.accepts_recorder = True
+        predict.accepts_recorder = recorded is None
+        predict.needs_index = recorded is not None
         return predict
     if method == "patch_match":
         from rndf.baselines.patch_match import patch_match_relation
@@ -87,6 +141,17 @@ def predictor(cfg: DictConfig, task):
     return None   # oracle: handled with the true poses in evaluate()
 
 
+def placer(cfg: DictConfig):
+    """The final clearance step (`eval.clearance`), for every method but the oracle; None when off."""
+    from rndf.evaluation.relational import clearance_placer
+    from rndf.inference.clearance import ClearanceSettings
+
+    c = OmegaConf.to_container(cfg.eval.clearance)
+    if not c.pop("enabled") or cfg.eval.method == "oracle":
+        return None
+    return clearance_placer(ClearanceSettings(**c))
+
+
 def provenance(cfg: DictConfig, task) -> dict:
     """Git revision, config hash and the sha256 of every file the method reads (lineage walks these)."""
     from rndf.io import sha256_file
@@ -99,6 +164,8 @@ def provenance(cfg: DictConfig, task) -> dict:
         inputs.append(cfg.eval.ebm)
     elif cfg.eval.method == "patch_match":
         inputs += [str(p) for p in sorted(Path(cfg.eval.demos_dir).glob("demo_*.mcap"))]
+    if cfg.eval.get("predictions_from"):
+        inputs.append(str(Path(cfg.eval.predictions_from) / "trials.jsonl"))
     for role in ("parent", "child"):
         side = cfg.task[role]
         if not side.get("mesh_dir"):
@@ -169,9 +236,13 @@ def evaluate(cfg: DictConfig) -> dict:
                   f"failed ({rec.get('error') or ', '.join(missed)})") + f", {rec['seconds']:.1f} s", flush=True)
 
         records = run_trials(task, cfg.eval.pose, predict, parents, children, scene_cfg, n_trials,
-                             int(cfg.eval.seed), on_trial=on_trial, recorder_for=recorder_for, done=done)
+                             int(cfg.eval.seed), on_trial=on_trial, recorder_for=recorder_for, done=done,
+                             place=placer(cfg))
     metrics = summarise(records, task.name, cfg.eval.pose, cfg.eval.method)
-    metrics["resumed_trials"] = sum(r["trial"] in done for r in records)
+    metrics.update(seed=int(cfg.eval.seed), split=str(cfg.eval.split),
+                   resumed_trials=sum(r["trial"] in done for r in records))
+    if cfg.eval.get("predictions_from"):
+        metrics["localisations_from"] = str(cfg.eval.predictions_from)
     metrics["provenance"] = prov
     with atomic_path(out / "trials.jsonl") as tmp:
         tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in records))
@@ -183,8 +254,8 @@ def evaluate(cfg: DictConfig) -> dict:
     return {**metrics, "table": table}
 
 
-# Each judged trial is appended here as it ends, so a killed run (or a later, longer one) resumes.
-PARTIAL = "trials.partial.jsonl"
+# Each judged trial is appended to PARTIAL as it ends, so a killed run (or a later, longer one) resumes.
+from rndf.evaluation.trial_log import PARTIAL  # noqa: E402
 # Settings that do not change any trial's outcome: a run differing only in these may resume.
 _NOT_IN_RESUME_KEY = ("n_trials", "threads", "out_dir", "resume", "record", "record_formats", "record_every",
                       "record_sim_every")
@@ -204,24 +275,15 @@ def resume_key(cfg: DictConfig, prov: dict) -> str:
 
 def read_partial(path: Path, key: str) -> dict[int, dict]:
     """Trials of an interrupted run with the same resume key (index -> record); {} otherwise."""
+    from rndf.evaluation.trial_log import read_partial_log
+
     if not path.is_file():
         return {}
-    lines = path.read_text().splitlines()
-    try:
-        header = json.loads(lines[0]) if lines else {}
-    except json.JSONDecodeError:
-        header = {}
+    header, records = read_partial_log(path)
     if header.get("resume_key") != key:
         print(f"evaluate: {path} is from another setting (config or inputs differ); starting afresh")
         return {}
-    done = {}
-    for line in lines[1:]:
-        try:
-            rec = json.loads(line)
-        except json.JSONDecodeError:   # the last line of a killed run may be cut short
-            continue
-        done[int(rec["trial"])] = rec
-    return done
+    return {int(rec["trial"]): rec for rec in records}
 
 
 @contextmanager

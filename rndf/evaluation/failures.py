@@ -45,22 +45,15 @@ def failure_mode(record: Mapping) -> str | None:
 
 
 def read_trials(run_dir: str | Path) -> list[dict]:
+    from rndf.evaluation.trial_log import PARTIAL, parse_records, read_partial_log
+
     d = Path(run_dir)
-    path = d / "trials.jsonl"
-    partial = d / "trials.partial.jsonl"
+    path, partial = d / "trials.jsonl", d / PARTIAL
     if not path.is_file() and partial.is_file():
-        lines = partial.read_text().splitlines()[1:]   # the first line is the resume header
-    elif path.is_file():
-        lines = path.read_text().splitlines()
-    else:
-        raise RndfError(f"{d}: no trials.jsonl or trials.partial.jsonl; run pipelines.evaluate with eval.out_dir={d}")
-    records = []
-    for line in lines:
-        try:
-            records.append(json.loads(line))
-        except json.JSONDecodeError:   # a run killed while writing its last line
-            continue
-    return records
+        return read_partial_log(partial)[1]
+    if path.is_file():
+        return parse_records(path.read_text().splitlines())
+    raise RndfError(f"{d}: no trials.jsonl or {PARTIAL}; run pipelines.evaluate with eval.out_dir={d}")
 
 
 def add_relation_errors(records: Sequence[dict], task_name: str, objects_dir: str | Path) -> None:

@@ -66,12 +66,15 @@ def trial_setup(scene: Scene, mode: str, parents: Sequence[ObjectInstance],
     return TrialSetup(parent, child, parent_pose, child_pose, upright_parent)
 
 
-def observe_pair(scene: Scene, setup: TrialSetup) -> tuple[np.ndarray, np.ndarray]:
+def observe_views(scene: Scene, setup: TrialSetup):
+    """The two segmented clouds (parent, child) and the depth views they came from
+    (`rndf.sim.DepthViews`, objects labelled `parent` and `child`)."""
     pb = scene.add_object(setup.parent, setup.parent_pose, fixed=True)
     cb = scene.add_object(setup.child, setup.child_pose, fixed=True)
     try:
-        clouds = scene.observe(cameras_from_config(scene.cfg["cameras"]), [pb, cb],
-                               max_dist_from_mean=scene.cfg.get("max_dist_from_mean"))
+        clouds, views = scene.observe_views(cameras_from_config(scene.cfg["cameras"]), [pb, cb],
+                                            max_dist_from_mean=scene.cfg.get("max_dist_from_mean"),
+                                            names={pb: "parent", cb: "child"})
     finally:
         scene.remove(cb)
         scene.remove(pb)
@@ -79,7 +82,11 @@ def observe_pair(scene: Scene, setup: TrialSetup) -> tuple[np.ndarray, np.ndarra
         if len(clouds[body]) < 64:
             raise RndfError(f"{inst.name}: {len(clouds[body])} segmented points (empty segmentation: "
                             "the object is out of view of the cameras)")
-    return clouds[pb], clouds[cb]
+    return clouds[pb], clouds[cb], views
+
+
+def observe_pair(scene: Scene, setup: TrialSetup) -> tuple[np.ndarray, np.ndarray]:
+    return observe_views(scene, setup)[:2]
 
 
 def frame_errors(task: TaskSpec, setup: TrialSetup, info: Mapping) -> dict:
@@ -159,6 +166,23 @@ def _judge_unrefined(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B) -> di
     return {k: out[k] for k in ("success", *CRITERIA, "fell_away", "penetration_m")}
 
 
+# place(T_B, parent_points, child_points, views) -> (placed T_B, info): the final step after a
+# method's prediction (the clearance step, `rndf.inference.clearance.resolve_overlap`)
+Placer = Callable[[np.ndarray, np.ndarray, np.ndarray, object], tuple[np.ndarray, dict]]
+
+
+def clearance_placer(settings=None) -> Placer:
+    """The clearance step as a `Placer`: its info has the push, the overlap before and after it."""
+    from rndf.inference.clearance import resolve_overlap
+
+    def place(T_B, parent_points, child_points, views):
+        t0 = time.perf_counter()
+        res = resolve_overlap(T_B, parent_points, child_points, views, settings)
+        return res.T_B, {"push_m": res.push.tolist(), "overlap_m": res.overlap_m, "residual_m": res.residual_m,
+                         "cleared": res.cleared, "seconds": time.perf_counter() - t0}
+    return place
+
+
 def spec_success_rate(records: Sequence[Mapping]) -> float | None:
     """Success by the supplementary's criteria alone (A5: contact, upright, and the child falling away
     with the parent turned over), without this check's limit on the overlap at the released pose
@@ -172,8 +196,12 @@ def spec_success_rate(records: Sequence[Mapping]) -> float | None:
 
 
 def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, parents, children,
-              seed: int, index: int, recorder=None) -> dict:
+              seed: int, index: int, recorder=None, place: Placer | None = None) -> dict:
     """One trial; any failure (bad cloud, failed inference) is recorded, never raised.
+
+    `place`, when given, is applied to the prediction before it is judged (and to a refining
+    method's unrefined pose, `T_B_before_refinement`, before that is judged); the pose it was
+    given is kept in `info` as `T_B_before_placement` (and `..._before_refinement_before_placement`).
 
     With a `recorder` (`rndf.recording.TrialRecording`, or one of the recorders it holds) the
     clouds, the optimisation (for predictors that accept `recorder=`), the prediction, the
@@ -186,14 +214,24 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
         setup = trial_setup(scene, mode, parents, children, rng)
         record.update(parent=setup.parent.name, child=setup.child.name,
                       parent_pose=setup.parent_pose.tolist(), child_pose=setup.child_pose.tolist())
-        parent_points, child_points = observe_pair(scene, setup)
+        parent_points, child_points, views = observe_views(scene, setup)
         if recorder is not None:
             recorder.clouds(parent_points, child_points)
         t1 = time.perf_counter()
         extra = {"setup": setup} if getattr(predict, "needs_truth", False) else {}
+        if getattr(predict, "needs_index", False):
+            extra.update(index=index, setup=setup)
         if recorder is not None and getattr(predict, "accepts_recorder", False):
             extra["recorder"] = recorder
         T_B, info = predict(parent_points, child_points, int(rng.integers(1 << 30)), **extra)
+        if place is not None:
+            info = dict(info, T_B_before_placement=np.asarray(T_B).tolist())
+            T_B, info["placement"] = place(T_B, parent_points, child_points, views)
+            if "T_B_before_refinement" in info:
+                unplaced = info["T_B_before_refinement"]
+                placed, info["placement_before_refinement"] = place(unplaced, parent_points, child_points, views)
+                info.update(T_B_before_refinement=np.asarray(placed).tolist(),
+                            T_B_before_refinement_before_placement=unplaced)
         record["inference_seconds"] = time.perf_counter() - t1
         record["T_B"] = np.asarray(T_B).tolist()
         record["info"] = info
@@ -240,6 +278,20 @@ def energy_curve(records: Sequence[dict]) -> dict:
             "energy_trials": len(curves), **({"refine_seconds_per_trial": float(np.mean(refine))} if refine else {})}
 
 
+def placement_summary(records: Sequence[dict]) -> dict:
+    """The clearance step over the trials: how many it moved, the median push of those, how many it
+    cleared, its seconds per trial; {} where no trial was placed."""
+    placed = [r["info"]["placement"] for r in records if "placement" in r.get("info", {})]
+    if not placed:
+        return {}
+    pushes = [float(np.linalg.norm(p["push_m"])) for p in placed]
+    moved = [d for d in pushes if d > 0]
+    return {"placement": {"trials": len(placed), "moved": len(moved),
+                          "median_push_m": float(np.median(moved)) if moved else 0.0,
+                          "not_cleared": int(sum(not p["cleared"] for p in placed)),
+                          "seconds_per_trial": float(np.mean([p["seconds"] for p in placed]))}}
+
+
 def _if_known(key: str, value) -> dict:
     return {} if value is None else {key: value}
 
@@ -270,6 +322,7 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
                                         "gained": int(sum(a and not b for a, b in zip(now, then))),
                                         "lost": int(sum(b and not a for a, b in zip(now, then)))}}
     return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired, **energy_curve(records),
+            **placement_summary(records),
             "success_rate": rate("success"), **_if_known("spec_success_rate", spec_success_rate(records)),
             "rates": {c: rate(c) for c in CRITERIA},
             "failures": {c: int(sum(not r.get(c) for r in records)) for c in CRITERIA},
@@ -281,9 +334,10 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
 def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children, scene_cfg: Mapping,
                n_trials: int, seed: int, on_trial: Callable[[dict], None] | None = None,
                recorder_for: Callable[[int], object] | None = None,
-               done: Mapping[int, dict] | None = None) -> list[dict]:
+               done: Mapping[int, dict] | None = None, place: Placer | None = None) -> list[dict]:
     """Trials 0..n_trials-1; those in `done` (index -> record, from an interrupted run of the same
-    setting) are taken as they are: a trial's randomness depends only on (seed, task, mode, index)."""
+    setting) are taken as they are: a trial's randomness depends only on (seed, task, mode, index).
+    `place`: see `run_trial`."""
     if mode not in POSE_MODES:
         raise RndfError(f"eval.pose must be one of {', '.join(POSE_MODES)}, not '{mode}'")
     records, done = [], done or {}
@@ -293,7 +347,7 @@ def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children,
                 records.append(done[i])
                 continue
             recorder = recorder_for(i) if recorder_for is not None else None
-            rec = run_trial(scene, task, mode, predict, parents, children, seed, i, recorder)
+            rec = run_trial(scene, task, mode, predict, parents, children, seed, i, recorder, place)
             records.append(rec)
             if on_trial is not None:
                 on_trial(rec)

@@ -314,8 +314,10 @@ class Relation:
     """
 
     def __init__(self, parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets,
-                 settings: LocalizeSettings | None = None):
+                 settings: LocalizeSettings | None = None, clearance=None):
         targets.check_models(parent_ndf, child_ndf)
+        self.clearance = clearance     # `rndf.inference.clearance.ClearanceSettings` (None: its defaults)
+        self.last_clearance = None
         self.parent_ndf, self.child_ndf, self.targets = parent_ndf, child_ndf, targets
         # as conf/evaluate.yaml evaluates, when the targets carry the query distances
         has_distances = targets.distance_parent is not None and targets.distance_child is not None
@@ -333,7 +335,15 @@ class Relation:
                    load_ndf(Path(models_dir) / f"ndf_{targets.child_category}.ckpt", targets.child_category),
                    targets, settings)
 
-    def infer_relation(self, parent_points, child_points, seed: int = 0) -> np.ndarray:
+    def infer_relation(self, parent_points, child_points, seed: int = 0, views=None) -> np.ndarray:
+        """T_B (4x4). With `views`, the `rndf.sim.DepthViews` the clouds were taken from (objects
+        labelled `parent` and `child`), the clearance step follows (`rndf.inference.clearance`):
+        the child is pushed out of the parent by the shortest translation that clears it."""
         self.last = infer_relation(self.parent_ndf, self.child_ndf, self.targets, parent_points,
                                    child_points, self.settings, seed)
-        return self.last.T_B
+        if views is None:
+            return self.last.T_B
+        from rndf.inference.clearance import resolve_overlap
+
+        self.last_clearance = resolve_overlap(self.last.T_B, parent_points, child_points, views, self.clearance)
+        return self.last_clearance.T_B

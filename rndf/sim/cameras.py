@@ -64,3 +64,58 @@ def random_cameras(rng: np.random.Generator, focus: Sequence[float], n: int,
         cams.append(Camera.look_at(focus, rng.uniform(*distance), yaw, rng.uniform(*pitch_deg),
                                    width, height, fov_deg, near, far))
     return cams
+
+
+def linear_depth(camera: Camera, depth_buffer: np.ndarray) -> np.ndarray:
+    """Metric depth along the camera's axis (metres, > 0) from PyBullet's depth buffer in [0, 1];
+    pixels at the far plane (nothing hit) are infinite."""
+    a, b = camera.proj[2, 2], camera.proj[2, 3]     # z_ndc = (a z_eye + b) / -z_eye
+    z_ndc = 2.0 * np.asarray(depth_buffer, np.float64) - 1.0
+    depth = b / (z_ndc + a)
+    return np.where(depth_buffer >= 1.0 - 1e-7, np.inf, depth)
+
+
+@dataclass(frozen=True)
+class DepthViews:
+    """What the cameras saw: per camera the metric depth image and which object each pixel shows.
+
+    `labels[k]` holds small integers: `roles[name]` for a named object's pixels, -1 for anything
+    else hit (table, other objects), -2 where the ray hit nothing. Used to tell the observed free
+    space from the inside of an object (`inside`): a point one camera saw through is free."""
+    cameras: tuple
+    depth: np.ndarray               # (K, H, W) metres, inf where nothing was hit
+    labels: np.ndarray              # (K, H, W) int
+    roles: Mapping[str, int]
+
+    def project(self, k: int, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Pixel rows, columns and depths of world points in camera k; rows/cols -1 off image."""
+        cam = self.cameras[k]
+        eye = np.c_[points, np.ones(len(points))] @ cam.view.T
+        clip = eye @ cam.proj.T
+        z = -eye[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ndc = clip[:, :2] / clip[:, 3:4]
+        col = np.floor((ndc[:, 0] + 1.0) * 0.5 * cam.width)
+        row = np.floor((1.0 - ndc[:, 1]) * 0.5 * cam.height)
+        ok = (z > 0) & (col >= 0) & (col < cam.width) & (row >= 0) & (row < cam.height)
+        return np.where(ok, row, -1).astype(int), np.where(ok, col, -1).astype(int), z
+
+    def inside(self, points: np.ndarray, role: str, max_behind: float = 0.05) -> np.ndarray:
+        """(N,) bool: whether each world point may be inside the object `role`: no camera saw
+        through it (every camera that images it sees something nearer), and at least one sees it
+        behind that object's surface by at most `max_behind` metres along its ray."""
+        if role not in self.roles:
+            raise KeyError(f"no object '{role}' in these views (have {sorted(self.roles)})")
+        code = self.roles[role]
+        points = np.asarray(points, np.float64)
+        seen_free = np.zeros(len(points), bool)
+        behind = np.zeros(len(points), bool)
+        for k in range(len(self.cameras)):
+            row, col, z = self.project(k, points)
+            ok = row >= 0
+            d = np.full(len(points), np.inf)
+            lab = np.full(len(points), -2)
+            d[ok], lab[ok] = self.depth[k, row[ok], col[ok]], self.labels[k, row[ok], col[ok]]
+            seen_free |= ok & (d > z)
+            behind |= ok & (lab == code) & (z - d <= max_behind)
+        return ~seen_free & behind

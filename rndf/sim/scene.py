@@ -14,7 +14,7 @@ import pybullet as p
 from rndf.errors import MeshError
 from rndf.geometry import pos_quat_to_pose, pose_to_pos_quat
 from rndf.objects.instance import ObjectInstance
-from rndf.sim.cameras import Camera
+from rndf.sim.cameras import Camera, DepthViews, linear_depth
 
 
 class Scene:
@@ -128,9 +128,24 @@ class Scene:
                 rng: np.random.Generator | None = None, max_dist_from_mean: float | None = None
                 ) -> dict[int, np.ndarray]:
         """Fused world-frame segmented point clouds, one per body (possibly empty)."""
+        return self.observe_views(cameras, bodies, depth_noise_std, rng, max_dist_from_mean)[0]
+
+    def observe_views(self, cameras: Sequence[Camera], bodies: Sequence[int], depth_noise_std: float = 0.0,
+                      rng: np.random.Generator | None = None, max_dist_from_mean: float | None = None,
+                      names: Mapping[int, str] | None = None) -> tuple[dict[int, np.ndarray], DepthViews]:
+        """`observe`'s clouds and the views they came from (`DepthViews`, noise-free depth), the
+        bodies labelled by `names` (body -> role name; default the body ids as strings)."""
         clouds: dict[int, list[np.ndarray]] = {b: [] for b in bodies}
+        names = {b: str(b) for b in bodies} if names is None else dict(names)
+        roles = {names[b]: i for i, b in enumerate(bodies)}
+        depths, labels = [], []
         for cam in cameras:
             depth, seg = self.render(cam)
+            lab = np.where(seg >= 0, -1, -2)
+            for b in bodies:
+                lab[seg == b] = roles[names[b]]
+            depths.append(linear_depth(cam, depth))
+            labels.append(lab)
             for b in bodies:
                 pts = cam.unproject(depth, seg == b)
                 if depth_noise_std > 0 and len(pts):
@@ -144,4 +159,4 @@ class Scene:
             if max_dist_from_mean is not None and len(pts):
                 pts = pts[np.linalg.norm(pts - pts.mean(0), axis=1) <= max_dist_from_mean]
             out[b] = pts
-        return out
+        return out, DepthViews(tuple(cameras), np.stack(depths), np.stack(labels), roles)

@@ -235,3 +235,42 @@ def test_the_specs_success_rate_leaves_out_only_the_overlap_limit():
     assert m["success_rate"] == 0.2 and m["spec_success_rate"] == 0.4
     older = {k: v for k, v in ok.items() if k != "fell_away"}      # recorded before fell_away was kept
     assert spec_success_rate([ok, older]) is None and "spec_success_rate" not in summarise([older], "t", "upright", "rndf")
+
+
+def test_reused_localisations_give_the_same_poses_and_only_from_the_same_setting(tmp_path, objects_dir):
+    import json
+
+    from pipelines.evaluate import evaluate
+
+    def cfg(out, *extra):
+        return compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=rndf",
+                                           f"eval.out_dir={out}", "eval.n_trials=2", "eval.seed=4", "eval.threads=1",
+                                           "eval.localize.n_inits=2", "eval.localize.n_iters=4",
+                                           "eval.localize.prune_after=null", *extra])
+
+    def trials(out):
+        return [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+
+    first = tmp_path / "first"
+    evaluate(cfg(first, "eval.clearance.enabled=false"))
+    again = tmp_path / "again"
+    m = evaluate(cfg(again, "eval.clearance.enabled=false", f"eval.predictions_from={first}"))
+    assert m["localisations_from"] == str(first) and m["seed"] == 4
+    assert [r["T_B"] for r in trials(again)] == [r["T_B"] for r in trials(first)]
+    placed = tmp_path / "placed"
+    m = evaluate(cfg(placed, f"eval.predictions_from={first}"))
+    assert [r["info"]["T_B_before_placement"] for r in trials(placed)] == [r["T_B"] for r in trials(first)]
+    assert m["placement"]["trials"] == 2
+    # a placed run passes on its unplaced poses
+    unplaced = tmp_path / "unplaced"
+    evaluate(cfg(unplaced, "eval.clearance.enabled=false", f"eval.predictions_from={placed}"))
+    assert [r["T_B"] for r in trials(unplaced)] == [r["T_B"] for r in trials(first)]
+
+    with pytest.raises(RndfError, match="no metrics.json and trials.jsonl"):
+        evaluate(cfg(tmp_path / "x", f"eval.predictions_from={tmp_path}/nothing"))
+    with pytest.raises(RndfError, match="needs an rndf or rndf_ebm run of bowl_on_mug / arbitrary"):
+        evaluate(cfg(tmp_path / "x", f"eval.predictions_from={first}", "eval.pose=arbitrary"))
+    with pytest.raises(RndfError, match="seed 4"):
+        evaluate(cfg(tmp_path / "x", f"eval.predictions_from={first}", "eval.seed=5"))
+    with pytest.raises(RndfError, match="needs eval.method rndf"):
+        evaluate(cfg(tmp_path / "x", f"eval.predictions_from={first}", "eval.method=patch_match"))

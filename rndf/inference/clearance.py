@@ -1,0 +1,122 @@
+"""Clearance of a placement: push the placed child out of the parent by the smallest translation.
+
+A relative pose T_B that is right to about a centimetre can still sink the child into the parent
+by several millimetres (a handle through the peg, a bottle through the container's floor), and
+released there the child is stuck or shot away. The observed depth views tell the free space
+from the objects' insides (`DepthViews.inside`: a point some camera saw through is free); with
+each cloud's nearest-point distance this gives a signed distance to each object. The child's
+points, moved by T_B, are tested against the parent, and the parent's points against the child
+(mapped back into the child's observed pose), for candidate translations of growing length in
+`n_directions` directions; the shortest one that leaves every tested point at least `clearance`
+outside the other object is applied (the child then falls the last millimetres when released).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rndf.errors import RndfError
+from rndf.geometry import fibonacci_sphere, transform_points
+
+
+@dataclass
+class ClearanceSettings:
+    clearance: float = 0.002       # metres every tested point must stay outside the other object
+    max_push: float = 0.015        # longest translation tried (metres)
+    step: float = 0.001            # translation lengths tried: step, 2 step, ... max_push
+    n_directions: int = 64         # directions tried at each length (a Fibonacci sphere)
+    max_behind: float = 0.02       # see DepthViews.inside
+    two_way: bool = True           # also test the parent's points against the child (else the child's alone)
+    n_points: int = 1500           # each object's tested points near the other (a random subset)
+    seed: int = 0
+
+
+@dataclass
+class ClearanceResult:
+    T_B: np.ndarray                # the pushed relative pose
+    push: np.ndarray               # (3,) world translation applied after T_B
+    overlap_m: float               # the deepest violation before the push (clearance - signed distance)
+    residual_m: float              # after it: 0 when cleared, else the overlap (the pose is left as it was)
+    cleared: bool
+
+
+class _SignedDistance:
+    """Signed distance to an observed object: the nearest-point distance to its cloud, negative
+    where the views say the point may be inside it."""
+
+    def __init__(self, cloud: np.ndarray, views, role: str, max_behind: float):
+        from scipy.spatial import cKDTree
+
+        self.tree, self.views, self.role, self.max_behind = cKDTree(cloud), views, role, max_behind
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        d = self.tree.query(points)[0]
+        return np.where(self.views.inside(points, self.role, self.max_behind), -d, d)
+
+
+def _near(points: np.ndarray, other: np.ndarray, reach: float, n: int, rng: np.random.Generator) -> np.ndarray:
+    from scipy.spatial import cKDTree
+
+    close = points[cKDTree(other).query(points, distance_upper_bound=reach)[0] < np.inf]
+    return close if len(close) <= n else close[rng.choice(len(close), n, replace=False)]
+
+
+def _check_cloud(name: str, points) -> np.ndarray:
+    points = np.asarray(points, np.float64)
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) == 0:
+        raise RndfError(f"clearance: the {name} cloud must be a non-empty (N, 3) array, got shape {points.shape}")
+    if not np.isfinite(points).all():
+        raise RndfError(f"clearance: the {name} cloud has NaN or infinite points; drop them before placing")
+    return points
+
+
+def resolve_overlap(T_B, parent_points, child_points, views, settings: ClearanceSettings | None = None
+                    ) -> ClearanceResult:
+    """The shortest translation (to `settings.step`) after T_B that clears the child from the parent.
+
+    `views` (`rndf.sim.DepthViews`) must label the objects `parent` and `child`, both as observed
+    when `parent_points` and `child_points` (world) were taken. When no tried translation clears
+    every point, T_B is returned unchanged (`cleared` False): a push that long means the overlap
+    estimate is wrong (an unobserved cavity taken for the inside) more often than the placement."""
+    s = settings or ClearanceSettings()
+    T_B = np.asarray(T_B, np.float64)
+    parent_points, child_points = _check_cloud("parent", parent_points), _check_cloud("child", child_points)
+    for role in ("parent", "child"):
+        if role not in views.roles:
+            raise RndfError(f"clearance: the depth views have no '{role}' object (they label {sorted(views.roles)})")
+    rng = np.random.default_rng(s.seed)
+    placed = transform_points(T_B, child_points)
+    reach = s.max_push + s.clearance + 0.005
+    child_test = _near(placed, parent_points, reach, s.n_points, rng)
+    parent_test = _near(parent_points, placed, reach, s.n_points, rng) if s.two_way else parent_points[:0]
+    to_parent = _SignedDistance(parent_points, views, "parent", s.max_behind)
+    to_child = _SignedDistance(child_points, views, "child", s.max_behind)
+    R_inv, p = T_B[:3, :3].T, T_B[:3, 3]
+
+    def violations(ts: np.ndarray) -> np.ndarray:
+        """(C,) the deepest violation of each candidate translation (C, 3); 0 where clear."""
+        worst = np.zeros(len(ts))
+        if len(child_test):
+            sd = to_parent((child_test[None] + ts[:, None]).reshape(-1, 3)).reshape(len(ts), -1)
+            worst = np.maximum(worst, np.max(s.clearance - sd, axis=1))
+        if len(parent_test):
+            # a parent point y is inside the moved child where R^T (y - t - p) is inside the observed one
+            back = ((parent_test[None] - ts[:, None] - p) @ R_inv.T).reshape(-1, 3)
+            worst = np.maximum(worst, np.max(s.clearance - to_child(back).reshape(len(ts), -1), axis=1))
+        return np.maximum(worst, 0.0)
+
+    overlap = float(violations(np.zeros((1, 3)))[0])
+    push = np.zeros(3)
+    if overlap > 0:
+        directions = fibonacci_sphere(s.n_directions)
+        for length in np.arange(1, int(round(s.max_push / s.step)) + 1) * s.step:
+            v = violations(length * directions)
+            if v.min() == 0.0:
+                push = length * directions[int(np.argmin(v))]
+                break
+    cleared = overlap == 0.0 or bool(np.any(push))
+    out = T_B.copy()
+    out[:3, 3] += push
+    return ClearanceResult(out, push, overlap, 0.0 if cleared else overlap, cleared)

@@ -1,0 +1,123 @@
+"""The clearance step: a child sunk into its parent is pushed out far enough to pass the check;
+a good placement is left (nearly) where it is; bad input is a clear error."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rndf.errors import RndfError
+from rndf.geometry import make_pose, yaw_rotation
+from rndf.inference.clearance import ClearanceSettings, resolve_overlap
+from rndf.objects.instance import list_instances
+from rndf.sim import Scene, cameras_from_config
+from rndf.tasks import check_success, load_task
+from rndf.tasks.oracle import oracle_relation
+
+TASKS = ["mug_on_rack", "bowl_on_mug", "bottle_in_container"]
+
+
+@pytest.fixture(scope="module")
+def scene(scene_cfg):
+    with Scene(scene_cfg) as s:
+        yield s
+
+
+def _observed(task, objects_dir, scene, seed=0):
+    """The pair observed apart on the table, as an upright trial sees them, and the oracle placement."""
+    spec = load_task(task)
+    parent = list_instances(objects_dir / spec.parent)[0]
+    child = list_instances(objects_dir / spec.child)[0]
+    rng = np.random.default_rng(seed)
+    top = scene.table_top
+    pp = make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)), (0.5, -0.1, top))
+    cp = make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)), (0.5, 0.18, top))
+    pb, cb = scene.add_object(parent, pp, fixed=True), scene.add_object(child, cp, fixed=True)
+    clouds, views = scene.observe_views(cameras_from_config(scene.cfg["cameras"]), [pb, cb],
+                                        max_dist_from_mean=scene.cfg["max_dist_from_mean"],
+                                        names={pb: "parent", cb: "child"})
+    scene.remove(cb)
+    scene.remove(pb)
+    placed = pp @ oracle_relation(scene, parent, child, spec.relation, rng)
+    return spec, parent, child, pp, cp, placed, clouds[pb], clouds[cb], views
+
+
+def _into_parent(spec, placed) -> np.ndarray:
+    if spec.relation.kind == "rest_on":
+        return np.array([0.0, 0.0, -1.0])
+    return -placed[:3, 0]   # the peg into the mug's wall
+
+
+@pytest.mark.parametrize("task, depth", [("mug_on_rack", 0.012), ("bowl_on_mug", 0.008)])
+def test_sunk_child_is_pushed_out_and_passes(task, depth, objects_dir, scene):
+    spec, parent, child, pp, cp, placed, parent_pts, child_pts, views = _observed(task, objects_dir, scene)
+    sunk = make_pose(None, depth * _into_parent(spec, placed)) @ placed
+    assert not check_success(scene, parent, child, pp, sunk, spec.success).success
+    res = resolve_overlap(sunk @ np.linalg.inv(cp), parent_pts, child_pts, views)
+    assert res.overlap_m > 0.005 and res.cleared
+    assert 0.004 < np.linalg.norm(res.push) <= 0.015
+    result = check_success(scene, parent, child, pp, res.T_B @ cp, spec.success)
+    assert result.success, result.to_dict()
+
+
+def test_bottle_pushed_into_a_wall_comes_out(objects_dir, scene):
+    spec, parent, child, pp, cp, placed, parent_pts, child_pts, views = _observed("bottle_in_container", objects_dir,
+                                                                                  scene)
+    # along the container's x axis until the bottle is 8 mm into the wall
+    pb, cb = scene.add_object(parent, pp, fixed=True), scene.add_object(child, placed, fixed=True)
+    for shift in np.arange(0.0, 0.2, 0.001):
+        scene.set_pose(cb, make_pose(None, shift * pp[:3, 0]) @ placed)
+        if scene.penetration(pb, cb) >= 0.008:
+            break
+    scene.remove(cb)
+    scene.remove(pb)
+    into = make_pose(None, shift * pp[:3, 0]) @ placed
+    assert not check_success(scene, parent, child, pp, into, spec.success).no_penetration
+    res = resolve_overlap(into @ np.linalg.inv(cp), parent_pts, child_pts, views)
+    assert res.cleared and np.linalg.norm(res.push) > 0.004
+    assert check_success(scene, parent, child, pp, res.T_B @ cp, spec.success).success
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_good_placement_is_left_nearly_where_it_is(task, objects_dir, scene):
+    spec, parent, child, pp, cp, placed, parent_pts, child_pts, views = _observed(task, objects_dir, scene)
+    res = resolve_overlap(placed @ np.linalg.inv(cp), parent_pts, child_pts, views)
+    assert np.linalg.norm(res.push) <= 0.006
+    assert check_success(scene, parent, child, pp, res.T_B @ cp, spec.success).success
+
+
+def test_child_far_from_the_parent_is_not_moved(objects_dir, scene):
+    *_, cp, placed, parent_pts, child_pts, views = _observed("bottle_in_container", objects_dir, scene)
+    res = resolve_overlap(make_pose(None, (0.0, 0.0, 0.3)) @ placed @ np.linalg.inv(cp), parent_pts, child_pts, views)
+    assert res.overlap_m == 0.0 and np.all(res.push == 0.0) and res.cleared
+
+
+def test_bad_input_is_a_clear_error(objects_dir, scene):
+    *_, cp, placed, parent_pts, child_pts, views = _observed("bottle_in_container", objects_dir, scene)
+    T_B = placed @ np.linalg.inv(cp)
+    with pytest.raises(RndfError, match="child cloud has NaN"):
+        resolve_overlap(T_B, parent_pts, np.r_[child_pts, [[np.nan, 0, 0]]], views)
+    with pytest.raises(RndfError, match="parent cloud must be a non-empty"):
+        resolve_overlap(T_B, np.zeros((0, 3)), child_pts, views)
+    with pytest.raises(RndfError, match="no 'parent' object"):
+        resolve_overlap(T_B, parent_pts, child_pts, type(views)(views.cameras, views.depth, views.labels, {"child": 1}))
+
+
+def test_overlap_beyond_max_push_leaves_the_pose(objects_dir, scene):
+    spec, parent, child, pp, cp, placed, parent_pts, child_pts, views = _observed("mug_on_rack", objects_dir, scene)
+    T_B = make_pose(None, 0.012 * _into_parent(spec, placed)) @ placed @ np.linalg.inv(cp)
+    res = resolve_overlap(T_B, parent_pts, child_pts, views, ClearanceSettings(max_push=0.004))
+    assert not res.cleared and res.overlap_m > 0.005 and res.residual_m == res.overlap_m
+    assert np.array_equal(res.T_B, T_B) and not np.any(res.push)
+
+
+def test_relation_with_views_ends_with_the_clearance_step(objects_dir, scene):
+    from rndf.inference.relation import LocalizeSettings, Relation
+
+    *_, cp, placed, parent_pts, child_pts, views = _observed("mug_on_rack", objects_dir, scene)
+    rel = Relation.load("mug_on_rack", settings=LocalizeSettings(n_inits=2, n_iters=3, n_points=300))
+    plain = rel.infer_relation(parent_pts, child_pts, seed=3)
+    placed_T = rel.infer_relation(parent_pts, child_pts, seed=3, views=views)
+    assert np.array_equal(rel.last.T_B, plain)
+    want = resolve_overlap(plain, parent_pts, child_pts, views)
+    assert np.array_equal(placed_T, want.T_B) and rel.last_clearance.overlap_m == want.overlap_m
