@@ -197,7 +197,7 @@ stages:
     cmd: >-
       python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=${item.method}
       profile=${profile.name} seed=${seed} data_root=${data_root}
-      eval.out_dir=metrics/evaluate/${item.task}/${item.method}_${item.pose} eval.threads=1
+      eval.out_dir=metrics/evaluate/${item.task}/${item.method}_${item.pose} eval.threads=1 eval.clearance.enabled=false
       hydra.run.dir=outputs/hydra/dvc/evaluate/${item.task}_${item.method}_${item.pose}
     deps:
       - rndf/evaluation
@@ -218,6 +218,62 @@ stages:
     metrics:
       - metrics/evaluate/${item.task}/${item.method}_${item.pose}/metrics.json:
           cache: false
+  # The methods with the clearance step (conf/evaluate.yaml eval.clearance), on the evaluate stages'
+  # own R-NDF localisations (eval.predictions_from: the same trials, not localised again): R-NDF
+  # (the unrefined poses) and R-NDF + EBM each followed by the clearance step.
+  evaluate_clearance:
+    matrix:
+      task: [mug_on_rack, bowl_on_mug, bottle_in_container]
+      pose: [upright, arbitrary]
+    cmd: >-
+      python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf_ebm
+      profile=${profile.name} seed=${seed} data_root=${data_root}
+      eval.predictions_from=metrics/evaluate/${item.task}/rndf_ebm_${item.pose}
+      eval.out_dir=metrics/evaluate/${item.task}/rndf_ebm_${item.pose}_clearance eval.threads=1
+      hydra.run.dir=outputs/hydra/dvc/evaluate_clearance/${item.task}_${item.pose}
+    deps:
+      - rndf/evaluation
+      - rndf/inference
+      - rndf/sim
+      - rndf/tasks
+      - pipelines/evaluate.py
+      - conf/evaluate.yaml
+      - conf/task/${item.task}.yaml
+      - models
+      - ${data_root}/objects
+      - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}/trials.jsonl
+    outs:
+      - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}_clearance/trials.jsonl:
+          cache: false
+    metrics:
+      - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}_clearance/metrics.json:
+          cache: false
+  evaluate_clearance_both_arbitrary:
+    foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]
+    do:
+      cmd: >-
+        python -m pipelines.evaluate params_file=params.yaml task=${item} eval.pose=both_arbitrary eval.method=rndf
+        profile=${profile.name} seed=${seed} data_root=${data_root}
+        eval.predictions_from=metrics/evaluate/${item}/rndf_both_arbitrary
+        eval.out_dir=metrics/evaluate/${item}/rndf_both_arbitrary_clearance eval.threads=1
+        hydra.run.dir=outputs/hydra/dvc/evaluate_clearance/${item}_both_arbitrary
+      deps:
+        - rndf/evaluation
+        - rndf/inference
+        - rndf/sim
+        - rndf/tasks
+        - pipelines/evaluate.py
+        - conf/evaluate.yaml
+        - conf/task/${item}.yaml
+        - models
+        - ${data_root}/objects
+        - metrics/evaluate/${item}/rndf_both_arbitrary/trials.jsonl
+      outs:
+        - metrics/evaluate/${item}/rndf_both_arbitrary_clearance/trials.jsonl:
+            cache: false
+      metrics:
+        - metrics/evaluate/${item}/rndf_both_arbitrary_clearance/metrics.json:
+            cache: false
   ablation:
     foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]
     do:
