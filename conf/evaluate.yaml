@@ -30,7 +30,7 @@ eval:
   # child's and the parent's observed points `clearance` outside each other, the insides told from the depth
   # views (rndf/inference/clearance.py; docs/figures.md "Clearance")
   clearance: {enabled: true, clearance: 0.002, max_push: 0.015, step: 0.001, n_directions: 64, max_behind: 0.02,
-              n_points: 1500}
+              n_points: 1500, two_way: true}
   predictions_from: null  # an rndf / rndf_ebm run dir of the same setting: its localisations are taken, not redone
   threads: 2
   resume: true            # a killed run (or a longer one) takes the trials in out_dir/trials.partial.jsonl of the same setting

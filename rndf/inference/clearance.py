@@ -82,6 +82,9 @@ def resolve_overlap(T_B, parent_points, child_points, views, settings: Clearance
     estimate is wrong (an unobserved cavity taken for the inside) more often than the placement."""
     s = settings or ClearanceSettings()
     T_B = np.asarray(T_B, np.float64)
+    if T_B.shape != (4, 4) or not np.isfinite(T_B).all():
+        raise RndfError(f"clearance: T_B must be a finite 4x4 pose, got shape {T_B.shape}"
+                        + ("" if T_B.shape != (4, 4) else " with NaN or infinite entries"))
     parent_points, child_points = _check_cloud("parent", parent_points), _check_cloud("child", child_points)
     for role in ("parent", "child"):
         if role not in views.roles:

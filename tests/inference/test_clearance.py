@@ -99,6 +99,8 @@ def test_bad_input_is_a_clear_error(objects_dir, scene):
         resolve_overlap(T_B, parent_pts, np.r_[child_pts, [[np.nan, 0, 0]]], views)
     with pytest.raises(RndfError, match="parent cloud must be a non-empty"):
         resolve_overlap(T_B, np.zeros((0, 3)), child_pts, views)
+    with pytest.raises(RndfError, match="T_B must be a finite 4x4 pose"):
+        resolve_overlap(np.full((4, 4), np.nan), parent_pts, child_pts, views)
     with pytest.raises(RndfError, match="no 'parent' object"):
         resolve_overlap(T_B, parent_pts, child_pts, type(views)(views.cameras, views.depth, views.labels, {"child": 1}))
 
