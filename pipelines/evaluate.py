@@ -82,6 +82,8 @@ def predictor(cfg: DictConfig, task):
         raise RndfError(f"eval.predictions_from reuses R-NDF localisations: it needs eval.method rndf or "
                         f"rndf_ebm, not {method}")
     if method in ("rndf", "rndf_ebm"):
+        import numpy as np
+
         from rndf.inference.relation import LocalizeSettings, RelationTargets, infer_relation
         from rndf.models import load_ndf
 
@@ -108,7 +110,6 @@ def predictor(cfg: DictConfig, task):
             if index not in recorded:
                 raise RndfError(f"eval.predictions_from={cfg.eval.predictions_from} has no prediction for trial {index}")
             T_B, info, r = recorded[index]
-            import numpy as np
             if (r.get("parent"), r.get("child")) != (setup.parent.name, setup.child.name) or not (
                     np.allclose(r["parent_pose"], setup.parent_pose) and np.allclose(r["child_pose"], setup.child_pose)):
                 raise RndfError(f"eval.predictions_from={cfg.eval.predictions_from}: trial {index} was another pair or "
