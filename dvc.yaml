@@ -274,6 +274,34 @@ stages:
       metrics:
         - metrics/evaluate/${item}/rndf_both_arbitrary_clearance/metrics.json:
             cache: false
+  evaluate_clearance_patch_match:
+    # Patch Match upright followed by the clearance step (registration again: no localisations to reuse)
+    foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]
+    do:
+      cmd: >-
+        python -m pipelines.evaluate params_file=params.yaml task=${item} eval.pose=upright eval.method=patch_match
+        profile=${profile.name} seed=${seed} data_root=${data_root}
+        eval.out_dir=metrics/evaluate/${item}/patch_match_upright_clearance eval.threads=1
+        hydra.run.dir=outputs/hydra/dvc/evaluate_clearance/${item}_patch_match_upright
+      deps:
+        - rndf/evaluation
+        - rndf/inference
+        - rndf/baselines
+        - rndf/sim
+        - rndf/tasks
+        - pipelines/evaluate.py
+        - conf/evaluate.yaml
+        - conf/task/${item}.yaml
+        - ${data_root}/demos/${item}
+        - ${data_root}/objects
+      params:
+        - profile.evaluate
+      outs:
+        - metrics/evaluate/${item}/patch_match_upright_clearance/trials.jsonl:
+            cache: false
+      metrics:
+        - metrics/evaluate/${item}/patch_match_upright_clearance/metrics.json:
+            cache: false
   ablation:
     foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]
     do:
