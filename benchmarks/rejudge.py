@@ -24,7 +24,7 @@ from omegaconf import OmegaConf
 from _release_on_train import config_on_split
 from pipelines.evaluate import _instances
 from rndf.evaluation.failures import read_trials, task_of
-from rndf.evaluation.relational import judge_relation, spec_success_rate, trial_setup
+from rndf.evaluation.relational import judge_relation, setup_matches, spec_success_rate, trial_setup
 from rndf.io import rng_for, write_json
 from rndf.sim import Scene
 from rndf.tasks.success import CRITERIA
@@ -44,8 +44,7 @@ def rejudge(run_dir: Path, seed: int, split: str) -> dict:
                 out.append({"trial": r["trial"], "error": r.get("error")})
                 continue
             setup = trial_setup(scene, mode, parents, children, rng_for(seed, "evaluate", task.name, mode, r["trial"]))
-            if (setup.parent.name, setup.child.name) != (r["parent"], r["child"]) or not (
-                    np.allclose(setup.parent_pose, r["parent_pose"]) and np.allclose(setup.child_pose, r["child_pose"])):
+            if not setup_matches(setup, r):
                 raise SystemExit(f"rejudge: {run_dir} trial {r['trial']}: not the pair or poses that seed {seed} "
                                  f"and split {split} give; pass the run's --seed / --split")
             now = judge_relation(scene, task, setup, r["T_B"]).to_dict()

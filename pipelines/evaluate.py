@@ -62,10 +62,9 @@ def recorded_localisations(cfg: DictConfig, task):
     for r in parse_records(trials_path.read_text().splitlines()):
         if "T_B" not in r:
             continue
-        info = {k: v for k, v in r.get("info", {}).items() if k in ("parent_loss", "child_loss", "parent_query_origin",
-                                                                     "child_query_origin")}
-        # a placed run keeps the unplaced poses; an rndf_ebm run's R-NDF pose is its unrefined one
         i = r.get("info", {})
+        info = {k: i[k] for k in ("parent_loss", "child_loss", "parent_query_origin", "child_query_origin") if k in i}
+        # a placed run keeps the unplaced poses; an rndf_ebm run's R-NDF pose is its unrefined one
         T_B = i.get("T_B_before_refinement_before_placement", i.get("T_B_before_refinement",
                     i.get("T_B_before_placement", r["T_B"])))
         out[int(r["trial"])] = (T_B, info, r)
@@ -84,6 +83,7 @@ def predictor(cfg: DictConfig, task):
     if method in ("rndf", "rndf_ebm"):
         import numpy as np
 
+        from rndf.evaluation.relational import setup_matches
         from rndf.inference.relation import LocalizeSettings, RelationTargets, infer_relation
         from rndf.models import load_ndf
 
@@ -110,8 +110,7 @@ def predictor(cfg: DictConfig, task):
             if index not in recorded:
                 raise RndfError(f"eval.predictions_from={cfg.eval.predictions_from} has no prediction for trial {index}")
             T_B, info, r = recorded[index]
-            if (r.get("parent"), r.get("child")) != (setup.parent.name, setup.child.name) or not (
-                    np.allclose(r["parent_pose"], setup.parent_pose) and np.allclose(r["child_pose"], setup.child_pose)):
+            if not setup_matches(setup, r):
                 raise RndfError(f"eval.predictions_from={cfg.eval.predictions_from}: trial {index} was another pair or "
                                 "pose (a run of another seed, split or object set)")
             return np.asarray(T_B, float), {**info, "localisations_from": str(cfg.eval.predictions_from)}

@@ -66,6 +66,12 @@ def trial_setup(scene: Scene, mode: str, parents: Sequence[ObjectInstance],
     return TrialSetup(parent, child, parent_pose, child_pose, upright_parent)
 
 
+def setup_matches(setup: TrialSetup, record: Mapping) -> bool:
+    """Whether a trial record is of this setup: the same pair of instances at the same poses."""
+    return (record.get("parent"), record.get("child")) == (setup.parent.name, setup.child.name) and bool(
+        np.allclose(record["parent_pose"], setup.parent_pose) and np.allclose(record["child_pose"], setup.child_pose))
+
+
 def observe_views(scene: Scene, setup: TrialSetup):
     """The two segmented clouds (parent, child) and the depth views they came from
     (`rndf.sim.DepthViews`, objects labelled `parent` and `child`)."""

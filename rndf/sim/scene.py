@@ -128,24 +128,30 @@ class Scene:
                 rng: np.random.Generator | None = None, max_dist_from_mean: float | None = None
                 ) -> dict[int, np.ndarray]:
         """Fused world-frame segmented point clouds, one per body (possibly empty)."""
-        return self.observe_views(cameras, bodies, depth_noise_std, rng, max_dist_from_mean)[0]
+        return self._observe(cameras, bodies, depth_noise_std, rng, max_dist_from_mean, None)[0]
 
     def observe_views(self, cameras: Sequence[Camera], bodies: Sequence[int], depth_noise_std: float = 0.0,
                       rng: np.random.Generator | None = None, max_dist_from_mean: float | None = None,
                       names: Mapping[int, str] | None = None) -> tuple[dict[int, np.ndarray], DepthViews]:
         """`observe`'s clouds and the views they came from (`DepthViews`, noise-free depth), the
         bodies labelled by `names` (body -> role name; default the body ids as strings)."""
+        return self._observe(cameras, bodies, depth_noise_std, rng, max_dist_from_mean,
+                             {b: str(b) for b in bodies} if names is None else dict(names))
+
+    def _observe(self, cameras, bodies, depth_noise_std, rng, max_dist_from_mean, names):
+        """The clouds, and with `names` (body -> role name) the views; without them (`observe`, the
+        training-data and demo hot paths) no depth image is converted or kept."""
         clouds: dict[int, list[np.ndarray]] = {b: [] for b in bodies}
-        names = {b: str(b) for b in bodies} if names is None else dict(names)
-        roles = {names[b]: i for i, b in enumerate(bodies)}
+        roles = None if names is None else {names[b]: i for i, b in enumerate(bodies)}
         depths, labels = [], []
         for cam in cameras:
             depth, seg = self.render(cam)
-            lab = np.where(seg >= 0, -1, -2)
-            for b in bodies:
-                lab[seg == b] = roles[names[b]]
-            depths.append(linear_depth(cam, depth))
-            labels.append(lab)
+            if roles is not None:
+                lab = np.where(seg >= 0, -1, -2)
+                for b in bodies:
+                    lab[seg == b] = roles[names[b]]
+                depths.append(linear_depth(cam, depth))
+                labels.append(lab)
             for b in bodies:
                 pts = cam.unproject(depth, seg == b)
                 if depth_noise_std > 0 and len(pts):
@@ -159,4 +165,5 @@ class Scene:
             if max_dist_from_mean is not None and len(pts):
                 pts = pts[np.linalg.norm(pts - pts.mean(0), axis=1) <= max_dist_from_mean]
             out[b] = pts
-        return out, DepthViews(tuple(cameras), np.stack(depths), np.stack(labels), roles)
+        views = None if roles is None else DepthViews(tuple(cameras), np.stack(depths), np.stack(labels), roles)
+        return out, views
