@@ -159,6 +159,23 @@ stages:
       outs:
         - models/targets_${key}.pt:
             cache: false
+  build_patches:
+    foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]
+    do:
+      cmd: >-
+        python -m pipelines.build_patches params_file=params.yaml task=${item} profile=${profile.name} seed=${seed}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/build_patches/${item}
+      deps:
+        - rndf/inference/local_registration.py
+        - rndf/demos
+        - pipelines/build_patches.py
+        - conf/build_patches.yaml
+        - conf/task/${item}.yaml
+        - models/targets_${item}.pt
+        - ${data_root}/demos/${item}
+      outs:
+        - models/patches_${item}.pt:
+            cache: false
   train_ebm:
     foreach:
       mug_on_rack: {parent: rack, child: mug}

@@ -31,6 +31,12 @@ eval:
   # views (rndf/inference/clearance.py; docs/figures.md "Clearance")
   clearance: {enabled: true, clearance: 0.002, max_push: 0.015, step: 0.001, n_directions: 64, max_behind: 0.02,
               n_points: 1500, two_way: true}
+  # after the localisations: each query frame refined by ICP of the demos' patches around it onto the cloud
+  # (rndf/inference/local_registration.py; patches: pipelines.build_patches; settings: docs/figures.md "Local registration")
+  local_registration: {enabled: false, patches: "models/patches_${task.name}.pt", distances: [0.03, 0.015],
+                       iterations: 30, voxel: 0.003, dof: translation, estimation: point_to_point, choose: best, min_fitness: 0.5,
+                       score_distance: 0.005,
+                       max_shift: 0.03, max_rotation_deg: 45.0, roles: [parent, child]}
   predictions_from: null  # an rndf / rndf_ebm run dir of the same setting: its localisations are taken, not redone
   threads: 2
   resume: true            # a killed run (or a longer one) takes the trials in out_dir/trials.partial.jsonl of the same setting

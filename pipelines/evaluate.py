@@ -63,12 +63,49 @@ def recorded_localisations(cfg: DictConfig, task):
         if "T_B" not in r:
             continue
         i = r.get("info", {})
-        info = {k: i[k] for k in ("parent_loss", "child_loss", "parent_query_origin", "child_query_origin") if k in i}
+        info = {k: i[k] for k in ("parent_loss", "child_loss", *QUERY_KEYS) if k in i}
+        # a registered run keeps the localised frames as they were found
+        info.update({k: i[f"{k}_before_registration"] for k in QUERY_KEYS if f"{k}_before_registration" in i})
         # a placed run keeps the unplaced poses; an rndf_ebm run's R-NDF pose is its unrefined one
-        T_B = i.get("T_B_before_refinement_before_placement", i.get("T_B_before_refinement",
-                    i.get("T_B_before_placement", r["T_B"])))
+        T_B = i.get("T_B_before_registration", i.get("T_B_before_refinement_before_placement", i.get(
+            "T_B_before_refinement", i.get("T_B_before_placement", r["T_B"]))))
         out[int(r["trial"])] = (T_B, info, r)
     return out
+
+
+QUERY_KEYS = ("parent_query_origin", "child_query_origin", "parent_query_pose", "child_query_pose")
+
+
+def registration(cfg: DictConfig, task):
+    """`eval.local_registration`: refine(T_B, info, parent_points, child_points) -> (T_B, info), the
+    localised query frames registered onto the clouds by the demos' patches; None when off."""
+    import numpy as np
+
+    from rndf.errors import RndfError
+    from rndf.inference.local_registration import DemoPatches, LocalRegistrationSettings, refine_relation
+
+    c = OmegaConf.to_container(cfg.eval.local_registration, resolve=True)
+    if not c.pop("enabled"):
+        return None
+    patches = DemoPatches.load(c.pop("patches"), task=task.name)
+    settings = LocalRegistrationSettings(**c)
+
+    def refine(T_B, info, parent_points, child_points):
+        if "parent_query_pose" not in info or "child_query_pose" not in info:
+            raise RndfError("eval.local_registration needs the localised query poses; the run in "
+                            "eval.predictions_from predates them: evaluate without predictions_from")
+        t0 = time.perf_counter()
+        T_reg, poses, reg = refine_relation(info["parent_query_pose"], info["child_query_pose"], parent_points,
+                                            child_points, patches, settings)
+        out = dict(info, T_B_before_registration=np.asarray(T_B).tolist(),
+                   registration={**reg, "seconds": time.perf_counter() - t0})
+        for role in settings.roles:
+            for k in (f"{role}_query_pose", f"{role}_query_origin"):
+                out[f"{k}_before_registration"] = info[k]
+            out[f"{role}_query_pose"] = poses[role].tolist()
+            out[f"{role}_query_origin"] = poses[role][:3, 3].tolist()
+        return T_reg, out
+    return refine
 
 
 def predictor(cfg: DictConfig, task):
@@ -106,7 +143,9 @@ def predictor(cfg: DictConfig, task):
                                      recorder)
                 return res.T_B, {"parent_loss": res.parent_frame.loss, "child_loss": res.child_frame.loss,
                                  "parent_query_origin": res.parent_frame.pose[:3, 3].tolist(),
-                                 "child_query_origin": res.child_frame.pose[:3, 3].tolist()}
+                                 "child_query_origin": res.child_frame.pose[:3, 3].tolist(),
+                                 "parent_query_pose": res.parent_frame.pose.tolist(),
+                                 "child_query_pose": res.child_frame.pose.tolist()}
             if index not in recorded:
                 raise RndfError(f"eval.predictions_from={cfg.eval.predictions_from} has no prediction for trial {index}")
             T_B, info, r = recorded[index]
@@ -115,8 +154,12 @@ def predictor(cfg: DictConfig, task):
                                 "pose (a run of another seed, split or object set)")
             return np.asarray(T_B, float), {**info, "localisations_from": str(cfg.eval.predictions_from)}
 
+        register = registration(cfg, task)
+
         def predict(parent_points, child_points, seed, recorder=None, index=None, setup=None):
             T_B, info = localise(parent_points, child_points, seed, recorder, index, setup)
+            if register is not None:
+                T_B, info = register(T_B, info, parent_points, child_points)
             if refiner is None:
                 return T_B, info
             t0 = time.perf_counter()
@@ -160,6 +203,8 @@ def provenance(cfg: DictConfig, task) -> dict:
     inputs = []
     if cfg.eval.method in ("rndf", "rndf_ebm"):
         inputs += [cfg.eval.parent_checkpoint, cfg.eval.child_checkpoint, cfg.eval.targets]
+    if cfg.eval.method in ("rndf", "rndf_ebm") and cfg.eval.local_registration.enabled:
+        inputs.append(cfg.eval.local_registration.patches)
     if cfg.eval.method == "rndf_ebm":
         inputs.append(cfg.eval.ebm)
     elif cfg.eval.method == "patch_match":

@@ -19,7 +19,6 @@ import torch
 from rndf.errors import RndfError
 from rndf.geometry import make_pose, transform_points
 from rndf.inference.localize import LocalizationResult, MatchTerm, SurfaceTerm, localize_frame
-from rndf.io import atomic_path
 from rndf.models.ndf import NDF
 
 TARGETS_FORMAT = "rndf-targets/1"
@@ -66,17 +65,16 @@ class RelationTargets:
         for key in ("distance_parent", "distance_child"):
             if getattr(self, key) is not None:
                 payload[key] = torch.as_tensor(getattr(self, key), dtype=torch.float32)
-        with atomic_path(path) as tmp:
-            torch.save(payload, tmp)
+        from rndf.models.checkpoint import save_payload
+
+        save_payload(path, payload)
 
     @classmethod
     def load(cls, path: str | Path, task: str | None = None) -> "RelationTargets":
-        from rndf.models.checkpoint import read_payload
+        from rndf.models.checkpoint import read_task_payload
 
-        p = read_payload(path, TARGETS_FORMAT, "targets",
-                         "build them (python -m pipelines.build_targets task=<task>)")
-        if task is not None and p["task"] != task:
-            raise RndfError(f"targets {path} were built for task '{p['task']}', not '{task}'")
+        p = read_task_payload(path, TARGETS_FORMAT, "targets",
+                              "build them (python -m pipelines.build_targets task=<task>)", task)
         distances = {k: p[k].double().numpy() for k in ("distance_parent", "distance_child") if k in p}
         return cls(p["task"], p["parent_category"], p["child_category"], p["query"].double().numpy(),
                    p["target_parent"].double().numpy(), p["target_child"].double().numpy(), p["meta"],
@@ -314,10 +312,16 @@ class Relation:
     """
 
     def __init__(self, parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets,
-                 settings: LocalizeSettings | None = None, clearance=None):
+                 settings: LocalizeSettings | None = None, clearance=None, patches=None, registration=None):
         targets.check_models(parent_ndf, child_ndf)
         self.clearance = clearance     # `rndf.inference.clearance.ClearanceSettings` (None: its defaults)
         self.last_clearance = None
+        # `rndf.inference.local_registration.DemoPatches` of the task: with them the localised frames are
+        # registered (`registration`: its `LocalRegistrationSettings`, None: the defaults)
+        if patches is not None and patches.task != targets.task:
+            raise RndfError(f"demo patches of {patches.task} cannot refine the relation of {targets.task}")
+        self.patches, self.registration = patches, registration
+        self.last_registration: dict | None = None
         self.parent_ndf, self.child_ndf, self.targets = parent_ndf, child_ndf, targets
         # as conf/evaluate.yaml evaluates, when the targets carry the query distances
         has_distances = targets.distance_parent is not None and targets.distance_child is not None
@@ -326,24 +330,38 @@ class Relation:
         self.last: RelationResult | None = None
 
     @classmethod
-    def load(cls, task: str, models_dir: str | Path = "models", settings: LocalizeSettings | None = None
-             ) -> "Relation":
+    def load(cls, task: str, models_dir: str | Path = "models", settings: LocalizeSettings | None = None,
+             registration: bool = True) -> "Relation":
+        """The release files of `task` in `models_dir`; with `registration`, its demo patches
+        (`patches_<task>.pt`) too, when they are there."""
+        from rndf.inference.local_registration import DemoPatches
         from rndf.models import load_ndf
 
         targets = RelationTargets.load(Path(models_dir) / f"targets_{task}.pt", task=task)
+        patches_path = Path(models_dir) / f"patches_{task}.pt"
+        patches = DemoPatches.load(patches_path, task=task) if registration and patches_path.is_file() else None
         return cls(load_ndf(Path(models_dir) / f"ndf_{targets.parent_category}.ckpt", targets.parent_category),
                    load_ndf(Path(models_dir) / f"ndf_{targets.child_category}.ckpt", targets.child_category),
-                   targets, settings)
+                   targets, settings, patches=patches)
 
     def infer_relation(self, parent_points, child_points, seed: int = 0, views=None) -> np.ndarray:
-        """T_B (4x4). With `views`, the `rndf.sim.DepthViews` the clouds were taken from (objects
-        labelled `parent` and `child`), the clearance step follows (`rndf.inference.clearance`):
-        the child is pushed out of the parent by the shortest translation that clears it."""
+        """T_B (4x4). With demo patches, the localised frames are registered onto the clouds
+        (`rndf.inference.local_registration`). With `views`, the `rndf.sim.DepthViews` the clouds
+        were taken from (objects labelled `parent` and `child`), the clearance step follows
+        (`rndf.inference.clearance`): the child is pushed out of the parent by the shortest
+        translation that clears it."""
         self.last = infer_relation(self.parent_ndf, self.child_ndf, self.targets, parent_points,
                                    child_points, self.settings, seed)
+        T_B = self.last.T_B
+        if self.patches is not None:
+            from rndf.inference.local_registration import refine_relation
+
+            T_B, _, self.last_registration = refine_relation(self.last.parent_frame.pose, self.last.child_frame.pose,
+                                                             parent_points, child_points, self.patches,
+                                                             self.registration)
         if views is None:
-            return self.last.T_B
+            return T_B
         from rndf.inference.clearance import resolve_overlap
 
-        self.last_clearance = resolve_overlap(self.last.T_B, parent_points, child_points, views, self.clearance)
+        self.last_clearance = resolve_overlap(T_B, parent_points, child_points, views, self.clearance)
         return self.last_clearance.T_B

@@ -50,6 +50,20 @@ def read_payload(path: str | Path, fmt: str, what: str, how_to_make: str, kind: 
     return payload
 
 
+def save_payload(path: str | Path, payload: dict) -> None:
+    """`torch.save` of plain containers and tensors, atomically (a temporary file renamed)."""
+    with atomic_path(path) as tmp:
+        torch.save(payload, tmp)
+
+
+def read_task_payload(path: str | Path, fmt: str, what: str, how_to_make: str, task: str | None = None) -> dict:
+    """`read_payload` of a per-task file (targets, demo patches), refused when built for another task."""
+    p = read_payload(path, fmt, what, how_to_make)
+    if task is not None and p["task"] != task:
+        raise RndfError(f"{what} {path} were built for task '{p['task']}', not '{task}'")
+    return p
+
+
 def read_checkpoint(path: str | Path) -> dict:
     return read_payload(path, FORMAT, "checkpoint", "train it (python -m pipelines.train_ndf)",
                         kind="NDF checkpoint")

@@ -274,3 +274,52 @@ def test_reused_localisations_give_the_same_poses_and_only_from_the_same_setting
         evaluate(cfg(tmp_path / "x", f"eval.predictions_from={first}", "eval.seed=5"))
     with pytest.raises(RndfError, match="needs eval.method rndf"):
         evaluate(cfg(tmp_path / "x", f"eval.predictions_from={first}", "eval.method=patch_match"))
+
+
+def test_local_registration_refines_the_reused_localisations(tmp_path, objects_dir):
+    """eval.local_registration moves the query frames by the demo patches and keeps what it was given;
+    a registered run passes its localisations on as they were found; old records are a clear error."""
+    import json
+
+    from pipelines.evaluate import evaluate
+
+    def cfg(out, *extra):
+        return compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=rndf",
+                                           f"eval.out_dir={out}", "eval.n_trials=2", "eval.seed=4", "eval.threads=1",
+                                           "eval.localize.n_inits=2", "eval.localize.n_iters=4",
+                                           "eval.localize.prune_after=null", "eval.clearance.enabled=false", *extra])
+
+    def trials(out):
+        return [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+
+    first = tmp_path / "first"
+    evaluate(cfg(first))
+    registered = tmp_path / "registered"
+    m = evaluate(cfg(registered, f"eval.predictions_from={first}", "eval.local_registration.enabled=true"))
+    assert "models/patches_bowl_on_mug.pt" in m["provenance"]["inputs"]
+    for a, b in zip(trials(first), trials(registered)):
+        info = b["info"]
+        assert info["T_B_before_registration"] == a["T_B"]
+        assert info["parent_query_pose_before_registration"] == a["info"]["parent_query_pose"]
+        reg = info["registration"]
+        if reg["accepted"]:
+            T_p, T_c = np.asarray(info["parent_query_pose"]), np.asarray(info["child_query_pose"])
+            assert np.allclose(b["T_B"], T_p @ np.linalg.inv(T_c))
+            assert np.allclose(T_p[:3, :3], np.asarray(a["info"]["parent_query_pose"])[:3, :3])  # translation only
+            assert reg["parent"]["shift_m"] <= 0.03 + 1e-9 and reg["child"]["shift_m"] <= 0.03 + 1e-9
+    assert any(r["info"]["registration"]["accepted"] for r in trials(registered))
+    again = tmp_path / "again"
+    evaluate(cfg(again, f"eval.predictions_from={registered}"))
+    assert [r["T_B"] for r in trials(again)] == [r["T_B"] for r in trials(first)]
+
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "metrics.json").write_text((first / "metrics.json").read_text())
+    stripped = []
+    for r in trials(first):
+        r["info"] = {k: v for k, v in r["info"].items() if not k.endswith("_query_pose")}
+        stripped.append(json.dumps(r))
+    (old / "trials.jsonl").write_text("\n".join(stripped) + "\n")
+    out = tmp_path / "x"
+    evaluate(cfg(out, f"eval.predictions_from={old}", "eval.local_registration.enabled=true"))
+    assert all("predates them" in r["error"] for r in trials(out))
