@@ -215,6 +215,7 @@ stages:
       python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=${item.method}
       profile=${profile.name} seed=${seed} data_root=${data_root}
       eval.out_dir=metrics/evaluate/${item.task}/${item.method}_${item.pose} eval.threads=1 eval.clearance.enabled=false
+      eval.local_registration.enabled=false
       hydra.run.dir=outputs/hydra/dvc/evaluate/${item.task}_${item.method}_${item.pose}
     deps:
       - rndf/evaluation
@@ -246,7 +247,7 @@ stages:
       python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf_ebm
       profile=${profile.name} seed=${seed} data_root=${data_root}
       eval.predictions_from=metrics/evaluate/${item.task}/rndf_ebm_${item.pose}
-      eval.out_dir=metrics/evaluate/${item.task}/rndf_ebm_${item.pose}_clearance eval.threads=1
+      eval.out_dir=metrics/evaluate/${item.task}/rndf_ebm_${item.pose}_clearance eval.threads=1 eval.local_registration.enabled=false
       hydra.run.dir=outputs/hydra/dvc/evaluate_clearance/${item.task}_${item.pose}
     deps:
       - rndf/evaluation
@@ -272,7 +273,7 @@ stages:
         python -m pipelines.evaluate params_file=params.yaml task=${item} eval.pose=both_arbitrary eval.method=rndf
         profile=${profile.name} seed=${seed} data_root=${data_root}
         eval.predictions_from=metrics/evaluate/${item}/rndf_both_arbitrary
-        eval.out_dir=metrics/evaluate/${item}/rndf_both_arbitrary_clearance eval.threads=1
+        eval.out_dir=metrics/evaluate/${item}/rndf_both_arbitrary_clearance eval.threads=1 eval.local_registration.enabled=false
         hydra.run.dir=outputs/hydra/dvc/evaluate_clearance/${item}_both_arbitrary
       deps:
         - rndf/evaluation
@@ -291,6 +292,36 @@ stages:
       metrics:
         - metrics/evaluate/${item}/rndf_both_arbitrary_clearance/metrics.json:
             cache: false
+  # R-NDF with the local registration of its query frames (conf/evaluate.yaml eval.local_registration,
+  # the demos' patches: build_patches) and the clearance step: localised afresh (the evaluate runs
+  # predate the query poses it needs); the same trials and localisations as evaluate@<task>-<pose>-rndf
+  evaluate_registration:
+    matrix:
+      task: [mug_on_rack, bowl_on_mug, bottle_in_container]
+      pose: [upright, arbitrary, both_arbitrary]
+    cmd: >-
+      python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf
+      profile=${profile.name} seed=${seed} data_root=${data_root} eval.local_registration.enabled=true
+      eval.out_dir=metrics/evaluate/${item.task}/rndf_registration_${item.pose} eval.threads=1
+      hydra.run.dir=outputs/hydra/dvc/evaluate_registration/${item.task}_${item.pose}
+    deps:
+      - rndf/evaluation
+      - rndf/inference
+      - rndf/sim
+      - rndf/tasks
+      - pipelines/evaluate.py
+      - conf/evaluate.yaml
+      - conf/task/${item.task}.yaml
+      - models
+      - ${data_root}/objects
+    params:
+      - profile.evaluate
+    outs:
+      - metrics/evaluate/${item.task}/rndf_registration_${item.pose}/trials.jsonl:
+          cache: false
+    metrics:
+      - metrics/evaluate/${item.task}/rndf_registration_${item.pose}/metrics.json:
+          cache: false
   evaluate_clearance_patch_match:
     # Patch Match upright followed by the clearance step (registration again: no localisations to reuse)
     foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]

@@ -31,9 +31,10 @@ eval:
   # views (rndf/inference/clearance.py; docs/figures.md "Clearance")
   clearance: {enabled: true, clearance: 0.002, max_push: 0.015, step: 0.001, n_directions: 64, max_behind: 0.02,
               n_points: 1500, two_way: true}
-  # after the localisations: each query frame refined by ICP of the demos' patches around it onto the cloud
+  # after the localisations: the query frames registered onto the clouds by the demos' patches around them
+  # (on where the task's config says `local_registration: true`: bowl_on_mug, mug_on_rack)
   # (rndf/inference/local_registration.py; patches: pipelines.build_patches; settings: docs/figures.md "Local registration")
-  local_registration: {enabled: false, patches: "models/patches_${task.name}.pt", distances: [0.03, 0.015],
+  local_registration: {enabled: "${oc.select:task.local_registration,false}", patches: "models/patches_${task.name}.pt", distances: [0.03, 0.015],
                        iterations: 30, voxel: 0.003, dof: translation, estimation: point_to_point, choose: best, min_fitness: 0.5,
                        score_distance: 0.005,
                        max_shift: 0.03, max_rotation_deg: 45.0, roles: [parent, child]}

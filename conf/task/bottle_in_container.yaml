@@ -8,3 +8,6 @@ success: {settle_steps: 480, flip_steps: 240, upright_deg: 15.0, contact_margin:
 # 80 % against 30 % with the 3 alignment rounds, which drift the query set off the bottle's bottom
 # (docs/figures.md, "bottle_in_container: the alignment rounds hurt")
 targets: {alignment: keypoints, rounds: 0}
+# no local registration of the query frames: on 20 train trials (seed 7, upright) 70 -> 65 %; the
+# container's patches are its flat floor, which fixes no horizontal position (docs/figures.md)
+local_registration: false

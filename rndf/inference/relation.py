@@ -331,11 +331,16 @@ class Relation:
 
     @classmethod
     def load(cls, task: str, models_dir: str | Path = "models", settings: LocalizeSettings | None = None,
-             registration: bool = True) -> "Relation":
-        """The release files of `task` in `models_dir`; with `registration`, its demo patches
-        (`patches_<task>.pt`) too, when they are there."""
+             registration: bool | None = None) -> "Relation":
+        """The release files of `task` in `models_dir`; with `registration` (None: as the task's
+        config says, `local_registration`), its demo patches (`patches_<task>.pt`) too, when
+        they are there."""
         from rndf.inference.local_registration import DemoPatches
         from rndf.models import load_ndf
+        from rndf.tasks import load_task
+
+        if registration is None:
+            registration = load_task(task).local_registration
 
         targets = RelationTargets.load(Path(models_dir) / f"targets_{task}.pt", task=task)
         patches_path = Path(models_dir) / f"patches_{task}.pt"

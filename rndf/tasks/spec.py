@@ -38,6 +38,7 @@ class TaskSpec:
     child: str
     relation: RelationSpec
     success: SuccessSpec = field(default_factory=SuccessSpec)
+    local_registration: bool = False  # R-NDF's frames registered by the demos' patches (chosen on train trials)
 
     @classmethod
     def from_config(cls, cfg: Mapping) -> "TaskSpec":
@@ -50,7 +51,8 @@ class TaskSpec:
                 rel["along"] = tuple(float(v) for v in rel["along"])
             return cls(name=str(cfg["name"]), parent=str(cfg["parent"]["category"]),
                        child=str(cfg["child"]["category"]), relation=RelationSpec(**rel),
-                       success=SuccessSpec(**dict(cfg.get("success") or {})))
+                       success=SuccessSpec(**dict(cfg.get("success") or {})),
+                       local_registration=bool(cfg.get("local_registration", False)))
         except (KeyError, TypeError) as exc:
             raise RndfError(f"task config is incomplete or malformed ({exc}); see conf/task/") from None
 

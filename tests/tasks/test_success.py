@@ -79,3 +79,12 @@ def test_upside_down_child_fails_orientation(task, objects_dir, scene):
 def test_unknown_task_is_a_clear_error():
     with pytest.raises(RndfError, match="unknown task 'mug_on_shelf'.*bottle_in_container"):
         load_task("mug_on_shelf")
+
+
+def test_local_registration_is_the_tasks_choice():
+    """Where the task config turns the local registration on, evaluation and Relation.load follow it."""
+    from tests.conftest import compose_config
+
+    for name, on in (("bowl_on_mug", True), ("mug_on_rack", True), ("bottle_in_container", False)):
+        assert load_task(name).local_registration is on
+        assert compose_config("evaluate", [f"task={name}"]).eval.local_registration.enabled is on
