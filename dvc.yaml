@@ -247,7 +247,7 @@ stages:
       python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf_ebm
       profile=${profile.name} seed=${seed} data_root=${data_root}
       eval.predictions_from=metrics/evaluate/${item.task}/rndf_ebm_${item.pose}
-      eval.out_dir=metrics/evaluate/${item.task}/rndf_ebm_${item.pose}_clearance eval.threads=1 eval.local_registration.enabled=false
+      eval.out_dir=metrics/evaluate/${item.task}/rndf_ebm_${item.pose}_clearance eval.threads=1 eval.local_registration.enabled=false eval.clearance.max_push=0.015
       hydra.run.dir=outputs/hydra/dvc/evaluate_clearance/${item.task}_${item.pose}
     deps:
       - rndf/evaluation
@@ -273,7 +273,7 @@ stages:
         python -m pipelines.evaluate params_file=params.yaml task=${item} eval.pose=both_arbitrary eval.method=rndf
         profile=${profile.name} seed=${seed} data_root=${data_root}
         eval.predictions_from=metrics/evaluate/${item}/rndf_both_arbitrary
-        eval.out_dir=metrics/evaluate/${item}/rndf_both_arbitrary_clearance eval.threads=1 eval.local_registration.enabled=false
+        eval.out_dir=metrics/evaluate/${item}/rndf_both_arbitrary_clearance eval.threads=1 eval.local_registration.enabled=false eval.clearance.max_push=0.015
         hydra.run.dir=outputs/hydra/dvc/evaluate_clearance/${item}_both_arbitrary
       deps:
         - rndf/evaluation
@@ -302,7 +302,7 @@ stages:
     cmd: >-
       python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf
       profile=${profile.name} seed=${seed} data_root=${data_root} eval.local_registration.enabled=true
-      eval.out_dir=metrics/evaluate/${item.task}/rndf_registration_${item.pose} eval.threads=1
+      eval.out_dir=metrics/evaluate/${item.task}/rndf_registration_${item.pose} eval.threads=1 eval.clearance.max_push=0.015
       hydra.run.dir=outputs/hydra/dvc/evaluate_registration/${item.task}_${item.pose}
     deps:
       - rndf/evaluation
@@ -322,6 +322,45 @@ stages:
     metrics:
       - metrics/evaluate/${item.task}/rndf_registration_${item.pose}/metrics.json:
           cache: false
+  # R-NDF as the defaults run it (conf/evaluate.yaml and the task's config: the local registration where the
+  # task turns it on, the clearance step at max_push 25 mm), on the localisations of an earlier stage's
+  # trials (eval.predictions_from: the same trials, not localised again); mug_on_rack upright and arbitrary
+  # have no run with the query poses yet
+  evaluate_default:
+    foreach:
+      bowl_on_mug-upright: {task: bowl_on_mug, pose: upright, source: rndf_registration_upright}
+      bowl_on_mug-arbitrary: {task: bowl_on_mug, pose: arbitrary, source: rndf_registration_arbitrary}
+      bowl_on_mug-both_arbitrary: {task: bowl_on_mug, pose: both_arbitrary, source: rndf_registration_both_arbitrary}
+      mug_on_rack-both_arbitrary: {task: mug_on_rack, pose: both_arbitrary, source: rndf_registration_both_arbitrary}
+      bottle_in_container-upright: {task: bottle_in_container, pose: upright, source: rndf_ebm_upright}
+      bottle_in_container-arbitrary: {task: bottle_in_container, pose: arbitrary, source: rndf_ebm_arbitrary}
+      bottle_in_container-both_arbitrary: {task: bottle_in_container, pose: both_arbitrary, source: rndf_both_arbitrary}
+    do:
+      cmd: >-
+        python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf
+        profile=${profile.name} seed=${seed} data_root=${data_root}
+        eval.predictions_from=metrics/evaluate/${item.task}/${item.source}
+        eval.out_dir=metrics/evaluate/${item.task}/rndf_default_${item.pose} eval.threads=1
+        hydra.run.dir=outputs/hydra/dvc/evaluate_default/${item.task}_${item.pose}
+      deps:
+        - rndf/evaluation
+        - rndf/inference
+        - rndf/sim
+        - rndf/tasks
+        - pipelines/evaluate.py
+        - conf/evaluate.yaml
+        - conf/task/${item.task}.yaml
+        - models
+        - ${data_root}/objects
+        - metrics/evaluate/${item.task}/${item.source}/trials.jsonl
+      params:
+        - profile.evaluate
+      outs:
+        - metrics/evaluate/${item.task}/rndf_default_${item.pose}/trials.jsonl:
+            cache: false
+      metrics:
+        - metrics/evaluate/${item.task}/rndf_default_${item.pose}/metrics.json:
+            cache: false
   evaluate_clearance_patch_match:
     # Patch Match upright followed by the clearance step (registration again: no localisations to reuse)
     foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]
@@ -329,7 +368,7 @@ stages:
       cmd: >-
         python -m pipelines.evaluate params_file=params.yaml task=${item} eval.pose=upright eval.method=patch_match
         profile=${profile.name} seed=${seed} data_root=${data_root}
-        eval.out_dir=metrics/evaluate/${item}/patch_match_upright_clearance eval.threads=1
+        eval.out_dir=metrics/evaluate/${item}/patch_match_upright_clearance eval.threads=1 eval.clearance.max_push=0.015
         hydra.run.dir=outputs/hydra/dvc/evaluate_clearance/${item}_patch_match_upright
       deps:
         - rndf/evaluation

@@ -52,6 +52,9 @@ def run_ablation(cfg: DictConfig) -> dict:
             m = evaluate(_compose("evaluate", [*base, f"eval.method={variant.method}", f"eval.pose={pose}",
                                                f"eval.n_trials={cfg.n_trials}", f"eval.seed={cfg.eval_seed}",
                                                f"eval.targets={targets}", f"eval.out_dir={runs}/{name}_{pose}",
+                                               # the paper's components alone: the demo patches belong to the
+                                               # release targets' alignment, not to a variant's
+                                               "eval.local_registration.enabled=false",
                                                *cfg.get("eval_overrides", [])]))
             m.pop("table")
             m["variant"] = name
