@@ -43,3 +43,12 @@ def objects_dir(tmp_path_factory, ranges):
     for c in CATEGORIES:
         make_procedural(c, ranges[c], root, 2, 1, seed=0, visual_segments=48, collision_segments=16)
     return root
+
+
+@pytest.fixture(scope="module")
+def scene(scene_cfg):
+    """A PyBullet scene with the table, one per test module."""
+    from rndf.sim import Scene
+
+    with Scene(scene_cfg) as s:
+        yield s

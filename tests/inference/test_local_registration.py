@@ -13,13 +13,7 @@ from rndf.geometry import make_pose, transform_points, yaw_rotation
 from rndf.inference.local_registration import (DemoPatches, LocalRegistrationSettings, build_patches,
                                                refine_frame, refine_relation)
 from rndf.objects.instance import list_instances
-from rndf.sim import Scene, cameras_from_config
-
-
-@pytest.fixture(scope="module")
-def scene(scene_cfg):
-    with Scene(scene_cfg) as s:
-        yield s
+from rndf.sim import cameras_from_config
 
 
 def _observed(scene, inst, pose):

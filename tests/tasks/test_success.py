@@ -8,17 +8,10 @@ import pytest
 from rndf.errors import RndfError
 from rndf.geometry import make_pose, yaw_rotation
 from rndf.objects.instance import list_instances
-from rndf.sim.scene import Scene
 from rndf.tasks import check_success, load_task
 from rndf.tasks.oracle import oracle_relation
 
 TASKS = ["mug_on_rack", "bowl_on_mug", "bottle_in_container"]
-
-
-@pytest.fixture(scope="module")
-def scene(scene_cfg):
-    with Scene(scene_cfg) as s:
-        yield s
 
 
 def _setup(task, objects_dir, scene, seed=0):
