@@ -30,7 +30,7 @@ eval:
   # child's and the parent's observed points `clearance` outside each other, the insides told from the depth
   # views (rndf/inference/clearance.py; docs/figures.md "Clearance"; max_push 25 mm from the train sweeps, "Local registration")
   clearance: {enabled: true, clearance: 0.002, max_push: 0.025, step: 0.001, n_directions: 64, max_behind: 0.02,
-              n_points: 1500, two_way: true}
+              n_points: 1500, two_way: true, witnesses: 8}
   # after the localisations: the query frames registered onto the clouds by the demos' patches around them
   # (on where the task's config says `local_registration: true`: bowl_on_mug, mug_on_rack)
   # (rndf/inference/local_registration.py; patches: pipelines.build_patches; settings: docs/figures.md "Local registration")

@@ -9,6 +9,9 @@ points, moved by T_B, are tested against the parent, and the parent's points aga
 (mapped back into the child's observed pose), for candidate translations of growing length in
 `n_directions` directions; the shortest one that leaves every tested point at least `clearance`
 outside the other object is applied (the child then falls the last millimetres when released).
+A direction is first tried on the few points that stopped it at the last length (`witnesses`):
+nearly all fail there, and only the others are tested on every point, which gives the same push
+as testing every point everywhere for ~1/7 of the time (benchmarks/clearance_speed.py).
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ class ClearanceSettings:
     max_behind: float = 0.02       # see DepthViews.inside
     two_way: bool = True           # also test the parent's points against the child (else the child's alone)
     n_points: int = 1500           # each object's tested points near the other (a random subset)
+    witnesses: int = 8             # points kept per direction to reject it cheaply at the next length (0: test all)
     seed: int = 0
 
 
@@ -98,26 +102,54 @@ def resolve_overlap(T_B, parent_points, child_points, views, settings: Clearance
     to_child = _SignedDistance(child_points, views, "child", s.max_behind)
     R_inv, p = T_B[:3, :3].T, T_B[:3, 3]
 
-    def violations(ts: np.ndarray) -> np.ndarray:
-        """(C,) the deepest violation of each candidate translation (C, 3); 0 where clear."""
-        worst = np.zeros(len(ts))
-        if len(child_test):
-            sd = to_parent((child_test[None] + ts[:, None]).reshape(-1, 3)).reshape(len(ts), -1)
-            worst = np.maximum(worst, np.max(s.clearance - sd, axis=1))
-        if len(parent_test):
-            # a parent point y is inside the moved child where R^T (y - t - p) is inside the observed one
-            back = ((parent_test[None] - ts[:, None] - p) @ R_inv.T).reshape(-1, 3)
-            worst = np.maximum(worst, np.max(s.clearance - to_child(back).reshape(len(ts), -1), axis=1))
-        return np.maximum(worst, 0.0)
+    tested = len(child_test) + len(parent_test)
 
-    overlap = float(violations(np.zeros((1, 3)))[0])
+    def margins(ts: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """(K,) how far tested point idx[k], with the child moved by ts[k], is inside the other object
+        (clearance - signed distance; <= 0 where clear). idx counts the child's points, then the parent's."""
+        out = np.empty(len(idx))
+        on_child = idx < len(child_test)
+        if on_child.any():
+            out[on_child] = s.clearance - to_parent(child_test[idx[on_child]] + ts[on_child])
+        if (~on_child).any():
+            # a parent point y is inside the moved child where R^T (y - t - p) is inside the observed one
+            y = parent_test[idx[~on_child] - len(child_test)]
+            out[~on_child] = s.clearance - to_child((y - ts[~on_child] - p) @ R_inv.T)
+        return out
+
+    def clear(ts: np.ndarray, witnesses: dict) -> np.ndarray:
+        """(C,) whether candidate translation ts[c] leaves every tested point clear. A candidate is first
+        tried on the points that stopped its direction at the last length (`witnesses`, updated here):
+        most fail there, and only the rest are tested on every point, so the answer is the full test's."""
+        ok = np.ones(len(ts), bool)
+        if s.witnesses > 0:
+            rows = [c for c in range(len(ts)) if c in witnesses]
+            if rows:
+                idx = np.concatenate([witnesses[c] for c in rows])
+                owner = np.repeat(rows, [len(witnesses[c]) for c in rows])
+                bad = np.unique(owner[margins(ts[owner], idx) > 0])
+                ok[bad] = False
+        full = np.flatnonzero(ok)
+        if len(full) and tested:
+            owner, idx = np.repeat(full, tested), np.tile(np.arange(tested), len(full))
+            m = margins(ts[owner], idx).reshape(len(full), tested)
+            for row, c in enumerate(full):
+                if m[row].max() > 0:
+                    ok[c] = False
+                    if s.witnesses > 0:
+                        k = min(s.witnesses, tested)
+                        witnesses[c] = np.argpartition(-m[row], k - 1)[:k]
+        return ok
+
+    overlap = float(max(0.0, margins(np.zeros((tested, 3)), np.arange(tested)).max())) if tested else 0.0
     push = np.zeros(3)
     if overlap > 0:
         directions = fibonacci_sphere(s.n_directions)
+        witnesses: dict = {}
         for length in np.arange(1, int(round(s.max_push / s.step)) + 1) * s.step:
-            v = violations(length * directions)
-            if v.min() == 0.0:
-                push = length * directions[int(np.argmin(v))]
+            ok = clear(length * directions, witnesses)
+            if ok.any():
+                push = length * directions[int(np.flatnonzero(ok)[0])]
                 break
     cleared = overlap == 0.0 or bool(np.any(push))
     out = T_B.copy()

@@ -80,6 +80,20 @@ def test_good_placement_is_left_nearly_where_it_is(task, objects_dir, scene):
     assert check_success(scene, parent, child, pp, res.T_B @ cp, spec.success).success
 
 
+@pytest.mark.parametrize("task", ["mug_on_rack", "bowl_on_mug"])
+def test_witness_points_give_the_same_push_as_testing_every_point(task, objects_dir, scene):
+    spec, parent, child, pp, cp, placed, parent_pts, child_pts, views = _observed(task, objects_dir, scene)
+    rng = np.random.default_rng(1)
+    for depth in (0.006, 0.012):
+        into = _into_parent(spec, placed) + rng.normal(0.0, 0.3, 3)
+        T_B = make_pose(None, depth * into / np.linalg.norm(into)) @ placed @ np.linalg.inv(cp)
+        every = resolve_overlap(T_B, parent_pts, child_pts, views, ClearanceSettings(witnesses=0))
+        fast = resolve_overlap(T_B, parent_pts, child_pts, views, ClearanceSettings(witnesses=8))
+        assert every.overlap_m > 0 and np.any(every.push)
+        assert np.array_equal(every.T_B, fast.T_B) and every.overlap_m == fast.overlap_m
+        assert every.cleared == fast.cleared
+
+
 def test_child_far_from_the_parent_is_not_moved(objects_dir, scene):
     *_, cp, placed, parent_pts, child_pts, views = _observed("bottle_in_container", objects_dir, scene)
     res = resolve_overlap(make_pose(None, (0.0, 0.0, 0.3)) @ placed @ np.linalg.inv(cp), parent_pts, child_pts, views)
