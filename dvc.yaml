@@ -324,13 +324,14 @@ stages:
           cache: false
   # R-NDF as the defaults run it (conf/evaluate.yaml and the task's config: the local registration where the
   # task turns it on, the clearance step at max_push 25 mm), on the localisations of an earlier stage's
-  # trials (eval.predictions_from: the same trials, not localised again); mug_on_rack upright and arbitrary
-  # have no run with the query poses yet
+  # trials (eval.predictions_from: the same trials, not localised again)
   evaluate_default:
     foreach:
       bowl_on_mug-upright: {task: bowl_on_mug, pose: upright, source: rndf_registration_upright}
       bowl_on_mug-arbitrary: {task: bowl_on_mug, pose: arbitrary, source: rndf_registration_arbitrary}
       bowl_on_mug-both_arbitrary: {task: bowl_on_mug, pose: both_arbitrary, source: rndf_registration_both_arbitrary}
+      mug_on_rack-upright: {task: mug_on_rack, pose: upright, source: rndf_registration_upright}
+      mug_on_rack-arbitrary: {task: mug_on_rack, pose: arbitrary, source: rndf_registration_arbitrary}
       mug_on_rack-both_arbitrary: {task: mug_on_rack, pose: both_arbitrary, source: rndf_registration_both_arbitrary}
       bottle_in_container-upright: {task: bottle_in_container, pose: upright, source: rndf_ebm_upright}
       bottle_in_container-arbitrary: {task: bottle_in_container, pose: arbitrary, source: rndf_ebm_arbitrary}

@@ -298,6 +298,19 @@ def placement_summary(records: Sequence[dict]) -> dict:
                           "seconds_per_trial": float(np.mean([p["seconds"] for p in placed]))}}
 
 
+def registration_summary(records: Sequence[dict]) -> dict:
+    """The local registration over the trials: how many it registered (a demo accepted), the median
+    shift of each frame in those, its seconds per trial; {} where no trial was registered."""
+    done = [r["info"]["registration"] for r in records if "registration" in r.get("info", {})]
+    if not done:
+        return {}
+    accepted = [d for d in done if d.get("accepted")]
+    shift = lambda role: float(np.median([d[role]["shift_m"] for d in accepted])) if accepted else 0.0  # noqa: E731
+    return {"registration": {"trials": len(done), "accepted": len(accepted),
+                             "median_parent_shift_m": shift("parent"), "median_child_shift_m": shift("child"),
+                             "seconds_per_trial": float(np.mean([d["seconds"] for d in done]))}}
+
+
 def _if_known(key: str, value) -> dict:
     return {} if value is None else {key: value}
 
@@ -328,7 +341,7 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
                                         "gained": int(sum(a and not b for a, b in zip(now, then))),
                                         "lost": int(sum(b and not a for a, b in zip(now, then)))}}
     return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired, **energy_curve(records),
-            **placement_summary(records),
+            **registration_summary(records), **placement_summary(records),
             "success_rate": rate("success"), **_if_known("spec_success_rate", spec_success_rate(records)),
             "rates": {c: rate(c) for c in CRITERIA},
             "failures": {c: int(sum(not r.get(c) for r in records)) for c in CRITERIA},

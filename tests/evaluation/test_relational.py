@@ -221,6 +221,23 @@ def test_the_energy_curve_is_the_mean_over_trials_and_counts_monotone_descents()
     assert "energy_curve" in summarise([{**r, "seconds": 1.0} for r in records[:2]], "t", "upright", "rndf_ebm")
 
 
+def test_the_registration_summary_counts_accepted_trials_and_their_median_shifts():
+    from rndf.evaluation.relational import registration_summary
+
+    def reg(parent, child, seconds):
+        return {"info": {"registration": {"accepted": True, "parent": {"shift_m": parent},
+                                          "child": {"shift_m": child}, "seconds": seconds}}, "seconds": 1.0}
+
+    refused = {"info": {"registration": {"accepted": False, "reason": "no demo", "seconds": 4.0}}, "seconds": 1.0}
+    records = [reg(0.01, 0.002, 1.0), reg(0.03, 0.004, 1.0), reg(0.02, 0.009, 2.0), refused, {"info": {}, "seconds": 1.0}]
+    m = registration_summary(records)["registration"]
+    assert m["trials"] == 4 and m["accepted"] == 3 and m["seconds_per_trial"] == 2.0
+    assert m["median_parent_shift_m"] == 0.02 and m["median_child_shift_m"] == 0.004
+    assert registration_summary(records[3:4])["registration"]["accepted"] == 0
+    assert registration_summary([{"info": {}}]) == {}
+    assert summarise(records, "t", "upright", "rndf")["registration"] == m
+
+
 def test_the_specs_success_rate_leaves_out_only_the_overlap_limit():
     from rndf.evaluation.relational import spec_success_rate
 
