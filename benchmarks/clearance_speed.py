@@ -49,7 +49,7 @@ def main() -> None:
     args = ap.parse_args()
     full = run(args, 0, args.out / "all_points")
     fast = run(args, args.witnesses, args.out / f"witnesses_{args.witnesses}")
-    same = [np.allclose(a["T_B"], b["T_B"], atol=0, rtol=0) and a["success"] == b["success"]
+    same = [np.array_equal(a["T_B"], b["T_B"]) and a["success"] == b["success"]
             for a, b in zip(full, fast) if "T_B" in a and "T_B" in b]
     t_full, t_fast = clearance_seconds(full), clearance_seconds(fast)
     print(f"{args.task} {args.pose}, {len(full)} trials from {args.source}")

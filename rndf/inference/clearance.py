@@ -117,37 +117,36 @@ def resolve_overlap(T_B, parent_points, child_points, views, settings: Clearance
             out[~on_child] = s.clearance - to_child((y - ts[~on_child] - p) @ R_inv.T)
         return out
 
-    def clear(ts: np.ndarray, witnesses: dict) -> np.ndarray:
-        """(C,) whether candidate translation ts[c] leaves every tested point clear. A candidate is first
-        tried on the points that stopped its direction at the last length (`witnesses`, updated here):
-        most fail there, and only the rest are tested on every point, so the answer is the full test's."""
+    k = min(s.witnesses, tested)
+
+    def clear(ts: np.ndarray, witnesses: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+        """(C,) whether candidate translation ts[c] leaves every tested point clear, and the (C, k)
+        witnesses for the next length. Direction c is first tried on the k points that stopped it at
+        the last length (`witnesses[c]`; every direction has them after the first length, since any
+        clear one ends the search): most fail there, and only the rest are tested on every point, so
+        the answer is the full test's."""
         ok = np.ones(len(ts), bool)
-        if s.witnesses > 0:
-            rows = [c for c in range(len(ts)) if c in witnesses]
-            if rows:
-                idx = np.concatenate([witnesses[c] for c in rows])
-                owner = np.repeat(rows, [len(witnesses[c]) for c in rows])
-                bad = np.unique(owner[margins(ts[owner], idx) > 0])
-                ok[bad] = False
+        if witnesses is not None:
+            on_witnesses = margins(np.repeat(ts, k, axis=0), witnesses.ravel()).reshape(len(ts), k)
+            ok = ~np.any(on_witnesses > 0, axis=1)
         full = np.flatnonzero(ok)
-        if len(full) and tested:
-            owner, idx = np.repeat(full, tested), np.tile(np.arange(tested), len(full))
-            m = margins(ts[owner], idx).reshape(len(full), tested)
-            for row, c in enumerate(full):
-                if m[row].max() > 0:
-                    ok[c] = False
-                    if s.witnesses > 0:
-                        k = min(s.witnesses, tested)
-                        witnesses[c] = np.argpartition(-m[row], k - 1)[:k]
-        return ok
+        if len(full):
+            m = margins(np.repeat(ts[full], tested, axis=0), np.tile(np.arange(tested), len(full)))
+            m = m.reshape(len(full), tested)
+            failed = m.max(axis=1) > 0
+            ok[full[failed]] = False
+            if k:
+                witnesses = np.zeros((len(ts), k), int) if witnesses is None else witnesses
+                witnesses[full[failed]] = np.argpartition(-m[failed], k - 1, axis=1)[:, :k]
+        return ok, witnesses
 
     overlap = float(max(0.0, margins(np.zeros((tested, 3)), np.arange(tested)).max())) if tested else 0.0
     push = np.zeros(3)
     if overlap > 0:
         directions = fibonacci_sphere(s.n_directions)
-        witnesses: dict = {}
+        witnesses = None
         for length in np.arange(1, int(round(s.max_push / s.step)) + 1) * s.step:
-            ok = clear(length * directions, witnesses)
+            ok, witnesses = clear(length * directions, witnesses)
             if ok.any():
                 push = length * directions[int(np.flatnonzero(ok)[0])]
                 break
