@@ -406,8 +406,11 @@ stages:
         - models
         - ${data_root}/demos/${item}
         - ${data_root}/objects
+        # the aligned variants' localisations (conf/ablation.yaml predictions_from)
+        - metrics/evaluate/${item}/rndf_ebm_upright/trials.jsonl
+        - metrics/evaluate/${item}/rndf_ebm_arbitrary/trials.jsonl
       params:
-        - profile.evaluate
+        - profile.ablation
       outs:
         - metrics/ablation/${item}/runs:
             cache: false

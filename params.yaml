@@ -42,6 +42,8 @@ profile:
     n_iters: 150
   evaluate:
     n_trials: 100
+  ablation:
+    n_trials: 30
   train_ebm:
     max_steps: 1000
     max_minutes: 25

@@ -6,7 +6,7 @@ defaults:
 
 out_dir: metrics/ablation/${task.name}
 poses: [upright, arbitrary]
-n_trials: ${profile.evaluate.n_trials}
+n_trials: ${profile.ablation.n_trials}   # the default profile: 30 (CPU time of the variants that localise)
 eval_seed: 123
 eval_overrides: []    # more evaluate overrides for every run, last: e.g. "eval_overrides=['eval.threads=1']"
 # each variant: build_targets overrides (null, or the task's release construction: the release
@@ -14,5 +14,9 @@ eval_overrides: []    # more evaluate overrides for every run, last: e.g. "eval_
 variants:
   one_demo: {targets: {n_demos: 1, rounds: 0}, method: rndf}
   demos_unaligned: {targets: {rounds: 0, alignment: keypoints}, method: rndf}
-  demos_aligned: {targets: {rounds: 3, alignment: rounds}, method: rndf}
-  demos_aligned_ebm: {targets: {rounds: 3, alignment: rounds}, method: rndf_ebm}
+  # the aligned variants use the release targets, whose localisations the DVC evaluate stage made on the
+  # same trials: they are reused (predictions_from, {pose} filled in), not redone
+  demos_aligned: {targets: {rounds: 3, alignment: rounds}, method: rndf,
+                  predictions_from: "metrics/evaluate/${task.name}/rndf_ebm_{pose}"}
+  demos_aligned_ebm: {targets: {rounds: 3, alignment: rounds}, method: rndf_ebm,
+                      predictions_from: "metrics/evaluate/${task.name}/rndf_ebm_{pose}"}

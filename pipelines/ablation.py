@@ -3,7 +3,10 @@ with alignment; with alignment + EBM refinement, per pose mode, on the same tria
 
 A variant whose target settings are the task's release construction (conf/build_targets.yaml
 with the task's `targets:`) evaluates the release targets; variants with the same settings share
-one build.
+one build. A variant with `predictions_from` (a run directory, `{pose}` filled in) takes that
+run's R-NDF localisations of the same trials instead of localising again (`eval.predictions_from`):
+the aligned variants reuse the DVC `evaluate` stage's runs, which localised with the release
+targets, so only the variants with their own targets localise here.
 
 Writes `<out_dir>/ablation.json` (success rates per variant and pose, with the per-criterion
 rates), `ablation.csv` (for `dvc plots`), `table.md`, and the ablation targets and each
@@ -49,7 +52,9 @@ def run_ablation(cfg: DictConfig) -> dict:
             # the release's own construction (or one built for an earlier variant) is reused
             targets = built.get(extra, targets)
         for pose in cfg.poses:
-            m = evaluate(_compose("evaluate", [*base, f"eval.method={variant.method}", f"eval.pose={pose}",
+            reuse = variant.get("predictions_from")
+            reuse = [f"eval.predictions_from={str(reuse).format(pose=pose)}"] if reuse else []
+            m = evaluate(_compose("evaluate", [*base, *reuse, f"eval.method={variant.method}", f"eval.pose={pose}",
                                                f"eval.n_trials={cfg.n_trials}", f"eval.seed={cfg.eval_seed}",
                                                f"eval.targets={targets}", f"eval.out_dir={runs}/{name}_{pose}",
                                                # the paper's components alone: the demo patches belong to the

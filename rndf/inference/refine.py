@@ -20,6 +20,7 @@ class RefineSettings:
     steps: int = 8                 # gradient steps on the energy
     n_parent_points: int = 1000
     gain_scale: float = 1.0        # multiplies the learned step gains
+    dof: str = "rigid"             # rigid | rotation (turn about the centroid only) | translation
 
 
 @dataclass
@@ -51,7 +52,8 @@ def refine_relation(energy: RelationEnergy, parent_ndf: NDF, child_ndf: NDF, par
         enc = parent_ndf.encode(P)
         child_desc = child_ndf.descriptors(C, C)
     with _frozen(energy), _frozen(parent_ndf):     # gradients to the motion only
-        t, r, energies, _, pivot = refiner.run(enc, C, child_desc, steps=s.steps, gain_scale=s.gain_scale)
+        t, r, energies, _, pivot = refiner.run(enc, C, child_desc, steps=s.steps, gain_scale=s.gain_scale,
+                                                    dof=s.dof)
     D = motion_matrix(pivot.double(), t.double(), r.double())[0].numpy()
     if not np.isfinite(D).all():
         raise RndfError("energy refinement diverged (non-finite pose); check the energy checkpoint")

@@ -118,6 +118,9 @@ def motion_matrix(pivot: torch.Tensor, t: torch.Tensor, r: torch.Tensor) -> torc
     return T
 
 
+DOFS = ("rigid", "rotation", "translation")
+
+
 class Refiner:
     """Gradient descent on the energy of the child's placement, differentiable when unrolled."""
 
@@ -129,14 +132,23 @@ class Refiner:
         return self.energy(self.parent_ndf.descriptors_from(enc, points), child_desc)
 
     def run(self, enc: Encoded, child_points: torch.Tensor, child_desc: torch.Tensor,
-            steps: int | None = None, create_graph: bool = False, gain_scale: float = 1.0):
+            steps: int | None = None, create_graph: bool = False, gain_scale: float = 1.0,
+            dof: str = "rigid"):
         """Refine from the given child points (B, M, 3) on the encoded parents.
+
+        `dof`: "rigid" moves and turns the child; "rotation" only turns it about its centroid,
+        "translation" only moves it (the other part of every step is zero).
 
         Returns (t (B, 3), r (B, 3), energies (steps + 1, B), points after every step
         [(B, M, 3)] * (steps + 1)); with create_graph the result is differentiable with respect
         to the energy's parameters (training)."""
         c = self.cfg
         steps = c.steps if steps is None else steps
+        if dof not in DOFS:
+            from rndf.errors import RndfError
+
+            raise RndfError(f"refinement dof must be one of {', '.join(DOFS)}, not '{dof}'")
+        move_t, move_r = float(dof != "rotation"), float(dof != "translation")
         B = child_points.shape[0]
         pivot = child_points.mean(dim=1, keepdim=True).detach()
         t = torch.zeros(B, 3, dtype=child_points.dtype, requires_grad=True)
@@ -151,8 +163,8 @@ class Refiner:
                 break
             gt, gr = torch.autograd.grad(e.sum(), (t, r), create_graph=create_graph)
             a_t, a_r = (gain_scale * self.energy.log_gain.exp()).unbind()
-            t = t - c.max_step_translation * torch.tanh(a_t * gt / c.max_step_translation)
-            r = r - c.max_step_rotation * torch.tanh(a_r * gr / c.max_step_rotation)
+            t = t - move_t * c.max_step_translation * torch.tanh(a_t * gt / c.max_step_translation)
+            r = r - move_r * c.max_step_rotation * torch.tanh(a_r * gr / c.max_step_rotation)
             if not create_graph:
                 t, r = t.detach().requires_grad_(True), r.detach().requires_grad_(True)
         return t.detach() if not create_graph else t, r.detach() if not create_graph else r, \

@@ -213,3 +213,22 @@ def test_the_training_loss_adds_the_weighted_penetration():
         depth = float(torch.stack([module._penetration(enc, p.detach()) for p in trail[1:]]).mean())
     assert depth > 9.0
     assert losses[10.0] == pytest.approx(losses[0.0] + 10.0 * depth, rel=1e-4, abs=1e-7)
+
+
+def test_refinement_dof_keeps_the_other_part_of_the_motion_fixed():
+    torch.manual_seed(0)
+    parent, child = NDF(TINY, "mug").eval(), NDF(TINY, "bowl").eval()
+    energy = EBMModule(parent, child, EBMConfig(n_points=32, steps=3), 1e-3, 1).energy.eval()
+    demo = _demo(np.random.default_rng(1))
+    T_B = np.eye(4)
+    T_B[:3, 3] = [0.01, 0.0, 0.0]
+    run = {dof: refine_relation(energy, parent, child, demo.parent_final_cloud, demo.child_final_cloud, T_B,
+                                RefineSettings(steps=3, n_parent_points=200, dof=dof))
+           for dof in ("rigid", "rotation", "translation")}
+    assert run["rigid"].shift_m > 0 and run["rigid"].rotation_deg > 0
+    assert run["rotation"].shift_m == 0 and run["rotation"].rotation_deg > 0
+    assert run["translation"].shift_m > 0 and run["translation"].rotation_deg < 1e-6
+    assert np.allclose(run["translation"].correction[:3, :3], np.eye(3))
+    with pytest.raises(RndfError, match="dof must be one of"):
+        refine_relation(energy, parent, child, demo.parent_final_cloud, demo.child_final_cloud, T_B,
+                        RefineSettings(steps=1, dof="yaw"))

@@ -88,3 +88,29 @@ def test_a_variant_built_as_the_release_uses_the_release_targets_and_equal_varia
     assert builds == ["out/runs/targets_unaligned.pt"]
     assert evaluated == [("models/targets_mug_on_rack.pt", "rndf"), ("out/runs/targets_unaligned.pt", "rndf"),
                          ("out/runs/targets_unaligned.pt", "rndf_ebm")]
+
+
+def test_the_release_variants_reuse_the_evaluate_stage_localisations_of_each_pose(tmp_path, monkeypatch):
+    from hydra import compose
+
+    import pipelines.build_targets as build_targets
+    import pipelines.evaluate as evaluate
+    from pipelines.ablation import run_ablation
+
+    evaluated = []
+    monkeypatch.setattr(build_targets, "build", lambda cfg: None)
+    monkeypatch.setattr(evaluate, "evaluate", lambda cfg: evaluated.append(
+        (cfg.eval.method, cfg.eval.pose, cfg.eval.predictions_from)) or {
+        "table": "", "success_rate": 0.5, "rates": {}, "failures": {}, "n_trials": 2, "seconds_per_trial": 1.0,
+        "task": cfg.task.name, "pose": cfg.eval.pose, "method": cfg.eval.method})
+    monkeypatch.setattr("rndf.evaluation.relational.markdown_table", lambda rows: "table")
+    monkeypatch.chdir(tmp_path)
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose(config_name="ablation", overrides=["task=bowl_on_mug", "out_dir=out"])
+        run_ablation(cfg)
+    reused = "metrics/evaluate/bowl_on_mug/rndf_ebm_{}"
+    assert evaluated == [("rndf", "upright", None), ("rndf", "arbitrary", None),
+                         ("rndf", "upright", None), ("rndf", "arbitrary", None),
+                         ("rndf", "upright", reused.format("upright")), ("rndf", "arbitrary", reused.format("arbitrary")),
+                         ("rndf_ebm", "upright", reused.format("upright")),
+                         ("rndf_ebm", "arbitrary", reused.format("arbitrary"))]
