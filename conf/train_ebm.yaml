@@ -21,6 +21,7 @@ ebm:
   step_gain_rotation: 30.0      #   the bounded steps for an energy of learned scale)
   max_step_translation: 0.02    # metres per step (tanh bound)
   max_step_rotation: 0.1        # radians per step
+  dof: rigid                    # what the refinement moves: rigid | rotation (about the child centroid) | translation
 # demo augmentation and the perturbation undone (rndf/data/ebm_samples.py)
 augment:
   n_parent_points: 1000

@@ -20,7 +20,8 @@ class RefineSettings:
     steps: int = 8                 # gradient steps on the energy
     n_parent_points: int = 1000
     gain_scale: float = 1.0        # multiplies the learned step gains
-    dof: str = "rigid"             # rigid | rotation (turn about the centroid only) | translation
+    dof: str | None = None         # rigid | rotation (turn about the centroid only) | translation;
+                                   # None: as the energy was trained (its EBMConfig.dof)
 
 
 @dataclass

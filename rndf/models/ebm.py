@@ -42,6 +42,7 @@ class EBMConfig:
     step_gain_rotation: float = 30.0      # initial a_r (learned)
     max_step_translation: float = 0.02    # s_t, metres per step
     max_step_rotation: float = 0.1        # s_r, radians per step
+    dof: str = "rigid"           # what the unrolled refinement moves in training (Refiner.run)
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -133,17 +134,19 @@ class Refiner:
 
     def run(self, enc: Encoded, child_points: torch.Tensor, child_desc: torch.Tensor,
             steps: int | None = None, create_graph: bool = False, gain_scale: float = 1.0,
-            dof: str = "rigid"):
+            dof: str | None = None):
         """Refine from the given child points (B, M, 3) on the encoded parents.
 
         `dof`: "rigid" moves and turns the child; "rotation" only turns it about its centroid,
-        "translation" only moves it (the other part of every step is zero).
+        "translation" only moves it (the other part of every step is zero); None: the dof the
+        energy was trained with (`EBMConfig.dof`).
 
         Returns (t (B, 3), r (B, 3), energies (steps + 1, B), points after every step
         [(B, M, 3)] * (steps + 1)); with create_graph the result is differentiable with respect
         to the energy's parameters (training)."""
         c = self.cfg
         steps = c.steps if steps is None else steps
+        dof = c.dof if dof is None else dof
         if dof not in DOFS:
             from rndf.errors import RndfError
 

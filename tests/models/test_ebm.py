@@ -232,3 +232,8 @@ def test_refinement_dof_keeps_the_other_part_of_the_motion_fixed():
     with pytest.raises(RndfError, match="dof must be one of"):
         refine_relation(energy, parent, child, demo.parent_final_cloud, demo.child_final_cloud, T_B,
                         RefineSettings(steps=1, dof="yaw"))
+    # unset, the refinement moves what the energy was trained to move
+    energy.cfg.dof = "rotation"
+    as_trained = refine_relation(energy, parent, child, demo.parent_final_cloud, demo.child_final_cloud, T_B,
+                                 RefineSettings(steps=3, n_parent_points=200))
+    assert np.array_equal(as_trained.T_B, run["rotation"].T_B)
