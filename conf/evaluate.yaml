@@ -17,9 +17,10 @@ eval:
   child_checkpoint: models/ndf_${task.child.category}.ckpt
   targets: models/targets_${task.name}.pt
   ebm: models/ebm_${task.name}.ckpt          # rndf_ebm: the relation energy (pipelines.train_ebm)
-  # rndf_ebm: energy descent after R-NDF; dof: rigid, rotation (turn about the child centroid only) or translation
+  # rndf_ebm: energy descent after R-NDF; dof: rigid, rotation (turn about the child centroid only) or translation;
+  # max_step_*: a trust region per step (m, rad) in place of the energy's trained bounds (null: those)
   # (steps, gain, dof chosen on train instances: docs/figures.md, "EBM after the registration")
-  refine: {steps: 8, n_parent_points: 1000, gain_scale: 0.25, dof: rigid}
+  refine: {steps: 8, n_parent_points: 1000, gain_scale: 0.25, dof: rigid, max_step_translation: null, max_step_rotation: null}
   demos_dir: ${data_root}/demos/${task.name}
   # n_query: a subset of X (speed); reach: keep the query origin within reach x cloud radius;
   # surface_weight: the query points' distances to the cloud (chosen on train instances: benchmarks/surface_weight_sweep.py)

@@ -22,6 +22,8 @@ class RefineSettings:
     gain_scale: float = 1.0        # multiplies the learned step gains
     dof: str | None = None         # rigid | rotation (turn about the centroid only) | translation;
                                    # None: as the energy was trained (its EBMConfig.dof)
+    max_step_translation: float | None = None   # metres per step; None: the energy's trained bound
+    max_step_rotation: float | None = None      # radians per step; None: the energy's trained bound
 
 
 @dataclass
@@ -54,7 +56,8 @@ def refine_relation(energy: RelationEnergy, parent_ndf: NDF, child_ndf: NDF, par
         child_desc = child_ndf.descriptors(C, C)
     with _frozen(energy), _frozen(parent_ndf):     # gradients to the motion only
         t, r, energies, _, pivot = refiner.run(enc, C, child_desc, steps=s.steps, gain_scale=s.gain_scale,
-                                                    dof=s.dof)
+                                                    dof=s.dof, max_step_translation=s.max_step_translation,
+                                                    max_step_rotation=s.max_step_rotation)
     D = motion_matrix(pivot.double(), t.double(), r.double())[0].numpy()
     if not np.isfinite(D).all():
         raise RndfError("energy refinement diverged (non-finite pose); check the energy checkpoint")

@@ -134,12 +134,15 @@ class Refiner:
 
     def run(self, enc: Encoded, child_points: torch.Tensor, child_desc: torch.Tensor,
             steps: int | None = None, create_graph: bool = False, gain_scale: float = 1.0,
-            dof: str | None = None):
+            dof: str | None = None, max_step_translation: float | None = None,
+            max_step_rotation: float | None = None):
         """Refine from the given child points (B, M, 3) on the encoded parents.
 
         `dof`: "rigid" moves and turns the child; "rotation" only turns it about its centroid,
         "translation" only moves it (the other part of every step is zero); None: the dof the
-        energy was trained with (`EBMConfig.dof`).
+        energy was trained with (`EBMConfig.dof`). `max_step_*` bound each step at test time
+        in place of the trained bounds (a trust region: the steps saturate the tanh once the
+        energy's gradient is large, so the bound, not the gain, sets how far a step goes).
 
         Returns (t (B, 3), r (B, 3), energies (steps + 1, B), points after every step
         [(B, M, 3)] * (steps + 1)); with create_graph the result is differentiable with respect
@@ -152,6 +155,8 @@ class Refiner:
 
             raise RndfError(f"refinement dof must be one of {', '.join(DOFS)}, not '{dof}'")
         move_t, move_r = float(dof != "rotation"), float(dof != "translation")
+        s_t = c.max_step_translation if max_step_translation is None else float(max_step_translation)
+        s_r = c.max_step_rotation if max_step_rotation is None else float(max_step_rotation)
         B = child_points.shape[0]
         pivot = child_points.mean(dim=1, keepdim=True).detach()
         t = torch.zeros(B, 3, dtype=child_points.dtype, requires_grad=True)
@@ -166,8 +171,8 @@ class Refiner:
                 break
             gt, gr = torch.autograd.grad(e.sum(), (t, r), create_graph=create_graph)
             a_t, a_r = (gain_scale * self.energy.log_gain.exp()).unbind()
-            t = t - move_t * c.max_step_translation * torch.tanh(a_t * gt / c.max_step_translation)
-            r = r - move_r * c.max_step_rotation * torch.tanh(a_r * gr / c.max_step_rotation)
+            t = t - move_t * s_t * torch.tanh(a_t * gt / s_t)
+            r = r - move_r * s_r * torch.tanh(a_r * gr / s_r)
             if not create_graph:
                 t, r = t.detach().requires_grad_(True), r.detach().requires_grad_(True)
         return t.detach() if not create_graph else t, r.detach() if not create_graph else r, \

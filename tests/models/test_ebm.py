@@ -232,6 +232,12 @@ def test_refinement_dof_keeps_the_other_part_of_the_motion_fixed():
     with pytest.raises(RndfError, match="dof must be one of"):
         refine_relation(energy, parent, child, demo.parent_final_cloud, demo.child_final_cloud, T_B,
                         RefineSettings(steps=1, dof="yaw"))
+    # a trust region at test time bounds every step in place of the trained bounds
+    small = refine_relation(energy, parent, child, demo.parent_final_cloud, demo.child_final_cloud, T_B,
+                            RefineSettings(steps=3, n_parent_points=200, max_step_translation=1e-3,
+                                           max_step_rotation=2e-3))
+    assert 0 < small.shift_m <= 3e-3 * 3 ** 0.5 + 1e-9
+    assert 0 < small.rotation_deg <= np.degrees(3 * 2e-3 * 3 ** 0.5) + 1e-6
     # unset, the refinement moves what the energy was trained to move
     energy.cfg.dof = "rotation"
     as_trained = refine_relation(energy, parent, child, demo.parent_final_cloud, demo.child_final_cloud, T_B,
