@@ -362,6 +362,44 @@ stages:
       metrics:
         - metrics/evaluate/${item.task}/rndf_default_${item.pose}/metrics.json:
             cache: false
+  # R-NDF + EBM at the defaults: the evaluate_default stage's trials and localisations (the same sources),
+  # the local registration where the task turns it on, the energy descent (eval.refine, the task's
+  # refine: block), the clearance step; each trial judged before refinement too (before_refinement)
+  evaluate_default_ebm:
+    foreach:
+      bowl_on_mug-upright: {task: bowl_on_mug, pose: upright, source: rndf_registration_upright}
+      bowl_on_mug-arbitrary: {task: bowl_on_mug, pose: arbitrary, source: rndf_registration_arbitrary}
+      mug_on_rack-upright: {task: mug_on_rack, pose: upright, source: rndf_registration_upright}
+      mug_on_rack-arbitrary: {task: mug_on_rack, pose: arbitrary, source: rndf_registration_arbitrary}
+      bottle_in_container-upright: {task: bottle_in_container, pose: upright, source: rndf_ebm_upright}
+      bottle_in_container-arbitrary: {task: bottle_in_container, pose: arbitrary, source: rndf_ebm_arbitrary}
+    do:
+      cmd: >-
+        python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf_ebm
+        profile=${profile.name} seed=${seed} data_root=${data_root}
+        eval.predictions_from=metrics/evaluate/${item.task}/${item.source}
+        eval.out_dir=metrics/evaluate/${item.task}/rndf_ebm_default_${item.pose} eval.threads=1
+        hydra.run.dir=outputs/hydra/dvc/evaluate_default_ebm/${item.task}_${item.pose}
+      deps:
+        - rndf/evaluation
+        - rndf/inference
+        - rndf/models/ebm.py
+        - rndf/sim
+        - rndf/tasks
+        - pipelines/evaluate.py
+        - conf/evaluate.yaml
+        - conf/task/${item.task}.yaml
+        - models
+        - ${data_root}/objects
+        - metrics/evaluate/${item.task}/${item.source}/trials.jsonl
+      params:
+        - profile.evaluate
+      outs:
+        - metrics/evaluate/${item.task}/rndf_ebm_default_${item.pose}/trials.jsonl:
+            cache: false
+      metrics:
+        - metrics/evaluate/${item.task}/rndf_ebm_default_${item.pose}/metrics.json:
+            cache: false
   evaluate_clearance_patch_match:
     # Patch Match upright followed by the clearance step (registration again: no localisations to reuse)
     foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]

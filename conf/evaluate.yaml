@@ -28,7 +28,9 @@ eval:
   # localisation time; same poses on 24 of 24 train localisations and 18 of 20 test trials: docs/figures.md, "Init pruning")
   localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000, n_query: null, reach: null, surface_weight: 0.3, surface_clip: 0.1,
              prune_after: 50, prune_keep: 5}
-  patch_match: {voxel: 0.005, ransac_iters: 20000}
+  # ransac: open3d (Open3D's, parallel: not reproducible, isl-org/Open3D#7475; the committed figures) or
+  # seeded (rndf.baselines.patch_match.seeded_ransac: the same trial and seed give the same pose)
+  patch_match: {voxel: 0.005, ransac_iters: 20000, ransac: open3d}
   # the final step of every method but the oracle: the shortest push (step 1 mm, up to max_push) that leaves the
   # child's and the parent's observed points `clearance` outside each other, the insides told from the depth
   # views (rndf/inference/clearance.py; docs/figures.md "Clearance"; max_push 25 mm from the train sweeps, "Local registration")

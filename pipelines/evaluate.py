@@ -179,7 +179,8 @@ def predictor(cfg: DictConfig, task):
 
         def predict(parent_points, child_points, seed):
             pm = cfg.eval.patch_match
-            return patch_match_relation(demos, parent_points, child_points, pm.voxel, seed, pm.ransac_iters)
+            return patch_match_relation(demos, parent_points, child_points, pm.voxel, seed, pm.ransac_iters,
+                                        pm.get("ransac", "open3d"))
         return predict
     return None   # oracle: handled with the true poses in evaluate()
 

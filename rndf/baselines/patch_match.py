@@ -1,9 +1,16 @@
 """Patch Match baseline: register the test clouds to a demonstration's and reuse its T_B.
 
-Global registration with Open3D (FPFH features + RANSAC), refined by point-to-plane ICP. With A
+Global registration on FPFH features (Open3D) by RANSAC, refined by point-to-plane ICP. With A
 the demo parent -> test parent registration and C the demo child (start) -> test child one,
 the test child moves by T_B = A T_child_final T_child_start^-1 C^-1. The demo whose two
 registrations fit best (product of fitnesses) is used.
+
+`ransac="open3d"` is Open3D's feature-matching RANSAC: it runs in parallel threads and, with its
+seed set, still depends on the thread schedule (isl-org/Open3D#7475), so the same trial can give
+another pose. `ransac="seeded"` is this module's own: mutual nearest neighbours in feature space,
+hypotheses of three correspondences drawn from a numpy generator seeded by `seed`, Open3D's
+edge-length and distance checks, the hypothesis with the most correspondences within the
+distance (then the lowest RMSE) refitted on them: the same inputs and seed give the same pose.
 """
 
 from __future__ import annotations
@@ -36,35 +43,107 @@ def _cloud(points: np.ndarray, voxel: float):
     return down, fpfh
 
 
+RANSAC_KINDS = ("open3d", "seeded")
+
+
+def kabsch(src: np.ndarray, tgt: np.ndarray) -> np.ndarray:
+    """(B, K, 3), (B, K, 3) -> (B, 4, 4): the rigid transforms taking each `src` set onto `tgt`
+    in the least-squares sense (no reflection)."""
+    cs, ct = src.mean(1, keepdims=True), tgt.mean(1, keepdims=True)
+    H = np.einsum("bki,bkj->bij", src - cs, tgt - ct)
+    U, _, Vt = np.linalg.svd(H)
+    d = np.sign(np.linalg.det(np.einsum("bij,bjk->bik", Vt.transpose(0, 2, 1), U.transpose(0, 2, 1))))
+    D = np.tile(np.eye(3), (len(src), 1, 1))
+    D[:, 2, 2] = d
+    R = Vt.transpose(0, 2, 1) @ D @ U.transpose(0, 2, 1)
+    T = np.tile(np.eye(4), (len(src), 1, 1))
+    T[:, :3, :3] = R
+    T[:, :3, 3] = ct[:, 0] - np.einsum("bij,bj->bi", R, cs[:, 0])
+    return T
+
+
+def mutual_matches(src_features: np.ndarray, tgt_features: np.ndarray) -> np.ndarray:
+    """(K, 2) index pairs (source, target) that are each other's nearest neighbour in feature space."""
+    from scipy.spatial import cKDTree
+
+    to_tgt = cKDTree(tgt_features).query(src_features)[1]
+    to_src = cKDTree(src_features).query(tgt_features)[1]
+    s = np.flatnonzero(to_src[to_tgt] == np.arange(len(src_features)))
+    return np.stack([s, to_tgt[s]], axis=1)
+
+
+def seeded_ransac(src: np.ndarray, tgt: np.ndarray, matches: np.ndarray, dist: float, iters: int, seed: int,
+                  edge_similarity: float = 0.9, chunk: int = 2000) -> np.ndarray:
+    """4x4 transform of `src` (N, 3) onto `tgt` (M, 3) from the correspondences `matches` (K, 2),
+    deterministic for a seed; the identity when fewer than three correspondences exist."""
+    if len(matches) < 3:
+        return np.eye(4)
+    rng = np.random.default_rng(int(seed))
+    ps, pt = src[matches[:, 0]], tgt[matches[:, 1]]
+    best = (-1, np.inf, np.eye(4))
+    for start in range(0, int(iters), chunk):
+        pick = rng.integers(0, len(matches), (min(chunk, iters - start), 3))
+        pick = pick[(pick[:, 0] != pick[:, 1]) & (pick[:, 1] != pick[:, 2]) & (pick[:, 0] != pick[:, 2])]
+        s, t = ps[pick], pt[pick]                                   # (B, 3, 3)
+        edges = [(0, 1), (1, 2), (0, 2)]
+        ls = np.stack([np.linalg.norm(s[:, i] - s[:, j], axis=1) for i, j in edges], 1)
+        lt = np.stack([np.linalg.norm(t[:, i] - t[:, j], axis=1) for i, j in edges], 1)
+        ok = ((ls > edge_similarity * lt) & (lt > edge_similarity * ls)).all(1)
+        if not ok.any():
+            continue
+        T = kabsch(s[ok], t[ok])
+        moved = np.einsum("bij,bkj->bki", T[:, :3, :3], s[ok]) + T[:, None, :3, 3]
+        T = T[(np.linalg.norm(moved - t[ok], axis=2) < dist).all(1)]
+        if not len(T):
+            continue
+        err = np.linalg.norm(np.einsum("bij,kj->bki", T[:, :3, :3], ps) + T[:, None, :3, 3] - pt, axis=2)
+        inside = err < dist
+        count = inside.sum(1)
+        rmse = np.sqrt(np.where(inside, err ** 2, 0).sum(1) / np.maximum(count, 1))
+        k = np.lexsort((rmse, -count))[0]                          # most inliers, then lowest RMSE
+        if count[k] > best[0] or (count[k] == best[0] and rmse[k] < best[1]):
+            best = (int(count[k]), float(rmse[k]), T[k])
+    count, _, T = best
+    if count < 3:
+        return T
+    inliers = np.linalg.norm(ps @ T[:3, :3].T + T[:3, 3] - pt, axis=1) < dist
+    return kabsch(ps[inliers][None], pt[inliers][None])[0]
+
+
 def register(source: np.ndarray, target: np.ndarray, voxel: float = 0.005, seed: int = 0,
-             ransac_iters: int = 20000) -> Registration:
+             ransac_iters: int = 20000, ransac: str = "open3d") -> Registration:
     """Rigid transform taking `source` (N, 3) onto `target` (M, 3)."""
     import open3d as o3d
 
+    if ransac not in RANSAC_KINDS:
+        raise RndfError(f"patch match ransac must be one of {', '.join(RANSAC_KINDS)}, not '{ransac}'")
     reg = o3d.pipelines.registration
-    o3d.utility.random.seed(int(seed))
     src, src_f = _cloud(source, voxel)
     tgt, tgt_f = _cloud(target, voxel)
     dist = 1.5 * voxel
-    coarse = reg.registration_ransac_based_on_feature_matching(
-        src, tgt, src_f, tgt_f, True, dist, reg.TransformationEstimationPointToPoint(False), 3,
-        [reg.CorrespondenceCheckerBasedOnEdgeLength(0.9), reg.CorrespondenceCheckerBasedOnDistance(dist)],
-        reg.RANSACConvergenceCriteria(ransac_iters, 0.999))
-    fine = reg.registration_icp(src, tgt, dist, coarse.transformation,
-                                reg.TransformationEstimationPointToPlane())
+    if ransac == "seeded":
+        matches = mutual_matches(np.asarray(src_f.data).T, np.asarray(tgt_f.data).T)
+        coarse = seeded_ransac(np.asarray(src.points), np.asarray(tgt.points), matches, dist, ransac_iters, seed)
+    else:
+        o3d.utility.random.seed(int(seed))
+        coarse = reg.registration_ransac_based_on_feature_matching(
+            src, tgt, src_f, tgt_f, True, dist, reg.TransformationEstimationPointToPoint(False), 3,
+            [reg.CorrespondenceCheckerBasedOnEdgeLength(0.9), reg.CorrespondenceCheckerBasedOnDistance(dist)],
+            reg.RANSACConvergenceCriteria(ransac_iters, 0.999)).transformation
+    fine = reg.registration_icp(src, tgt, dist, coarse, reg.TransformationEstimationPointToPlane())
     return Registration(np.asarray(fine.transformation), float(fine.fitness), float(fine.inlier_rmse))
 
 
 def patch_match_relation(demos: Sequence, parent_points: np.ndarray, child_points: np.ndarray,
-                         voxel: float = 0.005, seed: int = 0, ransac_iters: int = 20000
+                         voxel: float = 0.005, seed: int = 0, ransac_iters: int = 20000, ransac: str = "open3d"
                          ) -> tuple[np.ndarray, dict]:
     """T_B for the test clouds from the best-fitting demonstration; also what was chosen."""
     if not demos:
         raise RndfError("patch match needs at least one demonstration")
     best = None
     for k, d in enumerate(demos):
-        a = register(d.parent_final_cloud, parent_points, voxel, seed + 2 * k, ransac_iters)
-        c = register(d.child_start_cloud, child_points, voxel, seed + 2 * k + 1, ransac_iters)
+        a = register(d.parent_final_cloud, parent_points, voxel, seed + 2 * k, ransac_iters, ransac)
+        c = register(d.child_start_cloud, child_points, voxel, seed + 2 * k + 1, ransac_iters, ransac)
         score = a.fitness * c.fitness
         if best is None or score > best[0]:
             best = (score, k, a, c)
