@@ -192,6 +192,7 @@ stages:
         - rndf/demos
         - pipelines/train_ebm.py
         - conf/train_ebm.yaml
+        - conf/task/${key}.yaml
         - models/ndf_${item.parent}.ckpt
         - models/ndf_${item.child}.ckpt
         - ${data_root}/demos/${key}
@@ -389,6 +390,7 @@ stages:
         - pipelines/evaluate.py
         - conf/evaluate.yaml
         - conf/task/${item.task}.yaml
+        - conf/refine/${item.task}.yaml
         - models
         - ${data_root}/objects
         - metrics/evaluate/${item.task}/${item.source}/trials.jsonl
@@ -441,10 +443,11 @@ stages:
         - pipelines/build_targets.py
         - pipelines/evaluate.py
         - conf/ablation.yaml
+        - conf/refine/${item}.yaml
         - models
         - ${data_root}/demos/${item}
         - ${data_root}/objects
-        # the aligned variants' localisations (conf/ablation.yaml predictions_from)
+        # the release targets' localisations (conf/ablation.yaml release_localisations)
         - metrics/evaluate/${item}/rndf_ebm_upright/trials.jsonl
         - metrics/evaluate/${item}/rndf_ebm_arbitrary/trials.jsonl
       params:

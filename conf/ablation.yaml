@@ -14,9 +14,8 @@ eval_overrides: []    # more evaluate overrides for every run, last: e.g. "eval_
 variants:
   one_demo: {targets: {n_demos: 1, rounds: 0}, method: rndf}
   demos_unaligned: {targets: {rounds: 0, alignment: keypoints}, method: rndf}
-  # the aligned variants use the release targets, whose localisations the DVC evaluate stage made on the
-  # same trials: they are reused (predictions_from, {pose} filled in), not redone
-  demos_aligned: {targets: {rounds: 3, alignment: rounds}, method: rndf,
-                  predictions_from: "metrics/evaluate/${task.name}/rndf_ebm_{pose}"}
-  demos_aligned_ebm: {targets: {rounds: 3, alignment: rounds}, method: rndf_ebm,
-                      predictions_from: "metrics/evaluate/${task.name}/rndf_ebm_{pose}"}
+  demos_aligned: {targets: {rounds: 3, alignment: rounds}, method: rndf}
+  demos_aligned_ebm: {targets: {rounds: 3, alignment: rounds}, method: rndf_ebm}
+# each (targets, pose) is localised once: a later variant with the same targets reuses the run; the release
+# targets' localisations are the DVC evaluate stage's runs of the same trials ({pose} filled in)
+release_localisations: metrics/evaluate/${task.name}/rndf_ebm_{pose}

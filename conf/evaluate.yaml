@@ -4,6 +4,8 @@ defaults:
   - config
   - task: mug_on_rack
   - _self_
+  # the task's test-time refinement settings (conf/refine/<task>.yaml), merged into eval.refine
+  - optional refine: ${task}
 
 objects_dir: ${objects.out_dir}
 eval:
@@ -19,7 +21,8 @@ eval:
   ebm: models/ebm_${task.name}.ckpt          # rndf_ebm: the relation energy (pipelines.train_ebm)
   # rndf_ebm: energy descent after R-NDF; dof: rigid, rotation (turn about the child centroid only) or translation;
   # max_step_*: a trust region per step (m, rad) in place of the energy's trained bounds (null: those)
-  # (steps, gain, dof chosen on train instances: docs/figures.md, "EBM after the registration")
+  # (steps, gain, dof and the trust region chosen on train instances: docs/figures.md, "Eleventh session")
+  # (conf/refine/<task>.yaml sets each task's own, chosen on its train trials)
   refine: {steps: 8, n_parent_points: 1000, gain_scale: 0.25, dof: rigid, max_step_translation: null, max_step_rotation: null}
   demos_dir: ${data_root}/demos/${task.name}
   # n_query: a subset of X (speed); reach: keep the query origin within reach x cloud radius;

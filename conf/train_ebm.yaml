@@ -10,6 +10,9 @@ child_checkpoint: models/ndf_${task.child.category}.ckpt
 out_path: models/ebm_${task.name}.ckpt
 run_dir: outputs/train_ebm/${task.name}     # CSV logs
 threads: 2
+# a task's own run length (its ebm_training: block), else profile.train_ebm's
+max_steps: ${oc.select:task.ebm_training.max_steps,null}
+max_minutes: ${oc.select:task.ebm_training.max_minutes,null}
 clouds_from: start              # demo clouds observed apart, moved to the placed poses (as build_targets)
 # the energy and its refinement (rndf/models/ebm.py); changing any of these changes the checkpoint
 ebm:
@@ -21,7 +24,7 @@ ebm:
   step_gain_rotation: 30.0      #   the bounded steps for an energy of learned scale)
   max_step_translation: 0.02    # metres per step (tanh bound)
   max_step_rotation: 0.1        # radians per step
-  dof: rigid                    # what the refinement moves: rigid | rotation (about the child centroid) | translation
+  dof: ${oc.select:task.ebm_training.dof,rigid}   # what the refinement moves: rigid | rotation (about the child centroid) | translation
 # demo augmentation and the perturbation undone (rndf/data/ebm_samples.py)
 augment:
   n_parent_points: 1000
@@ -32,7 +35,7 @@ augment:
   cut_p: 0.3
   cut_keep_min: 0.6
   noise_std: 0.002
-  max_translation: 0.05
+  max_translation: ${oc.select:task.ebm_training.max_translation,0.05}
   max_rotation_deg: 15.0
 # the training loss: Chamfer between refined and true child clouds (mean over the unrolled steps)
 # + penetration_weight x mean depth of the refined child points inside the parent (parent NDF's

@@ -3,10 +3,10 @@ with alignment; with alignment + EBM refinement, per pose mode, on the same tria
 
 A variant whose target settings are the task's release construction (conf/build_targets.yaml
 with the task's `targets:`) evaluates the release targets; variants with the same settings share
-one build. A variant with `predictions_from` (a run directory, `{pose}` filled in) takes that
-run's R-NDF localisations of the same trials instead of localising again (`eval.predictions_from`):
-the aligned variants reuse the DVC `evaluate` stage's runs, which localised with the release
-targets, so only the variants with their own targets localise here.
+one build. Each (targets, pose) is localised once: a variant whose targets and pose an earlier
+variant localised takes that run's localisations of the same trials (`eval.predictions_from`),
+and the release targets' localisations are `release_localisations` (`{pose}` filled in: the DVC
+`evaluate` stage's runs of the same trials), so only variants with targets of their own localise.
 
 Writes `<out_dir>/ablation.json` (success rates per variant and pose, with the per-criterion
 rates), `ablation.csv` (for `dvc plots`), `table.md`, and the ablation targets and each
@@ -41,8 +41,10 @@ def run_ablation(cfg: DictConfig) -> dict:
     results, rows, table = {}, ["variant,pose,success_rate,n_trials"], []
     release = _compose("build_targets", base)       # how the release targets are built for this task
     built: dict[tuple, str] = {}
+    release_targets = f"models/targets_{cfg.task.name}.pt"
+    localised: dict[tuple, str] = {}     # (targets, pose) -> the run that localised them
     for name, variant in cfg.variants.items():
-        targets = f"models/targets_{cfg.task.name}.pt"
+        targets = release_targets
         if variant.targets is not None:
             changes = OmegaConf.to_container(variant.targets)
             extra = tuple(f"{k}={v}" for k, v in changes.items())
@@ -52,9 +54,11 @@ def run_ablation(cfg: DictConfig) -> dict:
             # the release's own construction (or one built for an earlier variant) is reused
             targets = built.get(extra, targets)
         for pose in cfg.poses:
-            reuse = variant.get("predictions_from")
-            reuse = [f"eval.predictions_from={str(reuse).format(pose=pose)}"] if reuse else []
-            m = evaluate(_compose("evaluate", [*base, *reuse, f"eval.method={variant.method}", f"eval.pose={pose}",
+            reuse = localised.get((targets, pose))
+            if reuse is None and targets == release_targets and cfg.get("release_localisations"):
+                reuse = str(cfg.release_localisations).format(pose=pose)
+            localised.setdefault((targets, pose), reuse or f"{runs}/{name}_{pose}")
+            m = evaluate(_compose("evaluate", [*base, *([f"eval.predictions_from={reuse}"] if reuse else []), f"eval.method={variant.method}", f"eval.pose={pose}",
                                                f"eval.n_trials={cfg.n_trials}", f"eval.seed={cfg.eval_seed}",
                                                f"eval.targets={targets}", f"eval.out_dir={runs}/{name}_{pose}",
                                                # the paper's components alone: the demo patches belong to the

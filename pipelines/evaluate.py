@@ -135,7 +135,7 @@ def predictor(cfg: DictConfig, task):
             from rndf.inference.refine import EnergyRefiner, RefineSettings
 
             refiner = EnergyRefiner(cfg.eval.ebm, task.name, parent_ndf, child_ndf,
-                                    RefineSettings(**OmegaConf.to_container(cfg.eval.refine)))
+                                    RefineSettings(**OmegaConf.to_container(cfg.eval.refine, resolve=True)))
 
         def localise(parent_points, child_points, seed, recorder, index, setup):
             if recorded is None:

@@ -7,3 +7,7 @@ success: {settle_steps: 480, flip_steps: 240, upright_deg: 15.0, contact_margin:
 # R-NDF's query frames registered by the demos' patches (eval.local_registration): on 20 train
 # trials (seed 7) 80 -> 85 % upright, 55 -> 90 % arbitrary (docs/figures.md, "Local registration")
 local_registration: true
+# the relation energy (pipelines.train_ebm): trained to turn the bowl only (a bowl's error after the
+# registration is its tilt), the child perturbed by up to 1 cm (left to the registration) and 15
+# degrees, 450 steps (docs/figures.md, "Eleventh session")
+ebm_training: {dof: rotation, max_translation: 0.01, max_steps: 450, max_minutes: 90}

@@ -181,14 +181,15 @@ def train_ebm(cfg: DictConfig) -> dict:
     demos = read_demos(cfg.demos_dir, task=task.name)
     ebm_cfg = EBMConfig.from_dict(OmegaConf.to_container(cfg.ebm, resolve=True))
     aug = AugmentConfig(**OmegaConf.to_container(cfg.augment, resolve=True), n_child_points=ebm_cfg.n_points)
-    steps, batch = int(tc.max_steps), int(tc.batch_size)
+    steps, batch = int(cfg.get("max_steps") or tc.max_steps), int(tc.batch_size)
+    max_minutes = float(cfg.get("max_minutes") or tc.max_minutes)
     clouds_from = str(cfg.get("clouds_from", "final"))
     train_set = EBMSamples(demos, aug, steps * batch, int(cfg.seed), "train", clouds_from)
     val_set = EBMSamples(demos, aug, int(tc.val_batches) * batch, int(cfg.seed) + 1, "val", clouds_from)
     module = EBMModule(parent, child, ebm_cfg, float(tc.lr), steps,
                        penetration_weight=float(cfg.loss.penetration_weight),
                        penetration_margin=float(cfg.loss.penetration_margin))
-    trainer = L.Trainer(max_steps=steps, max_time={"minutes": float(tc.max_minutes)},
+    trainer = L.Trainer(max_steps=steps, max_time={"minutes": max_minutes},
                         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
                         logger=CSVLogger(cfg.run_dir, name="logs"), enable_progress_bar=False,
                         enable_model_summary=False, enable_checkpointing=False,

@@ -73,7 +73,8 @@ def test_a_variant_built_as_the_release_uses_the_release_targets_and_equal_varia
 
     builds, evaluated = [], []
     monkeypatch.setattr(build_targets, "build", lambda cfg: builds.append(cfg.out_path))
-    monkeypatch.setattr(evaluate, "evaluate", lambda cfg: evaluated.append((cfg.eval.targets, cfg.eval.method)) or {
+    monkeypatch.setattr(evaluate, "evaluate", lambda cfg: evaluated.append(
+        (cfg.eval.targets, cfg.eval.method, cfg.eval.predictions_from)) or {
         "table": "", "success_rate": 0.5, "rates": {}, "failures": {}, "n_trials": 2, "seconds_per_trial": 1.0,
         "task": cfg.task.name, "pose": cfg.eval.pose, "method": cfg.eval.method})
     monkeypatch.setattr("rndf.evaluation.relational.markdown_table", lambda rows: "table")
@@ -86,11 +87,15 @@ def test_a_variant_built_as_the_release_uses_the_release_targets_and_equal_varia
             " unaligned_ebm: {targets: {rounds: 0, alignment: keypoints}, method: rndf_ebm}}"])
         run_ablation(cfg)
     assert builds == ["out/runs/targets_unaligned.pt"]
-    assert evaluated == [("models/targets_mug_on_rack.pt", "rndf"), ("out/runs/targets_unaligned.pt", "rndf"),
-                         ("out/runs/targets_unaligned.pt", "rndf_ebm")]
+    # each (targets, pose) is localised once: the release's by the evaluate stage, the unaligned
+    # targets by the first variant that has them
+    assert evaluated == [("models/targets_mug_on_rack.pt", "rndf", "metrics/evaluate/mug_on_rack/rndf_ebm_upright"),
+                         ("out/runs/targets_unaligned.pt", "rndf", None),
+                         ("out/runs/targets_unaligned.pt", "rndf_ebm", "out/runs/unaligned_upright")]
 
 
 def test_the_release_variants_reuse_the_evaluate_stage_localisations_of_each_pose(tmp_path, monkeypatch):
+    """bowl_on_mug's release is the aligned construction; bottle_in_container's the unaligned one."""
     from hydra import compose
 
     import pipelines.build_targets as build_targets
@@ -114,3 +119,10 @@ def test_the_release_variants_reuse_the_evaluate_stage_localisations_of_each_pos
                          ("rndf", "upright", reused.format("upright")), ("rndf", "arbitrary", reused.format("arbitrary")),
                          ("rndf_ebm", "upright", reused.format("upright")),
                          ("rndf_ebm", "arbitrary", reused.format("arbitrary"))]
+    evaluated.clear()
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        run_ablation(compose(config_name="ablation", overrides=["task=bottle_in_container", "out_dir=out2",
+                                                                "poses=[upright]"]))
+    assert evaluated == [("rndf", "upright", None),
+                         ("rndf", "upright", "metrics/evaluate/bottle_in_container/rndf_ebm_upright"),
+                         ("rndf", "upright", None), ("rndf_ebm", "upright", "out2/runs/demos_aligned_upright")]
