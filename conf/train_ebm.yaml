@@ -10,9 +10,9 @@ child_checkpoint: models/ndf_${task.child.category}.ckpt
 out_path: models/ebm_${task.name}.ckpt
 run_dir: outputs/train_ebm/${task.name}     # CSV logs
 threads: 2
-# a task's own run length (its ebm_training: block), else profile.train_ebm's
-max_steps: ${oc.select:task.ebm_training.max_steps,null}
-max_minutes: ${oc.select:task.ebm_training.max_minutes,null}
+# a task's own run length (its ebm_training: block), x profile.train_ebm.max_steps and max_minutes
+steps_scale: ${oc.select:task.ebm_training.steps_scale,1.0}
+minutes_scale: ${oc.select:task.ebm_training.minutes_scale,1.0}
 clouds_from: start              # demo clouds observed apart, moved to the placed poses (as build_targets)
 # the energy and its refinement (rndf/models/ebm.py); changing any of these changes the checkpoint
 ebm:

@@ -9,5 +9,6 @@ success: {settle_steps: 480, flip_steps: 240, upright_deg: 15.0, contact_margin:
 local_registration: true
 # the relation energy (pipelines.train_ebm): trained to turn the bowl only (a bowl's error after the
 # registration is its tilt), the child perturbed by up to 1 cm (left to the registration) and 15
-# degrees, 450 steps (docs/figures.md, "Eleventh session")
-ebm_training: {dof: rotation, max_translation: 0.01, max_steps: 450, max_minutes: 90}
+# degrees; 0.45 x profile.train_ebm.max_steps (450 in the default profile), up to 3.6 x its
+# max_minutes (the release ran beside four other jobs: 38.6 min; docs/figures.md, "Eleventh session")
+ebm_training: {dof: rotation, max_translation: 0.01, steps_scale: 0.45, minutes_scale: 3.6}

@@ -161,6 +161,13 @@ def check_energy_fits(meta: dict, parent_ndf: NDF, child_ndf: NDF, path: str = "
 
 
 # -- entry point --------------------------------------------------------------------------------
+def run_length(cfg: DictConfig) -> tuple[int, float]:
+    """(steps, minutes) of a training run: profile.train_ebm's, x the task's steps_scale and minutes_scale."""
+    tc = cfg.profile.train_ebm
+    steps = max(1, int(round(int(tc.max_steps) * float(cfg.get("steps_scale", 1.0)))))
+    return steps, float(tc.max_minutes) * float(cfg.get("minutes_scale", 1.0))
+
+
 def train_ebm(cfg: DictConfig) -> dict:
     """Train the relation energy of `cfg.task`; returns the release metrics."""
     from rndf.data.ebm_samples import AugmentConfig, EBMSamples
@@ -181,8 +188,8 @@ def train_ebm(cfg: DictConfig) -> dict:
     demos = read_demos(cfg.demos_dir, task=task.name)
     ebm_cfg = EBMConfig.from_dict(OmegaConf.to_container(cfg.ebm, resolve=True))
     aug = AugmentConfig(**OmegaConf.to_container(cfg.augment, resolve=True), n_child_points=ebm_cfg.n_points)
-    steps, batch = int(cfg.get("max_steps") or tc.max_steps), int(tc.batch_size)
-    max_minutes = float(cfg.get("max_minutes") or tc.max_minutes)
+    steps, max_minutes = run_length(cfg)
+    batch = int(tc.batch_size)
     clouds_from = str(cfg.get("clouds_from", "final"))
     train_set = EBMSamples(demos, aug, steps * batch, int(cfg.seed), "train", clouds_from)
     val_set = EBMSamples(demos, aug, int(tc.val_batches) * batch, int(cfg.seed) + 1, "val", clouds_from)

@@ -143,6 +143,19 @@ def test_release_file_round_trip_and_errors(tmp_path):
         refine_relation(energy, parent, child, demo.parent_final_cloud, np.zeros((0, 3)), T_B)
 
 
+def test_a_task_scales_the_profile_run_length_and_sets_its_own_perturbation():
+    from rndf.models.ebm_train import run_length
+    from tests.conftest import compose_config
+
+    bowl = compose_config("train_ebm", ["task=bowl_on_mug"])
+    assert run_length(bowl) == (450, pytest.approx(90.0))
+    assert bowl.ebm.dof == "rotation" and bowl.augment.max_translation == 0.01
+    mug = compose_config("train_ebm", ["task=mug_on_rack"])
+    assert run_length(mug) == (1000, pytest.approx(25.0))
+    assert mug.ebm.dof == "rigid" and mug.augment.max_translation == 0.05
+    assert run_length(compose_config("train_ebm", ["task=bowl_on_mug", "profile=quick"]))[0] == 2
+
+
 def test_train_ebm_writes_an_auditable_release(tmp_path, objects_dir, scene_cfg):
     from rndf.demos.make import make_demos
     from rndf.lineage import walk
@@ -168,7 +181,7 @@ def test_train_ebm_writes_an_auditable_release(tmp_path, objects_dir, scene_cfg)
         "task=bowl_on_mug", "profile=quick", f"demos_dir={tmp_path}/demos", f"run_dir={tmp_path}/run",
         f"parent_checkpoint={tmp_path}/ndf_mug.ckpt", f"child_checkpoint={tmp_path}/ndf_bowl.ckpt",
         f"out_path={tmp_path}/ebm_bowl_on_mug.ckpt", "ebm.n_points=32", "ebm.steps=2",
-        "augment.n_parent_points=200"])
+        "augment.n_parent_points=200", "steps_scale=1.0", "minutes_scale=1.0"])
     metrics = train_ebm(cfg)
     assert metrics["steps"] == 4 and metrics["val/final_chamfer"] > 0
     # validated at steps 2 and 4: the release is the better state, and re-validating it agrees
