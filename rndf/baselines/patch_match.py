@@ -8,9 +8,11 @@ registrations fit best (product of fitnesses) is used.
 `ransac="open3d"` is Open3D's feature-matching RANSAC: it runs in parallel threads and, with its
 seed set, still depends on the thread schedule (isl-org/Open3D#7475), so the same trial can give
 another pose. `ransac="seeded"` is this module's own: mutual nearest neighbours in feature space,
-hypotheses of three correspondences drawn from a numpy generator seeded by `seed`, Open3D's
-edge-length and distance checks, the hypothesis with the most correspondences within the
-distance (then the lowest RMSE) refitted on them: the same inputs and seed give the same pose.
+(all nearest ones where too few are mutual), hypotheses of three correspondences drawn from a
+numpy generator seeded by `seed`, Open3D's edge-length and distance checks, the hypothesis with
+the most correspondences within the distance (then the lowest RMSE) refitted on them: the same
+inputs and seed give the same coarse pose (Open3D's ICP after it sums in parallel threads, so
+the refined pose can still differ by float rounding, amplified over its iterations).
 """
 
 from __future__ import annotations
@@ -62,13 +64,17 @@ def kabsch(src: np.ndarray, tgt: np.ndarray) -> np.ndarray:
     return T
 
 
-def mutual_matches(src_features: np.ndarray, tgt_features: np.ndarray) -> np.ndarray:
-    """(K, 2) index pairs (source, target) that are each other's nearest neighbour in feature space."""
+def mutual_matches(src_features: np.ndarray, tgt_features: np.ndarray, min_share: float = 0.1) -> np.ndarray:
+    """(K, 2) index pairs (source, target) that are each other's nearest neighbour in feature space;
+    where fewer than `min_share` of the source points have one (a smooth or symmetric object's
+    features are alike), every source point with its nearest target (as Open3D falls back)."""
     from scipy.spatial import cKDTree
 
     to_tgt = cKDTree(tgt_features).query(src_features)[1]
     to_src = cKDTree(src_features).query(tgt_features)[1]
     s = np.flatnonzero(to_src[to_tgt] == np.arange(len(src_features)))
+    if len(s) < min_share * len(src_features):
+        s = np.arange(len(src_features))
     return np.stack([s, to_tgt[s]], axis=1)
 
 

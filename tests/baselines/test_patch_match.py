@@ -40,6 +40,8 @@ def test_mutual_matches_keep_only_pairs_that_choose_each_other():
     a = np.array([[0.0], [1.0], [5.0]])
     b = np.array([[0.1], [0.2], [5.1]])
     assert mutual_matches(a, b).tolist() == [[0, 0], [2, 2]]
+    # too few mutual pairs: every source point with its nearest target
+    assert mutual_matches(a, b, min_share=0.9).tolist() == [[0, 0], [1, 1], [2, 2]]
 
 
 def test_seeded_ransac_recovers_the_motion_and_gives_the_same_pose_twice():
