@@ -58,7 +58,8 @@ def run_ablation(cfg: DictConfig) -> dict:
             if reuse is None and targets == release_targets and cfg.get("release_localisations"):
                 reuse = str(cfg.release_localisations).format(pose=pose)
             localised.setdefault((targets, pose), reuse or f"{runs}/{name}_{pose}")
-            m = evaluate(_compose("evaluate", [*base, *([f"eval.predictions_from={reuse}"] if reuse else []), f"eval.method={variant.method}", f"eval.pose={pose}",
+            reused = [f"eval.predictions_from={reuse}"] if reuse else []
+            m = evaluate(_compose("evaluate", [*base, *reused, f"eval.method={variant.method}", f"eval.pose={pose}",
                                                f"eval.n_trials={cfg.n_trials}", f"eval.seed={cfg.eval_seed}",
                                                f"eval.targets={targets}", f"eval.out_dir={runs}/{name}_{pose}",
                                                # the paper's components alone: the demo patches belong to the
