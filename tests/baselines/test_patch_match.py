@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from rndf.baselines.patch_match import kabsch, mutual_matches, register
+from rndf.baselines.patch_match import _cloud, kabsch, mutual_matches, register, seeded_ransac
 from rndf.errors import RndfError
 
 
@@ -50,7 +50,14 @@ def test_seeded_ransac_recovers_the_motion_and_gives_the_same_pose_twice():
     target, T = _moved(source + rng.normal(scale=5e-4, size=source.shape), rng)
     first = register(source, target, voxel=0.005, seed=7, ransac_iters=4000, ransac="seeded")
     again = register(source, target, voxel=0.005, seed=7, ransac_iters=4000, ransac="seeded")
-    assert np.array_equal(first.transform, again.transform)
+    # the RANSAC's pose repeats exactly; Open3D's ICP after it sums in parallel threads (rounding)
+    src, src_f = _cloud(source, 0.005)
+    tgt, tgt_f = _cloud(target, 0.005)
+    matches = mutual_matches(np.asarray(src_f.data).T, np.asarray(tgt_f.data).T)
+    coarse = [seeded_ransac(np.asarray(src.points), np.asarray(tgt.points), matches, 0.0075, 4000, 7)
+              for _ in range(2)]
+    assert np.array_equal(coarse[0], coarse[1]) and not np.array_equal(coarse[0], np.eye(4))
+    assert np.allclose(first.transform, again.transform, rtol=0, atol=1e-12)
     assert first.fitness > 0.9
     moved = source @ first.transform[:3, :3].T + first.transform[:3, 3]
     truth = source @ T[:3, :3].T + T[:3, 3]
