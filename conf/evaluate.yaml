@@ -21,8 +21,7 @@ eval:
   ebm: models/ebm_${task.name}.ckpt          # rndf_ebm: the relation energy (pipelines.train_ebm)
   # rndf_ebm: energy descent after R-NDF; dof: rigid, rotation (turn about the child centroid only) or translation;
   # max_step_*: a trust region per step (m, rad) in place of the energy's trained bounds (null: those)
-  # (steps, gain, dof and the trust region chosen on train instances: docs/figures.md, "Eleventh session")
-  # (conf/refine/<task>.yaml sets each task's own, chosen on its train trials)
+  # (conf/refine/<task>.yaml sets each task's own, chosen on its train trials: docs/figures.md, "Eleventh session")
   refine: {steps: 8, n_parent_points: 1000, gain_scale: 0.25, dof: rigid, max_step_translation: null, max_step_rotation: null}
   demos_dir: ${data_root}/demos/${task.name}
   # n_query: a subset of X (speed); reach: keep the query origin within reach x cloud radius;
@@ -32,7 +31,7 @@ eval:
   localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000, n_query: null, reach: null, surface_weight: 0.3, surface_clip: 0.1,
              prune_after: 50, prune_keep: 5}
   # ransac: open3d (Open3D's, parallel: not reproducible, isl-org/Open3D#7475; the committed figures) or
-  # seeded (rndf.baselines.patch_match.seeded_ransac: the same trial and seed give the same pose)
+  # seeded (rndf.baselines.patch_match.seeded_ransac: the same trial and seed give the same coarse pose)
   patch_match: {voxel: 0.005, ransac_iters: 20000, ransac: open3d}
   # the final step of every method but the oracle: the shortest push (step 1 mm, up to max_push) that leaves the
   # child's and the parent's observed points `clearance` outside each other, the insides told from the depth

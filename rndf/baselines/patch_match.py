@@ -46,6 +46,7 @@ def _cloud(points: np.ndarray, voxel: float):
 
 
 RANSAC_KINDS = ("open3d", "seeded")
+_EDGES = np.array([(0, 1), (1, 2), (0, 2)])      # the three edges of a hypothesis' triangle
 
 
 def kabsch(src: np.ndarray, tgt: np.ndarray) -> np.ndarray:
@@ -91,9 +92,8 @@ def seeded_ransac(src: np.ndarray, tgt: np.ndarray, matches: np.ndarray, dist: f
         pick = rng.integers(0, len(matches), (min(chunk, iters - start), 3))
         pick = pick[(pick[:, 0] != pick[:, 1]) & (pick[:, 1] != pick[:, 2]) & (pick[:, 0] != pick[:, 2])]
         s, t = ps[pick], pt[pick]                                   # (B, 3, 3)
-        edges = [(0, 1), (1, 2), (0, 2)]
-        ls = np.stack([np.linalg.norm(s[:, i] - s[:, j], axis=1) for i, j in edges], 1)
-        lt = np.stack([np.linalg.norm(t[:, i] - t[:, j], axis=1) for i, j in edges], 1)
+        ls = np.linalg.norm(s[:, _EDGES[:, 0]] - s[:, _EDGES[:, 1]], axis=2)
+        lt = np.linalg.norm(t[:, _EDGES[:, 0]] - t[:, _EDGES[:, 1]], axis=2)
         ok = ((ls > edge_similarity * lt) & (lt > edge_similarity * ls)).all(1)
         if not ok.any():
             continue

@@ -6,6 +6,7 @@ import csv
 import json
 import shutil
 
+import pytest
 import torch
 from hydra import initialize_config_dir
 
@@ -63,22 +64,30 @@ def test_ablation_writes_one_row_per_variant_and_pose(tmp_path, objects_dir, sce
     assert "one_demo (rndf)" in res["table"]
 
 
-def test_a_variant_built_as_the_release_uses_the_release_targets_and_equal_variants_share_a_build(
-        tmp_path, monkeypatch):
-    from hydra import compose
-
+@pytest.fixture
+def stubbed_stages(tmp_path, monkeypatch):
+    """The ablation with its target builds and evaluations recorded, not run: (built out_paths,
+    evaluated eval configs)."""
     import pipelines.build_targets as build_targets
     import pipelines.evaluate as evaluate
-    from pipelines.ablation import run_ablation
 
     builds, evaluated = [], []
     monkeypatch.setattr(build_targets, "build", lambda cfg: builds.append(cfg.out_path))
-    monkeypatch.setattr(evaluate, "evaluate", lambda cfg: evaluated.append(
-        (cfg.eval.targets, cfg.eval.method, cfg.eval.predictions_from)) or {
+    monkeypatch.setattr(evaluate, "evaluate", lambda cfg: evaluated.append(cfg.eval) or {
         "table": "", "success_rate": 0.5, "rates": {}, "failures": {}, "n_trials": 2, "seconds_per_trial": 1.0,
         "task": cfg.task.name, "pose": cfg.eval.pose, "method": cfg.eval.method})
     monkeypatch.setattr("rndf.evaluation.relational.markdown_table", lambda rows: "table")
     monkeypatch.chdir(tmp_path)
+    return builds, evaluated
+
+
+def test_a_variant_built_as_the_release_uses_the_release_targets_and_equal_variants_share_a_build(
+        stubbed_stages):
+    from hydra import compose
+
+    from pipelines.ablation import run_ablation
+
+    builds, calls = stubbed_stages
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose(config_name="ablation", overrides=[
             "task=mug_on_rack", "poses=[upright]", "out_dir=out", "~variants",
@@ -87,6 +96,7 @@ def test_a_variant_built_as_the_release_uses_the_release_targets_and_equal_varia
             " unaligned_ebm: {targets: {rounds: 0, alignment: keypoints}, method: rndf_ebm}}"])
         run_ablation(cfg)
     assert builds == ["out/runs/targets_unaligned.pt"]
+    evaluated = [(e.targets, e.method, e.predictions_from) for e in calls]
     # each (targets, pose) is localised once: the release's by the evaluate stage, the unaligned
     # targets by the first variant that has them
     assert evaluated == [("models/targets_mug_on_rack.pt", "rndf", "metrics/evaluate/mug_on_rack/rndf_ebm_upright"),
@@ -94,35 +104,28 @@ def test_a_variant_built_as_the_release_uses_the_release_targets_and_equal_varia
                          ("out/runs/targets_unaligned.pt", "rndf_ebm", "out/runs/unaligned_upright")]
 
 
-def test_the_release_variants_reuse_the_evaluate_stage_localisations_of_each_pose(tmp_path, monkeypatch):
+def test_the_release_variants_reuse_the_evaluate_stage_localisations_of_each_pose(stubbed_stages):
     """bowl_on_mug's release is the aligned construction; bottle_in_container's the unaligned one."""
     from hydra import compose
 
-    import pipelines.build_targets as build_targets
-    import pipelines.evaluate as evaluate
     from pipelines.ablation import run_ablation
 
-    evaluated = []
-    monkeypatch.setattr(build_targets, "build", lambda cfg: None)
-    monkeypatch.setattr(evaluate, "evaluate", lambda cfg: evaluated.append(
-        (cfg.eval.method, cfg.eval.pose, cfg.eval.predictions_from)) or {
-        "table": "", "success_rate": 0.5, "rates": {}, "failures": {}, "n_trials": 2, "seconds_per_trial": 1.0,
-        "task": cfg.task.name, "pose": cfg.eval.pose, "method": cfg.eval.method})
-    monkeypatch.setattr("rndf.evaluation.relational.markdown_table", lambda rows: "table")
-    monkeypatch.chdir(tmp_path)
+    _, calls = stubbed_stages
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose(config_name="ablation", overrides=["task=bowl_on_mug", "out_dir=out"])
         run_ablation(cfg)
+    evaluated = [(e.method, e.pose, e.predictions_from) for e in calls]
     reused = "metrics/evaluate/bowl_on_mug/rndf_ebm_{}"
     assert evaluated == [("rndf", "upright", None), ("rndf", "arbitrary", None),
                          ("rndf", "upright", None), ("rndf", "arbitrary", None),
                          ("rndf", "upright", reused.format("upright")), ("rndf", "arbitrary", reused.format("arbitrary")),
                          ("rndf_ebm", "upright", reused.format("upright")),
                          ("rndf_ebm", "arbitrary", reused.format("arbitrary"))]
-    evaluated.clear()
+    calls.clear()
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         run_ablation(compose(config_name="ablation", overrides=["task=bottle_in_container", "out_dir=out2",
                                                                 "poses=[upright]"]))
+    evaluated = [(e.method, e.pose, e.predictions_from) for e in calls]
     assert evaluated == [("rndf", "upright", None),
                          ("rndf", "upright", "metrics/evaluate/bottle_in_container/rndf_ebm_upright"),
                          ("rndf", "upright", None), ("rndf_ebm", "upright", "out2/runs/demos_aligned_upright")]
