@@ -199,7 +199,7 @@ def placer(cfg: DictConfig):
 def provenance(cfg: DictConfig, task) -> dict:
     """Git revision, config hash and the sha256 of every file the method reads (lineage walks these)."""
     from rndf.io import sha256_file
-    from rndf.provenance import config_hash, git_revision
+    from rndf.provenance import config_hash, git_revision, source_hash
 
     inputs = []
     if cfg.eval.method in ("rndf", "rndf_ebm"):
@@ -217,7 +217,7 @@ def provenance(cfg: DictConfig, task) -> dict:
         if not side.get("mesh_dir"):
             inputs.append(str(Path(cfg.objects_dir) / side.category / "manifest.json"))
     resolved = OmegaConf.to_container(cfg, resolve=True)
-    return {**git_revision(), "config_sha256": config_hash(resolved), "stage": "evaluate",
+    return {**git_revision(), "config_sha256": config_hash(resolved), "source_sha256": source_hash(), "stage": "evaluate",
             "inputs": {p: sha256_file(p) for p in inputs if Path(p).is_file()}}
 
 
@@ -269,9 +269,7 @@ def evaluate(cfg: DictConfig) -> dict:
     recorder_for = _recording_for(cfg, task, out, prov) if cfg.eval.record else None
     partial = out / PARTIAL
     key = resume_key(cfg, prov)
-    done = read_partial(partial, key) if cfg.eval.get("resume", True) else {}
-    if done:
-        print(f"evaluate: resuming {partial}: {len(done)} trials already judged")
+    done = judged_trials(out, key, prov["source_sha256"]) if cfg.eval.get("resume", True) else {}
     n_trials = int(cfg.eval.n_trials)
     with open_partial(partial, key, done) as log:
         def on_trial(rec: dict) -> None:
@@ -286,7 +284,7 @@ def evaluate(cfg: DictConfig) -> dict:
                              place=placer(cfg))
     metrics = summarise(records, task.name, cfg.eval.pose, cfg.eval.method)
     metrics.update(seed=int(cfg.eval.seed), split=str(cfg.eval.split),
-                   resumed_trials=sum(r["trial"] in done for r in records))
+                   resumed_trials=sum(r["trial"] in done for r in records), resume_key=key)
     if cfg.eval.get("predictions_from"):
         metrics["localisations_from"] = str(cfg.eval.predictions_from)
     metrics["provenance"] = prov
@@ -300,7 +298,8 @@ def evaluate(cfg: DictConfig) -> dict:
     return {**metrics, "table": table}
 
 
-# Each judged trial is appended to PARTIAL as it ends, so a killed run (or a later, longer one) resumes.
+# Each judged trial is appended to PARTIAL as it ends, so a killed run resumes; a finished run's
+# metrics.json keeps its resume key, so running the same setting again (or a longer run) reuses its trials.
 from rndf.evaluation.trial_log import PARTIAL  # noqa: E402
 # Settings that do not change any trial's outcome: a run differing only in these may resume.
 _NOT_IN_RESUME_KEY = ("n_trials", "threads", "out_dir", "resume", "record", "record_formats", "record_every",
@@ -310,7 +309,8 @@ _NOT_IN_RESUME_KEY = ("n_trials", "threads", "out_dir", "resume", "record", "rec
 def resume_key(cfg: DictConfig, prov: dict) -> str:
     """The config (less n_trials, threads, output and recording settings) and every input file's hash.
 
-    The code is not in the key: after changing it, run with eval.resume=false."""
+    The code is not in the key (a killed run resumes after a fix; a finished run is reused only by the
+    same code, its source hash): to judge every trial again, run with eval.resume=false."""
     from rndf.provenance import config_hash
 
     resolved = OmegaConf.to_container(cfg, resolve=True)
@@ -330,6 +330,30 @@ def read_partial(path: Path, key: str) -> dict[int, dict]:
         print(f"evaluate: {path} is from another setting (config or inputs differ); starting afresh")
         return {}
     return {int(rec["trial"]): rec for rec in records}
+
+
+def judged_trials(out: Path, key: str, source: str) -> dict[int, dict]:
+    """Trials already judged in `out` with the same resume key: a killed run's partial log, else a
+    finished run's trials.jsonl if the same code (`source`, the sources' hash) made it (index -> record)."""
+    from rndf.evaluation.trial_log import parse_records
+
+    done = read_partial(out / PARTIAL, key)
+    if done:
+        print(f"evaluate: resuming {out / PARTIAL}: {len(done)} trials already judged")
+        return done
+    metrics, trials = out / "metrics.json", out / "trials.jsonl"
+    if not (metrics.is_file() and trials.is_file()):
+        return {}
+    try:
+        finished = json.loads(metrics.read_text())
+        same = finished["resume_key"] == key and finished["provenance"]["source_sha256"] == source
+    except (json.JSONDecodeError, KeyError, TypeError):
+        same = False
+    if not same:
+        return {}
+    done = {int(rec["trial"]): rec for rec in parse_records(trials.read_text().splitlines())}
+    print(f"evaluate: {out} is a finished run of the same setting: {len(done)} trials reused")
+    return done
 
 
 @contextmanager

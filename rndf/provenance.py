@@ -1,4 +1,4 @@
-"""Where an artefact came from: git revision, config hash."""
+"""Where an artefact came from: git revision, config hash, source hash."""
 
 from __future__ import annotations
 
@@ -21,6 +21,14 @@ def git_revision() -> dict:
     except (OSError, subprocess.SubprocessError):
         rev, dirty = "", False
     return {"git_rev": rev or "unknown", "git_dirty": dirty}
+
+
+def source_hash(packages: tuple[str, ...] = ("rndf", "pipelines")) -> str:
+    """sha256 over the project's Python sources (paths and bytes): equal only for the same code."""
+    h = hashlib.sha256()
+    for path in sorted(p for pkg in packages for p in (REPO / pkg).rglob("*.py")):
+        h.update(str(path.relative_to(REPO)).encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()
 
 
 def config_hash(cfg: dict) -> str:

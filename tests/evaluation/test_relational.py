@@ -208,6 +208,37 @@ def test_a_killed_run_resumes_from_its_partial_log_and_only_with_the_same_settin
     assert m["resumed_trials"] == 0 and "marker" not in trials(other)[0]
 
 
+def test_a_finished_run_is_reused_only_by_the_same_setting_and_code(tmp_path, objects_dir):
+    import json
+
+    from pipelines.evaluate import evaluate
+
+    def cfg(*extra):
+        return compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=oracle",
+                                           f"eval.out_dir={tmp_path}", "eval.n_trials=2", "eval.seed=4", *extra])
+
+    first = evaluate(cfg())
+    assert first["resumed_trials"] == 0
+    metrics = tmp_path / "metrics.json"
+    m = json.loads(metrics.read_text())
+    assert m["resume_key"] and m["provenance"]["source_sha256"]
+
+    again = evaluate(cfg("eval.threads=1"))         # threads do not change an outcome
+    assert again["resumed_trials"] == 2 and again["success_rate"] == first["success_rate"]
+    longer = evaluate(cfg("eval.n_trials=3"))
+    assert longer["resumed_trials"] == 2 and longer["n_trials"] == 3
+
+    # another seed, or the same setting judged by other code, judges every trial again
+    assert evaluate(cfg("eval.n_trials=3", "eval.seed=5"))["resumed_trials"] == 0
+    assert evaluate(cfg("eval.n_trials=3"))["resumed_trials"] == 0
+    assert evaluate(cfg("eval.n_trials=3"))["resumed_trials"] == 3
+    m = json.loads(metrics.read_text())
+    m["provenance"]["source_sha256"] = "0" * 64
+    metrics.write_text(json.dumps(m))
+    assert evaluate(cfg("eval.n_trials=3"))["resumed_trials"] == 0
+    assert evaluate(cfg("eval.n_trials=3", "eval.resume=false"))["resumed_trials"] == 0
+
+
 def test_the_energy_curve_is_the_mean_over_trials_and_counts_monotone_descents():
     from rndf.evaluation.relational import energy_curve
 
