@@ -3,7 +3,7 @@ with alignment; with alignment + EBM refinement, per pose mode, on the same tria
 
 A variant whose target settings are the task's release construction (conf/build_targets.yaml
 with the task's `targets:`) evaluates the release targets; variants with the same settings share
-one build. Each (targets, pose) is localised once: a variant whose targets and pose an earlier
+one build (kept by a rerun when the same settings, inputs and code built it). Each (targets, pose) is localised once: a variant whose targets and pose an earlier
 variant localised takes that run's localisations of the same trials (`eval.predictions_from`),
 and the release targets' localisations are `release_localisations` (`{pose}` filled in: the DVC
 `evaluate` stage's runs of the same trials), so only variants with targets of their own localise.
@@ -30,7 +30,7 @@ def _compose(name: str, overrides: list[str]) -> DictConfig:
 
 
 def run_ablation(cfg: DictConfig) -> dict:
-    from pipelines.build_targets import build
+    from pipelines.build_targets import build, built_by
     from pipelines.evaluate import evaluate
     from rndf.evaluation.relational import markdown_table
     from rndf.io import atomic_path, write_json
@@ -50,7 +50,9 @@ def run_ablation(cfg: DictConfig) -> dict:
             extra = tuple(f"{k}={v}" for k, v in changes.items())
             if any(release.get(k) != v for k, v in changes.items()) and extra not in built:
                 built[extra] = str(runs / f"targets_{name}.pt")
-                build(_compose("build_targets", [*base, *extra, f"out_path={built[extra]}"]))
+                build_cfg = _compose("build_targets", [*base, *extra, f"out_path={built[extra]}"])
+                if not built_by(build_cfg):     # a rerun (after a kill) keeps targets already built
+                    build(build_cfg)
             # the release's own construction (or one built for an earlier variant) is reused
             targets = built.get(extra, targets)
         for pose in cfg.poses:

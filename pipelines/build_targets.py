@@ -37,10 +37,9 @@ def build(cfg: DictConfig):
     task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
     parent = load_ndf(cfg.parent_checkpoint, category=task.parent)
     child = load_ndf(cfg.child_checkpoint, category=task.child)
-    demo_paths = sorted(Path(cfg.demos_dir).glob("demo_*.mcap"))
     demos = read_demos(cfg.demos_dir, task=task.name)
     if cfg.n_demos is not None:
-        demos, demo_paths = demos[:int(cfg.n_demos)], demo_paths[:int(cfg.n_demos)]
+        demos = demos[:int(cfg.n_demos)]
     if cfg.distances_only:
         return _attach_distances(cfg, task, demos)
     keypoints = None
@@ -59,16 +58,48 @@ def build(cfg: DictConfig):
                             align_on=str(cfg.align_on), clouds_from=str(cfg.clouds_from))
     if recorder is not None:
         print(f"build_targets: recorded the alignment to {recorder.close()}")
-    from rndf.provenance import config_hash, git_revision
+    from rndf.provenance import config_hash, git_revision, source_hash
 
-    inputs = [cfg.parent_checkpoint, cfg.child_checkpoint, *(str(p) for p in demo_paths)]
     # `inputs` is what `python -m pipelines.lineage` walks
     targets.meta.update(parent_checkpoint_sha256=sha256_file(cfg.parent_checkpoint),
                         child_checkpoint_sha256=sha256_file(cfg.child_checkpoint),
-                        inputs={p: sha256_file(p) for p in inputs}, **git_revision(),
-                        config_sha256=config_hash(OmegaConf.to_container(cfg, resolve=True)))
+                        inputs={p: sha256_file(p) for p in _inputs(cfg)}, **git_revision(),
+                        config_sha256=config_hash(OmegaConf.to_container(cfg, resolve=True)),
+                        source_sha256=source_hash())
     targets.save(cfg.out_path)
     return targets
+
+
+def _inputs(cfg: DictConfig) -> list[str]:
+    from pathlib import Path
+
+    demo_paths = sorted(Path(cfg.demos_dir).glob("demo_*.mcap"))
+    if cfg.n_demos is not None:
+        demo_paths = demo_paths[:int(cfg.n_demos)]
+    return [cfg.parent_checkpoint, cfg.child_checkpoint, *(str(p) for p in demo_paths)]
+
+
+def built_by(cfg: DictConfig) -> bool:
+    """Whether cfg.out_path already holds what build(cfg) would write: targets built with the same
+    config, from inputs with the same hashes, by the same code (the sources' hash)."""
+    from pathlib import Path
+
+    from rndf.errors import RndfError
+    from rndf.inference.relation import RelationTargets
+    from rndf.io import sha256_file
+    from rndf.provenance import config_hash, source_hash
+
+    if not Path(cfg.out_path).is_file():
+        return False
+    try:
+        meta = RelationTargets.load(cfg.out_path, task=cfg.task.name).meta
+    except RndfError:
+        return False
+    inputs = _inputs(cfg)
+    return (meta.get("config_sha256") == config_hash(OmegaConf.to_container(cfg, resolve=True))
+            and meta.get("source_sha256") == source_hash()
+            and all(Path(p).is_file() for p in inputs)
+            and meta.get("inputs") == {p: sha256_file(p) for p in inputs})
 
 
 def _attach_distances(cfg: DictConfig, task, demos):

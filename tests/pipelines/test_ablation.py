@@ -63,6 +63,27 @@ def test_ablation_writes_one_row_per_variant_and_pose(tmp_path, objects_dir, sce
     assert RelationTargets.load(out / "runs" / "targets_demos_unaligned.pt").meta["alignment"] == "keypoints"
     assert "one_demo (rndf)" in res["table"]
 
+    # run again (as after a kill): the targets built by the same settings and code are kept, and
+    # each finished evaluation is reused trial for trial
+    built = {p: p.stat().st_mtime_ns for p in (out / "runs").glob("targets_*.pt")}
+    import pipelines.build_targets as build_targets
+
+    monkeypatch.setattr(build_targets, "build", lambda c: pytest.fail(f"rebuilt {c.out_path}"))
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        again = run_ablation(cfg)
+    assert {p: p.stat().st_mtime_ns for p in built} == built and len(built) == 2
+    assert all(again["variants"][v]["upright"]["success_rate"] == res["variants"][v]["upright"]["success_rate"]
+               for v in res["variants"])
+    for v in ("one_demo", "demos_unaligned"):
+        assert json.loads((out / "runs" / f"{v}_upright" / "metrics.json").read_text())["resumed_trials"] == 1
+    from pipelines.build_targets import built_by
+
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        other = compose(config_name="build_targets", overrides=[
+            "task=bowl_on_mug", "profile=quick", "n_demos=2", "rounds=0",
+            f"out_path={out / 'runs' / 'targets_one_demo.pt'}", f"localize={fast}"])
+    assert not built_by(other)          # other settings than the file's
+
 
 @pytest.fixture
 def stubbed_stages(tmp_path, monkeypatch):
