@@ -3,8 +3,9 @@ with alignment; with alignment + EBM refinement, per pose mode, on the same tria
 
 A variant whose target settings are the task's release construction (conf/build_targets.yaml
 with the task's `targets:`) evaluates the release targets; variants with the same settings share
-one build (kept by a rerun when the same settings, inputs and code built it). Each (targets, pose) is localised once: a variant whose targets and pose an earlier
-variant localised takes that run's localisations of the same trials (`eval.predictions_from`),
+one build (kept by a rerun when the same settings, inputs and code built it). Each (targets,
+pose) is localised once: a variant whose targets and pose an earlier variant localised takes
+that run's localisations of the same trials (`eval.predictions_from`),
 and the release targets' localisations are `release_localisations` (`{pose}` filled in: the DVC
 `evaluate` stage's runs of the same trials), so only variants with targets of their own localise.
 

@@ -269,7 +269,9 @@ def evaluate(cfg: DictConfig) -> dict:
     recorder_for = _recording_for(cfg, task, out, prov) if cfg.eval.record else None
     partial = out / PARTIAL
     key = resume_key(cfg, prov)
-    done = judged_trials(out, key, prov["source_sha256"]) if cfg.eval.get("resume", True) else {}
+    # a recording run judges its trials again (a finished run's trials have no recordings to reuse)
+    source = None if cfg.eval.record else prov["source_sha256"]
+    done = judged_trials(out, key, source) if cfg.eval.get("resume", True) else {}
     n_trials = int(cfg.eval.n_trials)
     with open_partial(partial, key, done) as log:
         def on_trial(rec: dict) -> None:
@@ -332,9 +334,10 @@ def read_partial(path: Path, key: str) -> dict[int, dict]:
     return {int(rec["trial"]): rec for rec in records}
 
 
-def judged_trials(out: Path, key: str, source: str) -> dict[int, dict]:
+def judged_trials(out: Path, key: str, source: str | None) -> dict[int, dict]:
     """Trials already judged in `out` with the same resume key: a killed run's partial log, else a
-    finished run's trials.jsonl if the same code (`source`, the sources' hash) made it (index -> record)."""
+    finished run's trials.jsonl if the same code (`source`, the sources' hash; None: never) made it
+    (index -> record)."""
     from rndf.evaluation.trial_log import parse_records
 
     done = read_partial(out / PARTIAL, key)
@@ -342,7 +345,7 @@ def judged_trials(out: Path, key: str, source: str) -> dict[int, dict]:
         print(f"evaluate: resuming {out / PARTIAL}: {len(done)} trials already judged")
         return done
     metrics, trials = out / "metrics.json", out / "trials.jsonl"
-    if not (metrics.is_file() and trials.is_file()):
+    if source is None or not (metrics.is_file() and trials.is_file()):
         return {}
     try:
         finished = json.loads(metrics.read_text())

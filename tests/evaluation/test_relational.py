@@ -237,6 +237,9 @@ def test_a_finished_run_is_reused_only_by_the_same_setting_and_code(tmp_path, ob
     metrics.write_text(json.dumps(m))
     assert evaluate(cfg("eval.n_trials=3"))["resumed_trials"] == 0
     assert evaluate(cfg("eval.n_trials=3", "eval.resume=false"))["resumed_trials"] == 0
+    # a recording run judges its trials again: the finished run has no recordings to give
+    assert evaluate(cfg("eval.n_trials=3"))["resumed_trials"] == 3
+    assert evaluate(cfg("eval.n_trials=3", "eval.record=true", "eval.record_formats=[mcap]"))["resumed_trials"] == 0
 
 
 def test_the_energy_curve_is_the_mean_over_trials_and_counts_monotone_descents():
