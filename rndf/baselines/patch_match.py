@@ -23,6 +23,7 @@ from typing import Sequence
 import numpy as np
 
 from rndf.errors import RndfError
+from rndf.geometry import transform_points
 
 
 @dataclass
@@ -112,7 +113,7 @@ def seeded_ransac(src: np.ndarray, tgt: np.ndarray, matches: np.ndarray, dist: f
     count, _, T = best
     if count < 3:
         return T
-    inliers = np.linalg.norm(ps @ T[:3, :3].T + T[:3, 3] - pt, axis=1) < dist
+    inliers = np.linalg.norm(transform_points(T, ps) - pt, axis=1) < dist
     return kabsch(ps[inliers][None], pt[inliers][None])[0]
 
 

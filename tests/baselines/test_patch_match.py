@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from rndf.baselines.patch_match import _cloud, kabsch, mutual_matches, register, seeded_ransac
 from rndf.errors import RndfError
+from rndf.geometry import transform_points
 
 
 def _object(rng, n=4000):
@@ -22,7 +23,7 @@ def _moved(points, rng):
     T = np.eye(4)
     T[:3, :3] = Rotation.from_rotvec(rng.normal(size=3) * 0.8).as_matrix()
     T[:3, 3] = rng.uniform(-0.2, 0.2, 3)
-    return points @ T[:3, :3].T + T[:3, 3], T
+    return transform_points(T, points), T
 
 
 def test_kabsch_recovers_a_rigid_motion_without_reflection():
@@ -31,7 +32,7 @@ def test_kabsch_recovers_a_rigid_motion_without_reflection():
     T = np.eye(4)
     T[:3, :3] = Rotation.from_rotvec([0.3, -1.0, 0.5]).as_matrix()
     T[:3, 3] = [0.1, 0.2, -0.3]
-    got = kabsch(src, src @ T[:3, :3].T + T[:3, 3])
+    got = kabsch(src, transform_points(T, src))
     assert np.allclose(got, T, atol=1e-9)
     assert np.allclose(np.linalg.det(got[:, :3, :3]), 1.0)
 
@@ -59,8 +60,8 @@ def test_seeded_ransac_recovers_the_motion_and_gives_the_same_pose_twice():
     assert np.array_equal(coarse[0], coarse[1]) and not np.array_equal(coarse[0], np.eye(4))
     assert np.allclose(first.transform, again.transform, rtol=0, atol=1e-12)
     assert first.fitness > 0.9
-    moved = source @ first.transform[:3, :3].T + first.transform[:3, 3]
-    truth = source @ T[:3, :3].T + T[:3, 3]
+    moved = transform_points(first.transform, source)
+    truth = transform_points(T, source)
     assert np.median(np.linalg.norm(moved - truth, axis=1)) < 0.001
     with pytest.raises(RndfError, match="ransac must be one of"):
         register(source, target, ransac="fast")
