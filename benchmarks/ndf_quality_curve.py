@@ -5,20 +5,28 @@
 Evaluates each `snapshots/ndf_step*.ckpt` written during training (and the release file, with
 `--release models/ndf_mug.ckpt`) on the category's unseen test instances with the gate's
 protocol (`rndf.evaluation.keypoints`), and prints a markdown table: step, training minutes,
-validation IoU at that step (from the CSV log), and per frame the median transfer error and the
-share of pairs within 2.5 cm. Every row uses the same pairs (same seed).
+validation IoU (the checkpoint's own where it records one, as a release does; else the run's last
+validation at or before that step, from the CSV log), and per frame the median transfer error and
+the share of pairs within 2.5 cm. Every row uses the same pairs (same seed).
+
+`--csv curve.csv` also writes the rows as a plottable file (`dvc plots show curve.csv -x
+train_minutes -y median_m`), one row per checkpoint and frame. Rows already in it for the
+same checkpoint file content and protocol (pairs, iterations, points) are kept and not evaluated
+again, so a curve can grow over several runs (a snapshot written later adds its row).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import io
 from pathlib import Path
 
 import torch
 from omegaconf import OmegaConf
 
 from rndf.evaluation.keypoints import GATE_FRAMES, TransferConfig, transfer_errors
+from rndf.io import atomic_path, sha256_file
 from rndf.models import load_ndf
 from rndf.objects.instance import list_instances
 
@@ -34,6 +42,31 @@ def val_iou_by_step(run_dir: Path) -> dict[int, float]:
     return out
 
 
+CURVE_FIELDS = ("checkpoint", "checkpoint_sha256", "step", "train_minutes", "val_iou", "frame", "pairs", "iters",
+                "points", "median_m", "p90_m", "within_2.5cm")
+
+
+def read_curve(path: Path) -> list[dict]:
+    if not path.is_file():
+        return []
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if rows and set(rows[0]) != set(CURVE_FIELDS):
+        raise SystemExit(f"{path}: not a curve file of this benchmark (columns {sorted(rows[0])}); "
+                         "give another --csv path")
+    return rows
+
+
+def write_curve(path: Path, rows: list[dict]) -> None:
+    rows = sorted(rows, key=lambda r: (float(r["train_minutes"]), r["checkpoint"], r["frame"]))
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=CURVE_FIELDS, lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    with atomic_path(path) as tmp:
+        tmp.write_text(buf.getvalue())
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--run-dir", type=Path, required=True)
@@ -46,6 +79,7 @@ def main() -> None:
     ap.add_argument("--canonical-weight", type=float, default=None,
                     help="evaluate with model.canonical_descriptor_weight set to this (needs a canonical head)")
     ap.add_argument("--steps", default=None, help="comma-separated snapshot steps to evaluate (default: all)")
+    ap.add_argument("--csv", type=Path, default=None, help="also write (and extend) the curve as this CSV file")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     paths = sorted((args.run_dir / "snapshots").glob("ndf_step*.ckpt"))
@@ -61,15 +95,38 @@ def main() -> None:
     ious = val_iou_by_step(args.run_dir)
     cfg = TransferConfig(n_pairs=args.pairs, n_iters=args.iters, n_points=args.points)
     rows = []
+    curve = read_curve(args.csv) if args.csv else []
+    protocol = {"pairs": str(args.pairs), "iters": str(args.iters), "points": str(args.points)}
     for path in paths:
+        digest = sha256_file(path)
+        done = [r for r in curve if r["checkpoint_sha256"] == digest and all(r[k] == v for k, v in protocol.items())]
+        if done and args.canonical_weight is None:
+            by_frame = {r["frame"]: r for r in done}
+            cells = " | ".join(f"{100 * float(r['median_m']):.2f} cm, {float(r['within_2.5cm']):.0%}"
+                               for r in by_frame.values())
+            rows.append(f"| {path.name} | {done[0]['step']} | {float(done[0]['train_minutes']):.1f} | "
+                        f"{float(done[0]['val_iou']):.3f} | {cells} | (from {args.csv.name})")
+            print(rows[-1], flush=True)
+            continue
         ndf = load_ndf(path)
         if args.canonical_weight is not None:
             ndf.cfg.canonical_descriptor_weight = args.canonical_weight
         instances = list_instances(args.objects_dir / ndf.category, "test")
         m = ndf.metadata["metrics"]
         step = int(m.get("step", m.get("steps", -1)))
-        iou = ious.get(step - 1, ious.get(step, float("nan")))
+        # a snapshot records no validation: the run's last one at or before its step
+        earlier = [k for k in ious if k <= step]
+        iou = float(m.get("val/iou", ious[max(earlier)] if earlier else float("nan")))
         results = [transfer_errors(ndf, instances, f, scene, cfg) for f in GATE_FRAMES[ndf.category]]
+        if args.csv and args.canonical_weight is None:
+            # read again: another run may have added rows meanwhile
+            curve = [r for r in read_curve(args.csv) if r["checkpoint_sha256"] != digest
+                     or any(r[k] != v for k, v in protocol.items())]
+            curve += [{"checkpoint": str(path), "checkpoint_sha256": digest, "step": step,
+                       "train_minutes": f"{m.get('train_minutes', float('nan')):.2f}", "val_iou": f"{iou:.4f}",
+                       "frame": r["frame"], **protocol, "median_m": f"{r['median_m']:.5f}",
+                       "p90_m": f"{r['p90_m']:.5f}", "within_2.5cm": f"{r['within_2.5cm']:.3f}"} for r in results]
+            write_curve(args.csv, curve)
         cells = " | ".join(f"{100 * r['median_m']:.2f} cm, {r['within_2.5cm']:.0%}" for r in results)
         rows.append(f"| {path.name} | {step} | {m.get('train_minutes', float('nan')):.1f} | {iou:.3f} | {cells} |")
         print(rows[-1], flush=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import time
 from pathlib import Path
 
@@ -56,6 +57,11 @@ def train(cfg: DictConfig) -> dict:
     tc = cfg.profile.train_ndf
     scale = float(cfg.get("train_steps_scale", {}).get(cfg.category.name, 1.0))
     max_steps, max_minutes = int(round(int(tc.max_steps) * scale)), float(tc.max_minutes) * scale
+    # the scale multiplies a command-line max_steps too: say what the cosine schedule will span
+    logging.getLogger(__name__).info(
+        "train_ndf: %s: %d steps, at most %.0f min (profile.train_ndf.max_steps %d and max_minutes %g "
+        "x train_steps_scale %g)", cfg.category.name, max_steps, max_minutes, int(tc.max_steps),
+        float(tc.max_minutes), scale)
     data_dir = Path(cfg.data_dir)
     canonical_weight, frame_weight = float(tc.get("canonical_weight", 0.0)), float(tc.get("frame_weight", 0.0))
     symmetry = str(cfg.canonical_symmetry.get(cfg.category.name, "none"))
