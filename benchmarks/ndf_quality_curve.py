@@ -58,7 +58,8 @@ def read_curve(path: Path) -> list[dict]:
 
 
 def write_curve(path: Path, rows: list[dict]) -> None:
-    rows = sorted(rows, key=lambda r: (float(r["train_minutes"]), r["checkpoint"], r["frame"]))
+    # stable: a checkpoint's frames stay in the order written (GATE_FRAMES)
+    rows = sorted(rows, key=lambda r: (float(r["train_minutes"]), r["checkpoint"]))
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=CURVE_FIELDS, lineterminator="\n")
     w.writeheader()
@@ -94,18 +95,26 @@ def main() -> None:
     scene = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "scene" / "reference.yaml"))
     ious = val_iou_by_step(args.run_dir)
     cfg = TransferConfig(n_pairs=args.pairs, n_iters=args.iters, n_points=args.points)
-    rows = []
-    curve = read_curve(args.csv) if args.csv else []
+    category = load_ndf(paths[0]).category
+    frames = GATE_FRAMES[category]
+
+    def row(name, step, minutes, iou, medians, withins) -> str:
+        cells = " | ".join(f"{100 * md:.2f} cm, {w:.0%}" for md, w in zip(medians, withins))
+        return f"| {name} | {step} | {minutes:.1f} | {iou:.3f} | {cells} |"
+
+    rows, reused = [], 0
+    curve = read_curve(args.csv) if args.csv and args.canonical_weight is None else None
     protocol = {"pairs": str(args.pairs), "iters": str(args.iters), "points": str(args.points)}
     for path in paths:
-        digest = sha256_file(path)
-        done = [r for r in curve if r["checkpoint_sha256"] == digest and all(r[k] == v for k, v in protocol.items())]
-        if done and args.canonical_weight is None:
-            by_frame = {r["frame"]: r for r in done}
-            cells = " | ".join(f"{100 * float(r['median_m']):.2f} cm, {float(r['within_2.5cm']):.0%}"
-                               for r in by_frame.values())
-            rows.append(f"| {path.name} | {done[0]['step']} | {float(done[0]['train_minutes']):.1f} | "
-                        f"{float(done[0]['val_iou']):.3f} | {cells} | (from {args.csv.name})")
+        digest = sha256_file(path) if curve is not None else None
+        done = {r["frame"]: r for r in curve or () if r["checkpoint_sha256"] == digest
+                and all(r[k] == v for k, v in protocol.items())}
+        if set(done) == set(frames):
+            first = done[frames[0]]
+            rows.append(row(path.name, first["step"], float(first["train_minutes"]), float(first["val_iou"]),
+                            [float(done[f]["median_m"]) for f in frames],
+                            [float(done[f]["within_2.5cm"]) for f in frames]))
+            reused += 1
             print(rows[-1], flush=True)
             continue
         ndf = load_ndf(path)
@@ -114,25 +123,27 @@ def main() -> None:
         instances = list_instances(args.objects_dir / ndf.category, "test")
         m = ndf.metadata["metrics"]
         step = int(m.get("step", m.get("steps", -1)))
+        minutes = float(m.get("train_minutes", float("nan")))
         # a snapshot records no validation: the run's last one at or before its step
         earlier = [k for k in ious if k <= step]
         iou = float(m.get("val/iou", ious[max(earlier)] if earlier else float("nan")))
-        results = [transfer_errors(ndf, instances, f, scene, cfg) for f in GATE_FRAMES[ndf.category]]
-        if args.csv and args.canonical_weight is None:
+        results = [transfer_errors(ndf, instances, f, scene, cfg) for f in frames]
+        if curve is not None:
             # read again: another run may have added rows meanwhile
             curve = [r for r in read_curve(args.csv) if r["checkpoint_sha256"] != digest
                      or any(r[k] != v for k, v in protocol.items())]
             curve += [{"checkpoint": str(path), "checkpoint_sha256": digest, "step": step,
-                       "train_minutes": f"{m.get('train_minutes', float('nan')):.2f}", "val_iou": f"{iou:.4f}",
+                       "train_minutes": f"{minutes:.2f}", "val_iou": f"{iou:.4f}",
                        "frame": r["frame"], **protocol, "median_m": f"{r['median_m']:.5f}",
                        "p90_m": f"{r['p90_m']:.5f}", "within_2.5cm": f"{r['within_2.5cm']:.3f}"} for r in results]
             write_curve(args.csv, curve)
-        cells = " | ".join(f"{100 * r['median_m']:.2f} cm, {r['within_2.5cm']:.0%}" for r in results)
-        rows.append(f"| {path.name} | {step} | {m.get('train_minutes', float('nan')):.1f} | {iou:.3f} | {cells} |")
+        rows.append(row(path.name, step, minutes, iou, [r["median_m"] for r in results],
+                        [r["within_2.5cm"] for r in results]))
         print(rows[-1], flush=True)
-    frames = GATE_FRAMES[ndf.category]
+    if reused:
+        print(f"\n{reused} of {len(paths)} checkpoints taken from {args.csv} (evaluated before with this protocol)")
     print(f"\n{args.pairs} pairs per frame, {args.iters} iterations, {args.points} points per cloud, "
-          f"test instances of {ndf.category}\n")
+          f"test instances of {category}\n")
     print("| checkpoint | step | train min | val IoU | " + " | ".join(f"{f}: median, within 2.5 cm" for f in frames) + " |")
     print("|---|---|---|---|" + "---|" * len(frames))
     print("\n".join(rows))

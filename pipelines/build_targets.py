@@ -22,8 +22,6 @@ def demo_keypoint(demo, task):
 
 
 def build(cfg: DictConfig):
-    from pathlib import Path
-
     import torch
 
     from rndf.demos import read_demos
