@@ -13,15 +13,23 @@ the share of pairs within 2.5 cm. Every row uses the same pairs (same seed).
 train_minutes -y median_m`), one row per checkpoint and frame. Rows already in it for the
 same checkpoint file content and protocol (pairs, iterations, points) are kept and not evaluated
 again, so a curve can grow over several runs (a snapshot written later adds its row).
+
+`--gate-json models/ndf_mug.eval.json` (repeatable) takes a checkpoint's figures from a
+`pipelines.eval_ndf` output of the same checkpoint file and protocol instead of evaluating it: the
+gate draws its pairs one after another from its seed, so the first 20 of a 50-pair gate are the
+20 pairs of this benchmark.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import io
+import json
 from pathlib import Path
 
+import numpy as np
 import torch
 from omegaconf import OmegaConf
 
@@ -68,6 +76,33 @@ def write_curve(path: Path, rows: list[dict]) -> None:
         tmp.write_text(buf.getvalue())
 
 
+def results_from_gate(gate_jsons: list[Path], digest: str, frames: list[str],
+                      cfg: TransferConfig) -> list[dict] | None:
+    """The per-frame results of `cfg` from an eval_ndf output of the checkpoint with this digest, if one
+    ran the same protocol on at least `cfg.n_pairs` pairs (its first n_pairs are this run's pairs)."""
+    want = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("n_pairs", "diagnose")}
+    for path in gate_jsons:
+        try:
+            gate = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise SystemExit(f"--gate-json {path}: cannot be read ({exc})") from None
+        if gate.get("checkpoint_sha256") != digest:
+            continue
+        found = {r["frame"]: r for r in gate.get("frames", [])}
+        recorded = gate.get("gate", {})
+        if (any(recorded.get(k) != v for k, v in want.items()) or set(found) != set(frames)
+                or any(len(found[f]["errors_m"]) < cfg.n_pairs for f in frames)):
+            print(f"--gate-json {path}: same checkpoint, another protocol or fewer pairs; evaluating instead")
+            continue
+        out = []
+        for f in frames:
+            e = np.asarray(found[f]["errors_m"][: cfg.n_pairs])
+            out.append({"frame": f, "median_m": float(np.median(e)), "p90_m": float(np.percentile(e, 90)),
+                        "within_2.5cm": float((e <= 0.025).mean())})
+        return out
+    return None
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--run-dir", type=Path, required=True)
@@ -81,6 +116,8 @@ def main() -> None:
                     help="evaluate with model.canonical_descriptor_weight set to this (needs a canonical head)")
     ap.add_argument("--steps", default=None, help="comma-separated snapshot steps to evaluate (default: all)")
     ap.add_argument("--csv", type=Path, default=None, help="also write (and extend) the curve as this CSV file")
+    ap.add_argument("--gate-json", type=Path, action="append", default=[],
+                    help="an eval_ndf output whose first --pairs pairs stand for its checkpoint (repeatable)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     paths = sorted((args.run_dir / "snapshots").glob("ndf_step*.ckpt"))
@@ -102,11 +139,11 @@ def main() -> None:
         cells = " | ".join(f"{100 * md:.2f} cm, {w:.0%}" for md, w in zip(medians, withins))
         return f"| {name} | {step} | {minutes:.1f} | {iou:.3f} | {cells} |"
 
-    rows, reused = [], 0
+    rows, reused, from_gate = [], 0, 0
     curve = read_curve(args.csv) if args.csv and args.canonical_weight is None else None
     protocol = {"pairs": str(args.pairs), "iters": str(args.iters), "points": str(args.points)}
     for path in paths:
-        digest = sha256_file(path) if curve is not None else None
+        digest = sha256_file(path) if curve is not None or args.gate_json else None
         done = {r["frame"]: r for r in curve or () if r["checkpoint_sha256"] == digest
                 and all(r[k] == v for k, v in protocol.items())}
         if set(done) == set(frames):
@@ -127,7 +164,11 @@ def main() -> None:
         # a snapshot records no validation: the run's last one at or before its step
         earlier = [k for k in ious if k <= step]
         iou = float(m.get("val/iou", ious[max(earlier)] if earlier else float("nan")))
-        results = [transfer_errors(ndf, instances, f, scene, cfg) for f in frames]
+        results = results_from_gate(args.gate_json, digest, frames, cfg) if args.gate_json else None
+        if results is None:
+            results = [transfer_errors(ndf, instances, f, scene, cfg) for f in frames]
+        else:
+            from_gate += 1
         if curve is not None:
             # read again: another run may have added rows meanwhile
             curve = [r for r in read_curve(args.csv) if r["checkpoint_sha256"] != digest
@@ -142,12 +183,14 @@ def main() -> None:
         print(rows[-1], flush=True)
     if reused:
         print(f"\n{reused} of {len(paths)} checkpoints taken from {args.csv} (evaluated before with this protocol)")
+    if from_gate:
+        print(f"{from_gate} of {len(paths)} checkpoints' figures taken from the first {args.pairs} pairs of "
+              "their --gate-json")
     print(f"\n{args.pairs} pairs per frame, {args.iters} iterations, {args.points} points per cloud, "
           f"test instances of {category}\n")
     print("| checkpoint | step | train min | val IoU | " + " | ".join(f"{f}: median, within 2.5 cm" for f in frames) + " |")
     print("|---|---|---|---|" + "---|" * len(frames))
     print("\n".join(rows))
-
 
 
 if __name__ == "__main__":

@@ -32,7 +32,7 @@ def main(cfg: DictConfig) -> None:
     recon = reconstruction_metrics(ndf, instances, scene, n_eval=int(cfg.reconstruction_points),
                                    seed=int(cfg.gate.seed))
     out = {"category": cfg.category.name, "checkpoint": cfg.checkpoint,
-           "checkpoint_sha256": sha256_file(cfg.checkpoint), "gate": OmegaConf.to_container(cfg.gate),
+           "checkpoint_sha256": sha256_file(cfg.checkpoint), "gate": OmegaConf.to_container(cfg.gate, resolve=True),
            "frames": results, "reconstruction": recon,
            "train_metrics": ndf.metadata["metrics"]}
     write_json(cfg.out_path, out)

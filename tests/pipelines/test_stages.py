@@ -172,3 +172,25 @@ def test_multirun_sweeps_an_evaluation_over_tasks(tmp_path, objects_dir):
     for task in ("bowl_on_mug", "bottle_in_container"):
         m = json.loads((tmp_path / "sweep" / task / "metrics.json").read_text())
         assert m["task"] == task and m["n_trials"] == 1 and m["success_rate"] == 1.0
+
+
+def test_eval_ndf_records_the_gate_it_ran_as_values(tmp_path, ranges):
+    """The eval file says which protocol produced its figures: the numbers, not `${profile...}`."""
+    import json
+
+    import torch
+
+    from rndf.models import NDF, NDFConfig, save_ndf
+    from rndf.objects.dataset import make_procedural
+
+    make_procedural("mug", ranges["mug"], tmp_path / "objects", 0, 2, seed=0)
+    torch.manual_seed(0)
+    cfg = NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8)
+    save_ndf(tmp_path / "ndf_mug.ckpt", NDF(cfg, "mug"), {"model": cfg.to_dict()}, "abc", {"git_rev": "x"})
+    stage("eval_ndf", "category=mug", "profile=quick", "threads=1", f"objects_dir={tmp_path / 'objects'}",
+          f"checkpoint={tmp_path / 'ndf_mug.ckpt'}", f"out_path={tmp_path / 'eval.json'}",
+          "profile.keypoints.n_pairs=2", "profile.keypoints.n_iters=3", "gate.n_inits=2", "gate.n_query=50",
+          "gate.n_points=200", "reconstruction_points=2000", cwd=tmp_path)
+    out = json.loads((tmp_path / "eval.json").read_text())
+    assert out["gate"]["n_pairs"] == 2 and out["gate"]["n_iters"] == 3 and out["gate"]["n_inits"] == 2
+    assert [len(f["errors_m"]) for f in out["frames"]] == [2, 2]
