@@ -164,7 +164,9 @@ def main() -> None:
         # a snapshot records no validation: the run's last one at or before its step
         earlier = [k for k in ious if k <= step]
         iou = float(m.get("val/iou", ious[max(earlier)] if earlier else float("nan")))
-        results = results_from_gate(args.gate_json, digest, frames, cfg) if args.gate_json else None
+        # a changed canonical weight changes the descriptors of the same file: never a gate's figures then
+        results = (results_from_gate(args.gate_json, digest, frames, cfg)
+                   if args.gate_json and args.canonical_weight is None else None)
         if results is None:
             results = [transfer_errors(ndf, instances, f, scene, cfg) for f in frames]
         else:
