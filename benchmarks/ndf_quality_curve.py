@@ -29,11 +29,10 @@ import io
 import json
 from pathlib import Path
 
-import numpy as np
 import torch
 from omegaconf import OmegaConf
 
-from rndf.evaluation.keypoints import GATE_FRAMES, TransferConfig, transfer_errors
+from rndf.evaluation.keypoints import GATE_FRAMES, TransferConfig, transfer_errors, transfer_summary
 from rndf.io import atomic_path, sha256_file
 from rndf.models import load_ndf
 from rndf.objects.instance import list_instances
@@ -94,12 +93,7 @@ def results_from_gate(gate_jsons: list[Path], digest: str, frames: list[str],
                 or any(len(found[f]["errors_m"]) < cfg.n_pairs for f in frames)):
             print(f"--gate-json {path}: same checkpoint, another protocol or fewer pairs; evaluating instead")
             continue
-        out = []
-        for f in frames:
-            e = np.asarray(found[f]["errors_m"][: cfg.n_pairs])
-            out.append({"frame": f, "median_m": float(np.median(e)), "p90_m": float(np.percentile(e, 90)),
-                        "within_2.5cm": float((e <= 0.025).mean())})
-        return out
+        return [transfer_summary(f, found[f]["errors_m"][: cfg.n_pairs]) for f in frames]
     return None
 
 
@@ -157,7 +151,6 @@ def main() -> None:
         ndf = load_ndf(path)
         if args.canonical_weight is not None:
             ndf.cfg.canonical_descriptor_weight = args.canonical_weight
-        instances = list_instances(args.objects_dir / ndf.category, "test")
         m = ndf.metadata["metrics"]
         step = int(m.get("step", m.get("steps", -1)))
         minutes = float(m.get("train_minutes", float("nan")))
@@ -168,6 +161,7 @@ def main() -> None:
         results = (results_from_gate(args.gate_json, digest, frames, cfg)
                    if args.gate_json and args.canonical_weight is None else None)
         if results is None:
+            instances = list_instances(args.objects_dir / ndf.category, "test")
             results = [transfer_errors(ndf, instances, f, scene, cfg) for f in frames]
         else:
             from_gate += 1

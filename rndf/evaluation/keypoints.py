@@ -90,8 +90,13 @@ def transfer_errors(ndf: NDF, instances: Sequence[ObjectInstance], frame: str, s
                 diag.append({"found_loss": res.loss, "true_loss": float(start.loss_curve[0, 0]),
                              "from_truth_loss": start.loss,
                              "from_truth_drift_m": float(np.linalg.norm(start.pose[:3, 3] - truth))})
+    return {**transfer_summary(frame, errors), "seconds_per_pair": float(np.mean(seconds)), "errors_m": errors,
+            **({"diagnosis": diag} if cfg.diagnose else {})}
+
+
+def transfer_summary(frame: str, errors: Sequence[float]) -> dict:
+    """The gate's figures of one frame from its per-pair errors (metres)."""
     e = np.asarray(errors)
     return {"frame": frame, "n_pairs": len(e), "median_m": float(np.median(e)),
             "p90_m": float(np.percentile(e, 90)), "within_2.5cm": float((e <= 0.025).mean()),
-            "mean_m": float(e.mean()), "seconds_per_pair": float(np.mean(seconds)), "errors_m": errors,
-            **({"diagnosis": diag} if cfg.diagnose else {})}
+            "mean_m": float(e.mean())}
