@@ -80,6 +80,8 @@ def results_from_gate(gate_jsons: list[Path], digest: str, frames: list[str],
     """The per-frame results of `cfg` from an eval_ndf output of the checkpoint with this digest, if one
     ran the same protocol on at least `cfg.n_pairs` pairs (its first n_pairs are this run's pairs)."""
     want = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("n_pairs", "diagnose")}
+    # a gate file written before a TransferConfig field existed ran with that field's default
+    default = {f.name: f.default for f in dataclasses.fields(TransferConfig)}
     for path in gate_jsons:
         try:
             gate = json.loads(path.read_text())
@@ -89,7 +91,7 @@ def results_from_gate(gate_jsons: list[Path], digest: str, frames: list[str],
             continue
         found = {r["frame"]: r for r in gate.get("frames", [])}
         recorded = gate.get("gate", {})
-        if (any(recorded.get(k) != v for k, v in want.items()) or set(found) != set(frames)
+        if (any(recorded.get(k, default[k]) != v for k, v in want.items()) or set(found) != set(frames)
                 or any(len(found[f]["errors_m"]) < cfg.n_pairs for f in frames)):
             print(f"--gate-json {path}: same checkpoint, another protocol or fewer pairs; evaluating instead")
             continue

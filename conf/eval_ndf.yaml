@@ -19,3 +19,4 @@ gate:
   lr: 0.01
   procrustes_inits: 0     # latent-Procrustes inits found wrong low-loss minima (docs/figures.md)
   seed: 0
+  same_instance: false    # true: B is A's own instance in another pose (view, not shape; docs/figures.md)

@@ -37,6 +37,10 @@ class TransferConfig:
     procrustes_inits: int = 0
     seed: int = 0
     diagnose: bool = False   # also the loss at the true pose, and where a run started there ends
+    # B = A's own instance (in its own random pose): the error then measures how the descriptors
+    # change between partial views of one shape, not between shapes (pairs drawn from the
+    # gate's random stream, as the gate draws them)
+    same_instance: bool = False
 
 
 def _observe(scene: Scene, body: int, n_points: int, rng: np.random.Generator) -> np.ndarray:
@@ -47,12 +51,13 @@ def _observe(scene: Scene, body: int, n_points: int, rng: np.random.Generator) -
 def transfer_errors(ndf: NDF, instances: Sequence[ObjectInstance], frame: str, scene_cfg: Mapping,
                     cfg: TransferConfig) -> dict:
     rng = np.random.default_rng(cfg.seed)
-    errors, seconds, diag = [], [], []
+    errors, seconds, diag, pairs = [], [], [], []
     with Scene(scene_cfg) as scene:
         top = scene.table_top
         for _ in range(cfg.n_pairs):
             ia, ib = rng.choice(len(instances), 2, replace=False)
-            a, b = instances[ia], instances[ib]
+            a, b = instances[ia], instances[ia if cfg.same_instance else ib]
+            pairs.append([a.name, b.name])
             pose_a = make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)), (0.5, 0.0, top))
             body = scene.add_object(a, pose_a, fixed=True)
             cloud_a = _observe(scene, body, cfg.n_points, rng)
@@ -91,6 +96,7 @@ def transfer_errors(ndf: NDF, instances: Sequence[ObjectInstance], frame: str, s
                              "from_truth_loss": start.loss,
                              "from_truth_drift_m": float(np.linalg.norm(start.pose[:3, 3] - truth))})
     return {**transfer_summary(frame, errors), "seconds_per_pair": float(np.mean(seconds)), "errors_m": errors,
+            "instances": pairs,
             **({"diagnosis": diag} if cfg.diagnose else {})}
 
 

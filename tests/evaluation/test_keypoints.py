@@ -38,3 +38,15 @@ def test_mug_frames_transfer_between_unseen_instances_in_arbitrary_poses(frame, 
 
 
 MAX_MEDIAN_M = {"handle": 0.03, "rim": 0.03}
+
+
+@pytest.mark.skipif(not CKPT.is_file(), reason="no committed mug checkpoint")
+@pytest.mark.parametrize("same", [False, True])
+def test_transfer_names_its_pairs_and_same_instance_uses_one_shape(same, unseen_mugs, scene_cfg):
+    torch.set_num_threads(2)
+    ndf = load_ndf(CKPT, category="mug")
+    cfg = TransferConfig(n_pairs=3, n_inits=1, n_iters=1, n_query=50, seed=0, same_instance=same)
+    result = transfer_errors(ndf, unseen_mugs, "handle", scene_cfg, cfg)
+    names = {m.name for m in unseen_mugs}
+    assert len(result["instances"]) == 3 and all(a in names and b in names for a, b in result["instances"])
+    assert all((a == b) == same for a, b in result["instances"]), result["instances"]
