@@ -22,29 +22,25 @@ from pathlib import Path
 import numpy as np
 from omegaconf import OmegaConf
 
-from rndf.data.ndf_dataset import canonical_targets
+from rndf.data.ndf_dataset import canonical_box, canonical_targets
 from rndf.evaluation.keypoints import GATE_FRAMES
 from rndf.objects.instance import list_instances
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def box_frame(meta: dict) -> tuple[np.ndarray, np.ndarray]:
-    lo, hi = (np.asarray(b, float) for b in meta["bounds"])
-    return (lo + hi) / 2, np.maximum((hi - lo) / 2, 1e-6)
-
-
 def floor_error(a, b, frame: str, symmetry: str) -> np.ndarray:
     """(3,) offset from B's semantic point to the nearest point of B with the canonical
     coordinates of A's semantic point (metres, B's frame)."""
-    (ca, ha), (cb, hb) = box_frame(a.meta), box_frame(b.meta)
+    (ca, ha), (cb, hb) = canonical_box(a.meta), canonical_box(b.meta)
     coord = canonical_targets((a.frame(frame)[0] - ca) / ha, symmetry)
     truth = b.frame(frame)[0]
     rel = (truth - cb) / hb
     if symmetry == "none":
         point = coord
     elif symmetry == "axial":       # the circle of radius coord[0] at height coord[1], nearest the truth
-        heading = rel[:2] / max(np.hypot(*rel[:2]), 1e-12) if np.hypot(*rel[:2]) > 1e-9 else np.array([1.0, 0.0])
+        r = np.hypot(*rel[:2])
+        heading = rel[:2] / r if r > 1e-9 else np.array([1.0, 0.0])
         point = np.array([*(coord[0] * heading), coord[1]])
     else:                           # box: the mirror image nearest the truth
         point = np.array([np.copysign(coord[0], rel[0]), np.copysign(coord[1], rel[1]), coord[2]])

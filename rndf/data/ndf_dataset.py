@@ -39,6 +39,13 @@ def canonical_targets(box: np.ndarray, symmetry: str) -> np.ndarray:
     raise RndfError(f"canonical symmetry must be one of {SYMMETRIES}, not {symmetry!r}")
 
 
+def canonical_box(meta: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(centre, half extents) of an instance's bounding box (its metadata's `bounds`, canonical
+    metres): canonical box coordinates are (x - centre) / half."""
+    lo, hi = (np.asarray(b, float) for b in meta["bounds"])
+    return (lo + hi) / 2, np.maximum((hi - lo) / 2, 1e-6)
+
+
 def canonical_mask(symmetry: str) -> np.ndarray:
     return np.array([1.0, 1.0, 0.0 if symmetry == "axial" else 1.0], np.float32)
 
@@ -77,8 +84,7 @@ class NDFShards(Dataset):
             if not meta.is_file():
                 raise RndfError(f"{meta} does not exist: the canonical-coordinate loss needs the "
                                 "objects the NDF samples were made from (dvc repro objects)")
-            lo, hi = (np.asarray(b, float) for b in json.loads(meta.read_text())["bounds"])
-            boxes[name] = ((lo + hi) / 2, np.maximum((hi - lo) / 2, 1e-6))
+            boxes[name] = canonical_box(json.loads(meta.read_text()))
         pose = np.concatenate([a["pose"] for a in arrays]).astype(np.float64)
         scale = np.concatenate([a["scale"] for a in arrays]).astype(np.float64)
         centre = np.stack([boxes[n][0] for n in names])
