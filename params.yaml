@@ -30,6 +30,10 @@ profile:
     sign_weight: 0.5
     sign_temperature: 0.02
     consistency_weight: 0.0
+    view_weight: 0.0
+    view_keep:
+    - 0.5
+    - 0.85
     canonical_weight: 0.5
     frame_weight: 1.0
     val_every: 500

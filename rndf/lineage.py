@@ -4,7 +4,8 @@ Every artefact records the hashes of what it was made from:
 
     evaluate metrics.json       provenance.inputs {path: sha256} (checkpoints, targets, demos, object manifests)
     train / eval_ndf metrics    the checkpoint next to them (embedded metrics, or checkpoint_sha256)
-    NDF checkpoint (.ckpt)      config (data_dir), data_manifest_sha256, git revision
+    NDF checkpoint (.ckpt)      config (data_dir), data_manifest_sha256, git revision; a fine-tuned
+                                one also its start (config init_from, metrics init_from_sha256)
     targets (.pt)               meta.inputs {path: sha256} (both checkpoints, the demos)
     relation energy (ebm_*.ckpt) inputs {path: sha256} (both NDF checkpoints, the demos)
     demo (.mcap)                provenance: the parent's and child's objects manifests
@@ -202,6 +203,9 @@ def _checkpoint(full: Path, link: Link, root: Path, seen: dict) -> None:
     if not data_dir:
         raise RndfError(f"checkpoint {full} does not record its data_dir")
     _child(link, str(Path(data_dir) / "manifest.json"), ck["data_manifest_sha256"], root, seen)
+    init_sha = ck.get("metrics", {}).get("init_from_sha256")
+    if init_sha and ck["config"].get("init_from"):
+        _child(link, str(ck["config"]["init_from"]), init_sha, root, seen)   # the fine-tuning start
 
 
 def _targets(full: Path, link: Link, root: Path, seen: dict) -> None:

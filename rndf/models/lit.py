@@ -45,6 +45,35 @@ def subsample_consistency(ndf: NDF, points: torch.Tensor, latent: torch.Tensor) 
     return (num / den).mean()
 
 
+def plane_cut(points: torch.Tensor, keep: float, generator: torch.Generator | None = None) -> torch.Tensor:
+    """Each cloud cut by a random plane: the `keep` fraction of its points farthest along a random
+    direction (B, round(keep * N), 3). A cheap second partial view of the same object, with a
+    different mean, spread and visible side, as another camera would give."""
+    b, n, _ = points.shape
+    k = min(n, max(8, int(round(keep * n))))
+    direction = F.normalize(torch.randn(b, 3, generator=generator).to(points), dim=-1)
+    along = ((points - points.mean(1, keepdim=True)) * direction[:, None]).sum(-1)
+    idx = along.topk(k, dim=1).indices
+    return torch.gather(points, 1, idx[..., None].expand(-1, -1, 3))
+
+
+def descriptor_disagreement(acts_a: list[torch.Tensor], acts_b: list[torch.Tensor]) -> torch.Tensor:
+    """How far the same queries' L2-normalised activation descriptors move between two observations,
+    relative to how far apart two different queries' descriptors are in the first: the mean over
+    queries of |f_a(x) - f_b(x)|^2 over the mean of |f_a(x) - f_a(x')|^2 (x' another query of the
+    same cloud). 0: the same descriptors; ~1 or more: a view moves them as much as changing the point.
+
+    Relative, because the absolute distance has a trivial minimum: a common component that swamps
+    the normalised descriptor makes all of them alike (measured: the absolute term as a loss shrank
+    the spread between queries 10x and the ratio barely moved; docs/figures.md).
+    """
+    fa = F.normalize(torch.cat(acts_a, dim=-1), dim=-1)
+    fb = F.normalize(torch.cat(acts_b, dim=-1), dim=-1)
+    other = torch.roll(fa, shifts=1, dims=1)   # queries are drawn at random: a neighbour in the list is any other
+    spread = (fa - other).square().sum(-1).mean().clamp_min(1e-8)
+    return (fa - fb).square().sum(-1).mean() / spread
+
+
 def frame_loss(pred: torch.Tensor, frame: torch.Tensor, enc, symmetry: str) -> torch.Tensor:
     """Squared error of the predicted up axis, heading axis and box-centre offset (model units).
 
@@ -68,18 +97,14 @@ class NDFModule(L.LightningModule):
         self.ndf = NDF(NDFConfig.from_dict(model), category)
         self.optim_cfg, self.loss_cfg = optim, loss
 
-    def _step(self, batch):
-        points, query, sdf = batch[:3]
-        enc = self.ndf.encode(points)
-        pred_n, acts = self.ndf.decode(enc, query)
+    def _supervised(self, enc, pred_n, acts, batch) -> tuple[torch.Tensor, dict]:
+        """The SDF, sign, canonical and frame losses of one observation of the batch's objects."""
+        sdf = batch[2]
         target_n = sdf / enc.unit[..., 0]
         loss = sdf_loss(pred_n, target_n, self.loss_cfg["clip"])
         weight = float(self.loss_cfg.get("sign_weight", 0.0))
         if weight > 0:
             loss = loss + weight * sign_loss(pred_n, target_n, float(self.loss_cfg["sign_temperature"]))
-        weight = float(self.loss_cfg.get("consistency_weight", 0.0))
-        if weight > 0:
-            loss = loss + weight * subsample_consistency(self.ndf, points, enc.latent)
         terms = {}   # auxiliary errors, logged by the caller
         weight = float(self.loss_cfg.get("canonical_weight", 0.0))
         if weight > 0:
@@ -91,10 +116,32 @@ class NDFModule(L.LightningModule):
         if weight > 0:
             terms["frame_err"] = frame_loss(self.ndf.object_frame(enc), batch[4], enc, self.loss_cfg["symmetry"])
             loss = loss + weight * terms["frame_err"]
+        return loss, terms
+
+    def _step(self, batch, cut: bool = False):
+        points, query, sdf = batch[:3]
+        enc = self.ndf.encode(points)
+        pred_n, acts = self.ndf.decode(enc, query)
+        loss, terms = self._supervised(enc, pred_n, acts, batch)
+        weight = float(self.loss_cfg.get("consistency_weight", 0.0))
+        if weight > 0:
+            loss = loss + weight * subsample_consistency(self.ndf, points, enc.latent)
+        weight = float(self.loss_cfg.get("view_weight", 0.0))
+        if weight > 0 and cut:
+            # a second, plane-cut view of every cloud: supervised like the first (the two share the
+            # loss's weight) and its descriptors of the same queries pulled to the first view's
+            lo, hi = self.loss_cfg.get("view_keep", (0.5, 0.85))
+            keep = lo + (hi - lo) * float(torch.rand(()))
+            enc_cut = self.ndf.encode(plane_cut(points, keep))
+            pred_cut, acts_cut = self.ndf.decode(enc_cut, query)
+            loss_cut, terms_cut = self._supervised(enc_cut, pred_cut, acts_cut, batch)
+            terms["view_disagreement"] = descriptor_disagreement(acts, acts_cut)
+            terms["cut_loss"] = loss_cut
+            loss = 0.5 * (loss + loss_cut) + weight * terms["view_disagreement"]
         return loss, pred_n * enc.unit[..., 0], sdf, terms
 
     def training_step(self, batch, batch_idx):
-        loss, _, _, terms = self._step(batch)
+        loss, _, _, terms = self._step(batch, cut=True)
         self.log("train/loss", loss, prog_bar=True)
         self.log_dict({f"train/{k}": v for k, v in terms.items()})
         return loss
@@ -105,6 +152,13 @@ class NDFModule(L.LightningModule):
         inside_p, inside_t = pred < 0, sdf < 0
         iou = (inside_p & inside_t).sum() / (inside_p | inside_t).sum().clamp_min(1)
         self.log_dict({f"val/{k}": v for k, v in terms.items()})
+        # how much a plane cut (70 % kept, a direction fixed per batch index) moves the descriptors:
+        # comparable between runs whatever their training losses
+        with torch.no_grad():
+            cut = plane_cut(batch[0], 0.7, torch.Generator().manual_seed(batch_idx))
+            _, acts = self.ndf.decode(self.ndf.encode(batch[0]), batch[1])
+            _, acts_cut = self.ndf.decode(self.ndf.encode(cut), batch[1])
+        self.log("val/view_disagreement", descriptor_disagreement(acts, acts_cut))
         self.log_dict({"val/loss": loss, "val/iou": iou,
                        "val/near_abs_err_m": (pred - sdf).abs()[near].mean()}, prog_bar=True)
 

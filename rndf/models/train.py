@@ -16,7 +16,7 @@ from torch.utils.data import DataLoader
 from rndf.data.ndf_dataset import NDFShards
 from rndf.errors import RndfError
 from rndf.io import sha256_file, write_json
-from rndf.models.checkpoint import save_ndf
+from rndf.models.checkpoint import read_checkpoint, save_ndf
 from rndf.models.lit import NDFModule
 from rndf.provenance import git_revision
 
@@ -46,6 +46,20 @@ class _ReleaseSnapshots(L.Callback):
         if self.every > 0 and step % self.every == 0:
             self.save(self.out_dir / f"ndf_step{step:06d}.ckpt",
                       {"step": step, "train_minutes": training_minutes(trainer)})
+
+
+def init_weights(ndf, path: str | Path, category: str) -> None:
+    """Start from a release checkpoint's weights (fine-tuning): the same category and the same
+    model config, else a clear error. The optimiser and schedule start afresh."""
+    payload = read_checkpoint(path)
+    if payload["category"] != category:
+        raise RndfError(f"init_from {path} is an NDF for '{payload['category']}', not '{category}'")
+    if payload["model_config"] != ndf.cfg.to_dict():
+        diff = sorted(k for k in set(payload["model_config"]) | set(ndf.cfg.to_dict())
+                      if payload["model_config"].get(k) != ndf.cfg.to_dict().get(k))
+        raise RndfError(f"init_from {path} has another model config (differs in {', '.join(diff)}); "
+                        "train with its model group or start from scratch (init_from=null)")
+    ndf.load_state_dict(payload["state_dict"])
 
 
 def train(cfg: DictConfig) -> dict:
@@ -83,6 +97,8 @@ def train(cfg: DictConfig) -> dict:
     module = NDFModule(model_cfg, optim, {"clip": tc.sdf_clip, "sign_weight": tc.sign_weight,
                                      "sign_temperature": tc.sign_temperature,
                                      "consistency_weight": tc.consistency_weight,
+                                     "view_weight": float(tc.get("view_weight", 0.0)),
+                                     "view_keep": tuple(tc.get("view_keep", (0.5, 0.85))),
                                      "canonical_weight": canonical_weight, "frame_weight": frame_weight,
                                      "symmetry": symmetry}, cfg.category.name)
 
@@ -90,8 +106,12 @@ def train(cfg: DictConfig) -> dict:
     resolved = OmegaConf.to_container(cfg, resolve=True)
     manifest_sha = sha256_file(data_dir / "manifest.json")
 
+    init = cfg.get("init_from")
+    # the fine-tuning start is part of every file's lineage (`pipelines.lineage` checks it)
+    init_sha = {"init_from_sha256": sha256_file(init)} if init and Path(init).is_file() else {}
+
     def save_release(path, metrics):
-        save_ndf(path, module.ndf, resolved, manifest_sha, provenance, metrics)
+        save_ndf(path, module.ndf, resolved, manifest_sha, provenance, {**metrics, **init_sha})
 
     snapshots = _ReleaseSnapshots(run_dir / "snapshots", int(tc.snapshot_every), save_release)
     ckpt_cb = ModelCheckpoint(dirpath=run_dir / "checkpoints", save_last=True, save_top_k=0,
@@ -105,11 +125,14 @@ def train(cfg: DictConfig) -> dict:
         num_sanity_val_steps=0)
     last = run_dir / "checkpoints" / "last.ckpt"
     resume = str(last) if (cfg.resume and last.is_file()) else None
+    if init and resume is None:
+        init_weights(module.ndf, init, cfg.category.name)
     trainer.fit(module, train_loader, val_loader, ckpt_path=resume)
     trainer.save_checkpoint(last)
 
     val = trainer.validate(module, val_loader, verbose=False)[0]
     metrics = {k: float(v) for k, v in val.items()}
+    metrics.update(init_sha)
     metrics.update(steps=int(trainer.global_step), train_minutes=training_minutes(trainer),
                    train_minutes_this_run=(time.perf_counter() - t_start) / 60)
     save_release(cfg.release_path, metrics)

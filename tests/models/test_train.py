@@ -102,3 +102,72 @@ def test_train_writes_a_small_auditable_release_and_resumes(tmp_path, ndf_data):
     # a category's train_steps_scale lengthens its run (and its time cap) by that factor
     third = train(_cfg(tmp_path, ndf_data, 16, ["train_steps_scale.mug=1.5"]))
     assert third["steps"] == 24
+
+
+def test_plane_cut_keeps_one_side_and_the_view_term_is_zero_only_for_equal_descriptors():
+    from rndf.models.lit import descriptor_disagreement, plane_cut
+
+    pts = torch.randn(3, 200, 3, dtype=torch.float64)
+    cut = plane_cut(pts, 0.7, torch.Generator().manual_seed(0))
+    assert cut.shape == (3, 140, 3)
+    for full, part in zip(pts, cut):
+        assert (full[:, None] == part[None]).all(-1).any(-1).sum() == 140   # a subset, no repeats
+    # the kept points are the farthest along the cut's direction (the same generator, the same cut)
+    g = torch.Generator().manual_seed(0)
+    direction = torch.nn.functional.normalize(torch.randn(3, 3, generator=g), dim=-1).to(pts)
+    along = ((pts - pts.mean(1, keepdim=True)) * direction[:, None]).sum(-1)
+    threshold = along.sort(dim=1, descending=True).values[:, 139]
+    cut_along = ((cut - pts.mean(1, keepdim=True)) * direction[:, None]).sum(-1)
+    assert (cut_along >= threshold[:, None] - 1e-12).all()
+    torch.manual_seed(0)
+    acts = [torch.randn(2, 50, 4), torch.randn(2, 50, 6)]
+    assert descriptor_disagreement(acts, acts).abs() < 1e-12
+    other = [a + 0.3 * torch.randn_like(a) for a in acts]
+    moved = descriptor_disagreement(acts, other)
+    assert 0.02 < moved < 0.5        # a small move of each query, against the spread between queries
+    # a common component swamping every descriptor makes them all alike: the absolute distance
+    # falls ~100x, the relative one does not (the trivial minimum the term must not have)
+    offset = [a + 30.0 for a in acts], [a + 30.0 for a in other]
+    absolute = lambda x, y: (torch.nn.functional.normalize(torch.cat(x, -1), dim=-1)
+                             - torch.nn.functional.normalize(torch.cat(y, -1), dim=-1)).square().sum(-1).mean()
+    assert absolute(*offset) < 0.01 * absolute(acts, other)
+    assert 0.5 * moved < descriptor_disagreement(*offset) < 2 * moved
+
+
+def test_view_term_trains_on_a_second_cut_view_and_init_from_fine_tunes(tmp_path, ndf_data):
+    from rndf.errors import RndfError
+    from rndf.models.checkpoint import read_checkpoint
+
+    base = train(_cfg(tmp_path / "base", ndf_data, 4))
+    start = tmp_path / "base" / "ndf_mug.ckpt"
+    view = ["profile.train_ndf.view_weight=1.0", "profile.train_ndf.log_every=1", f"init_from={start}"]
+    metrics = train(_cfg(tmp_path / "view", ndf_data, 4, view))
+    assert metrics["val/view_disagreement"] > 0 and base["val/view_disagreement"] > 0
+    assert metrics["init_from_sha256"] == sha256_file(start)
+    import csv
+
+    rows = list(csv.DictReader(open(tmp_path / "view" / "run" / "logs" / "version_0" / "metrics.csv")))
+    assert any(r.get("train/view_disagreement") for r in rows), "the training step logs the view term"
+    # zero training steps from init_from: the weights are the start's, exactly
+    same = train(_cfg(tmp_path / "zero", ndf_data, 0, [f"init_from={start}"]))
+    assert same["steps"] == 0
+    a, b = read_checkpoint(start)["state_dict"], read_checkpoint(tmp_path / "zero" / "ndf_mug.ckpt")["state_dict"]
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    payload = read_checkpoint(start)
+    payload["category"] = "bowl"
+    torch.save(payload, tmp_path / "bowl.ckpt")
+    with pytest.raises(RndfError, match="for 'bowl', not 'mug'"):
+        train(_cfg(tmp_path / "cat", ndf_data, 2, [f"init_from={tmp_path / 'bowl.ckpt'}"]))
+    with pytest.raises(RndfError, match="another model config"):
+        train(_cfg(tmp_path / "wide", ndf_data, 2, [f"init_from={start}", "model.encoder_width=8"]))
+    # the fine-tuned file's lineage leads to its start, checked against the disk
+    from rndf.lineage import MISMATCH, OK, walk
+
+    def start_link():
+        links = [c for c in walk(tmp_path / "view" / "ndf_mug.ckpt").children if c.path == str(start)]
+        assert len(links) == 1 and links[0].kind == "checkpoint"
+        return links[0]
+
+    assert start_link().status == OK
+    start.write_bytes(start.read_bytes() + b"\0")
+    assert start_link().status == MISMATCH
