@@ -35,6 +35,7 @@ from omegaconf import OmegaConf
 from rndf.evaluation.keypoints import GATE_FRAMES, TransferConfig, transfer_errors, transfer_summary
 from rndf.io import atomic_path, sha256_file
 from rndf.models import load_ndf
+from rndf.models.checkpoint import training_totals
 from rndf.objects.instance import list_instances
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -154,10 +155,10 @@ def main() -> None:
         if args.canonical_weight is not None:
             ndf.cfg.canonical_descriptor_weight = args.canonical_weight
         m = ndf.metadata["metrics"]
-        step = int(m.get("step", m.get("steps", -1)))
-        minutes = float(m.get("train_minutes", float("nan")))
+        run_step = int(m.get("step", m.get("steps", -1)))
+        step, minutes = training_totals(ndf.metadata)   # a fine-tuned file counts its start's too
         # a snapshot records no validation: the run's last one at or before its step
-        earlier = [k for k in ious if k <= step]
+        earlier = [k for k in ious if k <= run_step]
         iou = float(m.get("val/iou", ious[max(earlier)] if earlier else float("nan")))
         # a changed canonical weight changes the descriptors of the same file: never a gate's figures then
         results = (results_from_gate(args.gate_json, digest, frames, cfg)

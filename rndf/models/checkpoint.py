@@ -13,7 +13,7 @@ from pathlib import Path
 import torch
 
 from rndf.errors import RndfError
-from rndf.io import atomic_path
+from rndf.io import atomic_path, sha256_file
 from rndf.models.ndf import NDF, NDFConfig
 
 FORMAT = "rndf-ndf/1"
@@ -81,3 +81,23 @@ def load_ndf(path: str | Path, category: str | None = None, dtype: torch.dtype =
         raise RndfError(f"checkpoint {path}: weights do not fit its model config ({exc})") from None
     ndf.metadata = {k: payload[k] for k in ("config", "data_manifest_sha256", "provenance", "metrics")}
     return ndf.to(dtype).eval()
+
+
+def training_totals(metadata: dict, _depth: int = 0) -> tuple[int, float]:
+    """(steps, training minutes) of a checkpoint counted from scratch: a fine-tuned one
+    (`init_from`) adds its start's totals, read from the start file when its sha256 still matches
+    (else from the `init_from_steps` / `init_from_train_minutes` it recorded, if any)."""
+    m = metadata.get("metrics", {})
+    steps, minutes = int(m.get("step", m.get("steps", -1))), float(m.get("train_minutes", float("nan")))
+    sha = m.get("init_from_sha256")
+    if not sha:
+        return steps, minutes
+    start = Path(str(metadata.get("config", {}).get("init_from") or ""))
+    if _depth < 16 and start.is_file() and sha256_file(start) == sha:
+        p = read_checkpoint(start)
+        s0, m0 = training_totals(p, _depth + 1)
+    elif "init_from_steps" in m:
+        s0, m0 = int(m["init_from_steps"]), float(m.get("init_from_train_minutes", float("nan")))
+    else:
+        raise RndfError(f"fine-tuned from {start}, which is missing or changed: its steps are unknown")
+    return steps + s0, minutes + m0

@@ -16,7 +16,7 @@ from torch.utils.data import DataLoader
 from rndf.data.ndf_dataset import NDFShards
 from rndf.errors import RndfError
 from rndf.io import sha256_file, write_json
-from rndf.models.checkpoint import read_checkpoint, save_ndf
+from rndf.models.checkpoint import read_checkpoint, save_ndf, training_totals
 from rndf.models.lit import NDFModule
 from rndf.provenance import git_revision
 
@@ -108,7 +108,11 @@ def train(cfg: DictConfig) -> dict:
 
     init = cfg.get("init_from")
     # the fine-tuning start is part of every file's lineage (`pipelines.lineage` checks it)
-    init_sha = {"init_from_sha256": sha256_file(init)} if init and Path(init).is_file() else {}
+    init_sha = {}
+    if init and Path(init).is_file():
+        start_steps, start_minutes = training_totals(read_checkpoint(init))
+        init_sha = {"init_from_sha256": sha256_file(init), "init_from_steps": start_steps,
+                    "init_from_train_minutes": start_minutes}
 
     def save_release(path, metrics):
         save_ndf(path, module.ndf, resolved, manifest_sha, provenance, {**metrics, **init_sha})

@@ -169,5 +169,15 @@ def test_view_term_trains_on_a_second_cut_view_and_init_from_fine_tunes(tmp_path
         return links[0]
 
     assert start_link().status == OK
+    # steps and minutes counted from scratch: the start's and the fine-tuning's
+    from rndf.models.checkpoint import training_totals
+
+    view_meta = load_ndf(tmp_path / "view" / "ndf_mug.ckpt").metadata
+    steps, minutes = training_totals(view_meta)
+    assert steps == 8 and minutes > metrics["train_minutes"] > 0
     start.write_bytes(start.read_bytes() + b"\0")
     assert start_link().status == MISMATCH
+    assert training_totals(view_meta)[0] == 8   # the changed start: the totals it recorded
+    del view_meta["metrics"]["init_from_steps"]
+    with pytest.raises(RndfError, match="missing or changed"):
+        training_totals(view_meta)
