@@ -134,20 +134,20 @@ class NDFModule(L.LightningModule):
             keep = lo + (hi - lo) * float(torch.rand(()))
             enc_cut = self.ndf.encode(plane_cut(points, keep))
             pred_cut, acts_cut = self.ndf.decode(enc_cut, query)
-            loss_cut, terms_cut = self._supervised(enc_cut, pred_cut, acts_cut, batch)
+            loss_cut, _ = self._supervised(enc_cut, pred_cut, acts_cut, batch)
             terms["view_disagreement"] = descriptor_disagreement(acts, acts_cut)
             terms["cut_loss"] = loss_cut
             loss = 0.5 * (loss + loss_cut) + weight * terms["view_disagreement"]
-        return loss, pred_n * enc.unit[..., 0], sdf, terms
+        return loss, pred_n * enc.unit[..., 0], sdf, terms, acts
 
     def training_step(self, batch, batch_idx):
-        loss, _, _, terms = self._step(batch, cut=True)
+        loss, _, _, terms, _ = self._step(batch, cut=True)
         self.log("train/loss", loss, prog_bar=True)
         self.log_dict({f"train/{k}": v for k, v in terms.items()})
         return loss
 
     def validation_step(self, batch, batch_idx):
-        loss, pred, sdf, terms = self._step(batch)
+        loss, pred, sdf, terms, acts = self._step(batch)
         near = sdf.abs() < 0.01
         inside_p, inside_t = pred < 0, sdf < 0
         iou = (inside_p & inside_t).sum() / (inside_p | inside_t).sum().clamp_min(1)
@@ -156,7 +156,6 @@ class NDFModule(L.LightningModule):
         # comparable between runs whatever their training losses
         with torch.no_grad():
             cut = plane_cut(batch[0], 0.7, torch.Generator().manual_seed(batch_idx))
-            _, acts = self.ndf.decode(self.ndf.encode(batch[0]), batch[1])
             _, acts_cut = self.ndf.decode(self.ndf.encode(cut), batch[1])
         self.log("val/view_disagreement", descriptor_disagreement(acts, acts_cut))
         self.log_dict({"val/loss": loss, "val/iou": iou,

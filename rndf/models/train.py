@@ -48,15 +48,16 @@ class _ReleaseSnapshots(L.Callback):
                       {"step": step, "train_minutes": training_minutes(trainer)})
 
 
-def init_weights(ndf, path: str | Path, category: str) -> None:
-    """Start from a release checkpoint's weights (fine-tuning): the same category and the same
-    model config, else a clear error. The optimiser and schedule start afresh."""
-    payload = read_checkpoint(path)
+def init_weights(ndf, payload: dict, path: str | Path, category: str) -> None:
+    """Start from a release checkpoint's weights (`payload`, read from `path`; fine-tuning): the
+    same category and the same model config, else a clear error. The optimiser and schedule start
+    afresh."""
     if payload["category"] != category:
         raise RndfError(f"init_from {path} is an NDF for '{payload['category']}', not '{category}'")
-    if payload["model_config"] != ndf.cfg.to_dict():
-        diff = sorted(k for k in set(payload["model_config"]) | set(ndf.cfg.to_dict())
-                      if payload["model_config"].get(k) != ndf.cfg.to_dict().get(k))
+    mine = ndf.cfg.to_dict()
+    if payload["model_config"] != mine:
+        diff = sorted(k for k in set(payload["model_config"]) | set(mine)
+                      if payload["model_config"].get(k) != mine.get(k))
         raise RndfError(f"init_from {path} has another model config (differs in {', '.join(diff)}); "
                         "train with its model group or start from scratch (init_from=null)")
     ndf.load_state_dict(payload["state_dict"])
@@ -108,9 +109,10 @@ def train(cfg: DictConfig) -> dict:
 
     init = cfg.get("init_from")
     # the fine-tuning start is part of every file's lineage (`pipelines.lineage` checks it)
-    init_sha = {}
+    init_sha, start = {}, None
     if init and Path(init).is_file():
-        start_steps, start_minutes = training_totals(read_checkpoint(init))
+        start = read_checkpoint(init)
+        start_steps, start_minutes = training_totals(start)
         init_sha = {"init_from_sha256": sha256_file(init), "init_from_steps": start_steps,
                     "init_from_train_minutes": start_minutes}
 
@@ -130,7 +132,8 @@ def train(cfg: DictConfig) -> dict:
     last = run_dir / "checkpoints" / "last.ckpt"
     resume = str(last) if (cfg.resume and last.is_file()) else None
     if init and resume is None:
-        init_weights(module.ndf, init, cfg.category.name)
+        # a missing start file: read_checkpoint's clear error
+        init_weights(module.ndf, start if start is not None else read_checkpoint(init), init, cfg.category.name)
     trainer.fit(module, train_loader, val_loader, ckpt_path=resume)
     trainer.save_checkpoint(last)
 
