@@ -32,11 +32,11 @@ import torch
 import torch.nn.functional as F
 from omegaconf import OmegaConf
 
-from rndf.evaluation.keypoints import GATE_FRAMES
-from rndf.geometry import make_pose, random_rotation, transform_points, yaw_rotation
+from rndf.evaluation.keypoints import GATE_FRAMES, in_air_pose, observe_cloud, upright_pose
+from rndf.geometry import transform_points
 from rndf.models import load_ndf
 from rndf.objects.instance import list_instances
-from rndf.sim import Scene, cameras_from_config
+from rndf.sim import Scene
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -51,17 +51,13 @@ def views(category_dir: Path, frames: list[str], pairs: int, seed: int, n_points
         top = scene.table_top
         for k in range(pairs):
             obj = inst[k % len(inst)]
-            lo, hi = (np.asarray(v) for v in obj.meta["bounds"])
-            R = random_rotation(rng)
-            centre = np.array([0.5 + rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), top + 0.17])
-            poses = [make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)), (0.5, 0.0, top)),
-                     make_pose(R, centre - R @ ((lo + hi) / 2))]
+            in_air = in_air_pose(rng, obj, top)
+            poses = [upright_pose(rng, top), in_air]
             clouds = []
             for pose in poses:
                 body = scene.add_object(obj, pose, fixed=True)
-                cloud = scene.observe(cameras_from_config(scene.cfg["cameras"]), [body])[body]
+                clouds.append(observe_cloud(scene, body, n_points, rng))
                 scene.remove(body)
-                clouds.append(cloud[rng.choice(len(cloud), n_points, replace=len(cloud) < n_points)])
             shift = F.normalize(torch.tensor(rng.normal(size=(500, 3))), dim=-1).numpy() * 0.01
             queries = {}
             for frame in frames:

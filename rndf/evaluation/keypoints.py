@@ -43,9 +43,23 @@ class TransferConfig:
     same_instance: bool = False
 
 
-def _observe(scene: Scene, body: int, n_points: int, rng: np.random.Generator) -> np.ndarray:
+def observe_cloud(scene: Scene, body: int, n_points: int, rng: np.random.Generator) -> np.ndarray:
+    """The gate's observation: `body` rendered by the reference cameras, `n_points` drawn."""
     cloud = scene.observe(cameras_from_config(scene.cfg["cameras"]), [body])[body]
     return cloud[rng.choice(len(cloud), n_points, replace=len(cloud) < n_points)]
+
+
+def upright_pose(rng: np.random.Generator, top: float) -> np.ndarray:
+    """The gate's pose of A: standing on the table at a random yaw."""
+    return make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)), (0.5, 0.0, top))
+
+
+def in_air_pose(rng: np.random.Generator, instance: ObjectInstance, top: float) -> np.ndarray:
+    """The gate's pose of B: a uniformly random orientation, its box centre held 17 cm above the table."""
+    lo, hi = (np.asarray(v) for v in instance.meta["bounds"])
+    R = random_rotation(rng)
+    centre = np.array([0.5 + rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), top + 0.17])
+    return make_pose(R, centre - R @ ((lo + hi) / 2))
 
 
 def transfer_errors(ndf: NDF, instances: Sequence[ObjectInstance], frame: str, scene_cfg: Mapping,
@@ -58,16 +72,13 @@ def transfer_errors(ndf: NDF, instances: Sequence[ObjectInstance], frame: str, s
             ia, ib = rng.choice(len(instances), 2, replace=False)
             a, b = instances[ia], instances[ia if cfg.same_instance else ib]
             pairs.append([a.name, b.name])
-            pose_a = make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)), (0.5, 0.0, top))
+            pose_a = upright_pose(rng, top)
             body = scene.add_object(a, pose_a, fixed=True)
-            cloud_a = _observe(scene, body, cfg.n_points, rng)
+            cloud_a = observe_cloud(scene, body, cfg.n_points, rng)
             scene.remove(body)
-            lo, hi = (np.asarray(v) for v in b.meta["bounds"])
-            R = random_rotation(rng)
-            centre = np.array([0.5 + rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), top + 0.17])
-            pose_b = make_pose(R, centre - R @ ((lo + hi) / 2))
+            pose_b = in_air_pose(rng, b, top)
             body = scene.add_object(b, pose_b, fixed=True)
-            cloud_b = _observe(scene, body, cfg.n_points, rng)
+            cloud_b = observe_cloud(scene, body, cfg.n_points, rng)
             scene.remove(body)
 
             point_a = transform_points(pose_a, a.frame(frame)[0][None])[0]
