@@ -105,7 +105,9 @@ def transfer_errors(ndf: NDF, instances: Sequence[ObjectInstance], frame: str, s
                                        lr=cfg.lr, init_rotations=rot[None], init_translations=truth[None])
                 diag.append({"found_loss": res.loss, "true_loss": float(start.loss_curve[0, 0]),
                              "from_truth_loss": start.loss,
-                             "from_truth_drift_m": float(np.linalg.norm(start.pose[:3, 3] - truth))})
+                             "from_truth_drift_m": float(np.linalg.norm(start.pose[:3, 3] - truth)),
+                             # the miss in B's object frame: which way it slides (along a floor, up a wall)
+                             "error_in_object_m": (pose_b[:3, :3].T @ (res.pose[:3, 3] - truth)).tolist()})
     return {**transfer_summary(frame, errors), "seconds_per_pair": float(np.mean(seconds)), "errors_m": errors,
             "instances": pairs,
             **({"diagnosis": diag} if cfg.diagnose else {})}

@@ -50,3 +50,16 @@ def test_transfer_names_its_pairs_and_same_instance_uses_one_shape(same, unseen_
     names = {m.name for m in unseen_mugs}
     assert len(result["instances"]) == 3 and all(a in names and b in names for a, b in result["instances"])
     assert all((a == b) == same for a, b in result["instances"]), result["instances"]
+
+
+@pytest.mark.skipif(not CKPT.is_file(), reason="no committed mug checkpoint")
+def test_diagnosis_gives_the_miss_in_the_object_frame_and_the_loss_at_the_truth(unseen_mugs, scene_cfg):
+    torch.set_num_threads(2)
+    ndf = load_ndf(CKPT, category="mug")
+    cfg = TransferConfig(n_pairs=2, n_inits=2, n_iters=2, n_query=50, seed=0, diagnose=True)
+    result = transfer_errors(ndf, unseen_mugs, "handle", scene_cfg, cfg)
+    assert len(result["diagnosis"]) == 2
+    for err, diag in zip(result["errors_m"], result["diagnosis"]):
+        # the miss turned into B's frame keeps its length; the losses are the objective's (>= 0)
+        assert np.linalg.norm(diag["error_in_object_m"]) == pytest.approx(err, rel=1e-6, abs=1e-9)
+        assert diag["found_loss"] >= 0 and diag["true_loss"] >= 0 and diag["from_truth_drift_m"] >= 0
