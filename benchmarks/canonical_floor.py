@@ -1,6 +1,6 @@
 """The keypoint-transfer error a descriptor made only of canonical box coordinates would have.
 
-    python benchmarks/canonical_floor.py [--objects-dir data/objects] [--split test]
+    python benchmarks/canonical_floor.py [--objects-dir data/objects] [--split test] [--symmetry container=box_long]
 
 The default NDF appends its canonical-coordinate head (the query's position relative to the
 instance's bounding-box centre, in half extents; `rndf.data.ndf_dataset.canonical_targets`) to
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import OmegaConf
 
-from rndf.data.ndf_dataset import canonical_box, canonical_targets
+from rndf.data.ndf_dataset import canonical_box, canonical_targets, geometric_axes
 from rndf.evaluation.keypoints import GATE_FRAMES
 from rndf.objects.instance import list_instances
 
@@ -33,9 +33,10 @@ def floor_error(a, b, frame: str, symmetry: str) -> np.ndarray:
     """(3,) offset from B's semantic point to the nearest point of B with the canonical
     coordinates of A's semantic point (metres, B's frame)."""
     (ca, ha), (cb, hb) = canonical_box(a.meta), canonical_box(b.meta)
-    coord = canonical_targets((a.frame(frame)[0] - ca) / ha, symmetry)
+    oa, ob = geometric_axes(ha, symmetry), geometric_axes(hb, symmetry)   # box_long: x the longer side
+    coord = canonical_targets(((a.frame(frame)[0] - ca) / ha)[oa], symmetry)
     truth = b.frame(frame)[0]
-    rel = (truth - cb) / hb
+    rel = ((truth - cb) / hb)[ob]
     if symmetry == "none":
         point = coord
     elif symmetry == "axial":       # the circle of radius coord[0] at height coord[1], nearest the truth
@@ -44,15 +45,20 @@ def floor_error(a, b, frame: str, symmetry: str) -> np.ndarray:
         point = np.array([*(coord[0] * heading), coord[1]])
     else:                           # box: the mirror image nearest the truth
         point = np.array([np.copysign(coord[0], rel[0]), np.copysign(coord[1], rel[1]), coord[2]])
-    return point * hb + cb - truth
+    unordered = np.empty(3)
+    unordered[ob] = point
+    return unordered * hb + cb - truth
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--objects-dir", type=Path, default=ROOT / "data" / "objects")
     ap.add_argument("--split", default="test")
+    ap.add_argument("--symmetry", action="append", default=[], metavar="CATEGORY=SYMMETRY",
+                    help="override conf/config.yaml canonical_symmetry, e.g. container=box_long")
     args = ap.parse_args()
-    symmetry = OmegaConf.load(ROOT / "conf" / "config.yaml")["canonical_symmetry"]
+    symmetry = dict(OmegaConf.load(ROOT / "conf" / "config.yaml")["canonical_symmetry"])
+    symmetry.update(kv.split("=", 1) for kv in args.symmetry)
     print(f"| category | frame | pairs ({args.split}) | median | p90 | within 2.5 cm | rms (x, y, z) |")
     print("|---|---|---|---|---|---|---|")
     for category, frames in GATE_FRAMES.items():

@@ -13,7 +13,9 @@ categories: [mug, bowl, bottle, rack, container]
 # What of a query's canonical coordinates a rotation-equivariant model can know, per category
 # (the NDF's optional canonical-coordinate loss): none = all three (the generator fixes a
 # heading: mug handle and rack peg at +x); axial = (radius, height) for shapes of revolution;
-# box = (|x|, |y|, z) for shapes mirror-symmetric in x and y.
+# box = (|x|, |y|, z) for shapes mirror-symmetric in x and y, in the generator's axes (as the
+# release container was trained); box_long = the same with x the longer horizontal side, which an
+# equivariant model can tell apart (docs/figures.md, "Eighteenth session").
 canonical_symmetry: {mug: none, rack: none, bowl: axial, bottle: axial, container: box}
 # NDF training length per category, x profile.train_ndf.max_steps and max_minutes: the mug's
 # handle/rim and the bowl's lateral descriptors were still improving at 1,200 steps, and the

@@ -20,7 +20,7 @@ def read_manifest(data_dir: str | Path) -> dict:
     return json.loads(path.read_text())
 
 
-SYMMETRIES = ("none", "axial", "box")
+SYMMETRIES = ("none", "axial", "box", "box_long")
 
 
 def canonical_targets(box: np.ndarray, symmetry: str) -> np.ndarray:
@@ -28,13 +28,14 @@ def canonical_targets(box: np.ndarray, symmetry: str) -> np.ndarray:
 
     `none`: all three (the category has a canonical heading, e.g. a mug's handle at +x);
     `axial`: (distance from the z axis, z, 0), for shapes of revolution whose yaw means nothing;
-    `box`: (|x|, |y|, z), for shapes mirror-symmetric in x and y (a rectangular container).
+    `box`: (|x|, |y|, z), for shapes mirror-symmetric in x and y (a rectangular container);
+    `box_long`: the same, in the axes `geometric_axes` orders (x the longer horizontal side).
     """
     if symmetry == "none":
         return box
     if symmetry == "axial":
         return np.stack([np.hypot(box[..., 0], box[..., 1]), box[..., 2], np.zeros_like(box[..., 2])], -1)
-    if symmetry == "box":
+    if symmetry in ("box", "box_long"):
         return np.stack([np.abs(box[..., 0]), np.abs(box[..., 1]), box[..., 2]], -1)
     raise RndfError(f"canonical symmetry must be one of {SYMMETRIES}, not {symmetry!r}")
 
@@ -44,6 +45,20 @@ def canonical_box(meta: dict) -> tuple[np.ndarray, np.ndarray]:
     metres): canonical box coordinates are (x - centre) / half."""
     lo, hi = (np.asarray(b, float) for b in meta["bounds"])
     return (lo + hi) / 2, np.maximum((hi - lo) / 2, 1e-6)
+
+
+def geometric_axes(half: np.ndarray, symmetry: str) -> np.ndarray:
+    """(..., 3) order of an instance's canonical axes in its training targets, from its half extents.
+
+    The generator's axes except for `box_long`, which calls the longer horizontal side x: a
+    rotation-equivariant model can tell a container's long side from its short one, not which of the
+    two the generator called x (16 of the 50 procedural containers have x as the shorter side, so
+    under `box` their heading and box-coordinate targets contradict the others')."""
+    half = np.asarray(half)
+    order = np.broadcast_to(np.arange(3), half.shape).copy()
+    if symmetry == "box_long":
+        order[half[..., 0] < half[..., 1]] = (1, 0, 2)
+    return order
 
 
 def canonical_mask(symmetry: str) -> np.ndarray:
@@ -91,9 +106,11 @@ class NDFShards(Dataset):
         half = np.stack([boxes[n][1] for n in names])
         rel = self.query.astype(np.float64) - pose[:, None, :3, 3]
         local = np.einsum("bmi,bij->bmj", rel, pose[:, :3, :3]) / scale[:, None, :]
-        box = (local - centre[:, None]) / half[:, None]
+        order = geometric_axes(half, symmetry)                                      # (B, 3)
+        box = np.take_along_axis((local - centre[:, None]) / half[:, None], order[:, None, :], -1)
+        heading = np.take_along_axis(pose[:, :3, :3], order[:, None, :1], -1)[..., 0]   # the axis called x
         # the object's frame in the world: up axis, heading axis, box centre (columns)
-        frame = np.stack([pose[:, :3, 2], pose[:, :3, 0],
+        frame = np.stack([pose[:, :3, 2], heading,
                           np.einsum("bij,bj->bi", pose[:, :3, :3], centre * scale) + pose[:, :3, 3]], -1)
         return canonical_targets(box, symmetry).astype(np.float32), frame.astype(np.float32)
 

@@ -77,14 +77,14 @@ def descriptor_disagreement(acts_a: list[torch.Tensor], acts_b: list[torch.Tenso
 def frame_loss(pred: torch.Tensor, frame: torch.Tensor, enc, symmetry: str) -> torch.Tensor:
     """Squared error of the predicted up axis, heading axis and box-centre offset (model units).
 
-    The heading is skipped for shapes of revolution (`axial`) and compared up to sign for `box`
-    shapes (x and -x are the same container)."""
+    The heading is skipped for shapes of revolution (`axial`) and compared up to sign for `box` and
+    `box_long` shapes (x and -x are the same container)."""
     up, heading, centre = frame[..., 0], frame[..., 1], frame[..., 2]
     offset = (centre - enc.centre[:, 0]) / enc.unit[:, 0]
     err = (pred[..., 0] - up).square().sum(-1) + (pred[..., 2] - offset).square().sum(-1)
     if symmetry == "none":
         err = err + (pred[..., 1] - heading).square().sum(-1)
-    elif symmetry == "box":
+    elif symmetry in ("box", "box_long"):
         err = err + torch.minimum((pred[..., 1] - heading).square().sum(-1),
                                   (pred[..., 1] + heading).square().sum(-1))
     return err.mean()

@@ -57,6 +57,34 @@ def test_canonical_targets_put_the_solid_in_the_unit_box(ndf_data, objects_dir):
     assert abs(axial.canonical[..., 1] - ds.canonical[..., 2]).max() < 1e-6
 
 
+def test_box_long_names_the_longer_horizontal_side_x(ndf_data, objects_dir, tmp_path):
+    import json
+
+    from rndf.data.ndf_dataset import NDFShards, geometric_axes
+    from rndf.io import load_npz
+
+    half = np.array([[0.10, 0.20, 0.05], [0.30, 0.10, 0.05]])
+    assert geometric_axes(half, "box_long").tolist() == [[1, 0, 2], [0, 1, 2]]
+    assert geometric_axes(half, "box").tolist() == [[0, 1, 2], [0, 1, 2]]
+    # the mugs made wider in y than in x: box_long swaps their first two targets and heads along y
+    wide = tmp_path / "objects"
+    wide.mkdir()
+    for meta in (objects_dir / "mug").glob("mug_*.json"):
+        m = json.loads(meta.read_text())
+        (lo, hi), c = m["bounds"], np.mean(m["bounds"], 0)
+        hx, hy = (hi[0] - lo[0]) / 2, (hi[1] - lo[1]) / 2
+        m["bounds"] = [[c[0] - hx, c[1] - 3 * hx, lo[2]], [c[0] + hx, c[1] + 3 * hx, hi[2]]]
+        assert 3 * hx > hy
+        (wide / meta.name).write_text(json.dumps(m))
+    box = NDFShards(ndf_data, "train", 300, 300, objects_dir=wide, symmetry="box")
+    long = NDFShards(ndf_data, "train", 300, 300, objects_dir=wide, symmetry="box_long")
+    assert np.array_equal(long.canonical, box.canonical[..., [1, 0, 2]])
+    pose = load_npz(ndf_data / "train_0000.npz")["pose"][0]
+    assert np.allclose(box.frame[0][:, 1], pose[:3, 0], atol=1e-6)
+    assert np.allclose(long.frame[0][:, 1], pose[:3, 1], atol=1e-6)
+    assert np.array_equal(long.frame[..., [0, 2]], box.frame[..., [0, 2]])
+
+
 def test_canonical_and_frame_losses_train_heads_and_need_the_objects(tmp_path, ndf_data, objects_dir):
     from rndf.errors import RndfError
 
