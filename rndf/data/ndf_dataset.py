@@ -106,7 +106,8 @@ class NDFShards(Dataset):
         half = np.stack([boxes[n][1] for n in names])
         rel = self.query.astype(np.float64) - pose[:, None, :3, 3]
         local = np.einsum("bmi,bij->bmj", rel, pose[:, :3, :3]) / scale[:, None, :]
-        order = geometric_axes(half, symmetry)                                      # (B, 3)
+        # the sample's own extents: an anisotropic scaling can swap a near-square container's sides
+        order = geometric_axes(half * scale, symmetry)                              # (B, 3)
         box = np.take_along_axis((local - centre[:, None]) / half[:, None], order[:, None, :], -1)
         heading = np.take_along_axis(pose[:, :3, :3], order[:, None, :1], -1)[..., 0]   # the axis called x
         # the object's frame in the world: up axis, heading axis, box centre (columns)
