@@ -122,6 +122,22 @@ canonical_symmetry:
   bowl: axial
   bottle: axial
   container: box
+part_frames:
+  mug:
+  - handle
+  - rim
+  - bottom
+  bowl:
+  - rim
+  - bottom
+  bottle:
+  - top
+  - bottom
+  rack:
+  - peg_base
+  - peg_tip
+  container:
+  - floor
 train_steps_scale:
   mug: 2.0
   rack: 1.0

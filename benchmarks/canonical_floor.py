@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from omegaconf import OmegaConf
 
-from rndf.data.ndf_dataset import canonical_box, canonical_targets, geometric_axes
+from rndf.data.ndf_dataset import SYMMETRIES, canonical_box, canonical_targets, geometric_axes
 from rndf.evaluation.keypoints import GATE_FRAMES
 from rndf.objects.instance import list_instances
 
@@ -50,15 +50,25 @@ def floor_error(a, b, frame: str, symmetry: str) -> np.ndarray:
     return unordered * hb + cb - truth
 
 
+def category_symmetry(text: str) -> tuple[str, str]:
+    """argparse type of `--symmetry CATEGORY=SYMMETRY`."""
+    category, sep, symmetry = text.partition("=")
+    if not sep or category not in GATE_FRAMES or symmetry not in SYMMETRIES:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected CATEGORY=SYMMETRY with CATEGORY one of {tuple(GATE_FRAMES)} "
+            f"and SYMMETRY one of {SYMMETRIES}")
+    return category, symmetry
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--objects-dir", type=Path, default=ROOT / "data" / "objects")
     ap.add_argument("--split", default="test")
-    ap.add_argument("--symmetry", action="append", default=[], metavar="CATEGORY=SYMMETRY",
+    ap.add_argument("--symmetry", action="append", default=[], type=category_symmetry, metavar="CATEGORY=SYMMETRY",
                     help="override conf/config.yaml canonical_symmetry, e.g. container=box_long")
     args = ap.parse_args()
     symmetry = dict(OmegaConf.load(ROOT / "conf" / "config.yaml")["canonical_symmetry"])
-    symmetry.update(kv.split("=", 1) for kv in args.symmetry)
+    symmetry.update(args.symmetry)
     print(f"| category | frame | pairs ({args.split}) | median | p90 | within 2.5 cm | rms (x, y, z) |")
     print("|---|---|---|---|---|---|---|")
     for category, frames in GATE_FRAMES.items():

@@ -111,11 +111,15 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--canonical-weight", type=float, default=None,
                     help="evaluate with model.canonical_descriptor_weight set to this (needs a canonical head)")
+    ap.add_argument("--part-weight", type=float, default=None,
+                    help="evaluate with model.part_descriptor_weight set to this (needs a part head; 0: off)")
     ap.add_argument("--steps", default=None, help="comma-separated snapshot steps to evaluate (default: all)")
     ap.add_argument("--csv", type=Path, default=None, help="also write (and extend) the curve as this CSV file")
     ap.add_argument("--gate-json", type=Path, action="append", default=[],
                     help="an eval_ndf output whose first --pairs pairs stand for its checkpoint (repeatable)")
     args = ap.parse_args()
+    # a changed descriptor weight changes the descriptors of the same file: never a curve's or gate's figures then
+    reweighted = args.canonical_weight is not None or args.part_weight is not None
     torch.set_num_threads(args.threads)
     paths = sorted((args.run_dir / "snapshots").glob("ndf_step*.ckpt"))
     if args.steps:
@@ -137,7 +141,7 @@ def main() -> None:
         return f"| {name} | {step} | {minutes:.1f} | {iou:.3f} | {cells} |"
 
     rows, reused, from_gate = [], 0, 0
-    curve = read_curve(args.csv) if args.csv and args.canonical_weight is None else None
+    curve = read_curve(args.csv) if args.csv and not reweighted else None
     protocol = {"pairs": str(args.pairs), "iters": str(args.iters), "points": str(args.points)}
     for path in paths:
         digest = sha256_file(path) if curve is not None or args.gate_json else None
@@ -154,15 +158,18 @@ def main() -> None:
         ndf = load_ndf(path)
         if args.canonical_weight is not None:
             ndf.cfg.canonical_descriptor_weight = args.canonical_weight
+        if args.part_weight is not None:
+            if not ndf.cfg.part_head:
+                raise SystemExit(f"--part-weight: {path} has no part head (model.part_head=0)")
+            ndf.cfg.part_descriptor_weight = args.part_weight
         m = ndf.metadata["metrics"]
         run_step = int(m.get("step", m.get("steps", -1)))
         step, minutes = training_totals(ndf.metadata)   # a fine-tuned file counts its start's too
         # a snapshot records no validation: the run's last one at or before its step
         earlier = [k for k in ious if k <= run_step]
         iou = float(m.get("val/iou", ious[max(earlier)] if earlier else float("nan")))
-        # a changed canonical weight changes the descriptors of the same file: never a gate's figures then
         results = (results_from_gate(args.gate_json, digest, frames, cfg)
-                   if args.gate_json and args.canonical_weight is None else None)
+                   if args.gate_json and not reweighted else None)
         if results is None:
             instances = list_instances(args.objects_dir / ndf.category, "test")
             results = [transfer_errors(ndf, instances, f, scene, cfg) for f in frames]

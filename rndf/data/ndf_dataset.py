@@ -21,6 +21,8 @@ def read_manifest(data_dir: str | Path) -> dict:
 
 
 SYMMETRIES = ("none", "axial", "box", "box_long")
+# mirror-symmetric in x and y: targets |x|, |y| and a heading known up to sign
+MIRROR_SYMMETRIES = ("box", "box_long")
 
 
 def canonical_targets(box: np.ndarray, symmetry: str) -> np.ndarray:
@@ -35,7 +37,7 @@ def canonical_targets(box: np.ndarray, symmetry: str) -> np.ndarray:
         return box
     if symmetry == "axial":
         return np.stack([np.hypot(box[..., 0], box[..., 1]), box[..., 2], np.zeros_like(box[..., 2])], -1)
-    if symmetry in ("box", "box_long"):
+    if symmetry in MIRROR_SYMMETRIES:
         return np.stack([np.abs(box[..., 0]), np.abs(box[..., 1]), box[..., 2]], -1)
     raise RndfError(f"canonical symmetry must be one of {SYMMETRIES}, not {symmetry!r}")
 
@@ -71,13 +73,16 @@ class NDFShards(Dataset):
     Items are (points (n_points, 3), query (n_query, 3), sdf (n_query,)) float32 tensors, plus
     canonical targets (n_query, 3) when `objects_dir` and `symmetry` are given: each query's
     coordinates in its instance's unscaled canonical frame, relative to the centre of the
-    instance's bounding box in units of its half extents (see `canonical_targets`).
+    instance's bounding box in units of its half extents (see `canonical_targets`), and the
+    object's frame (3, 3); with `part_frames` (names of the instances' semantic frames) too, each
+    query's distance in metres to each of those frames in the sample's pose (n_query, K).
     The subsampling draws from a generator seeded per (seed, epoch, index), so an epoch is
     reproducible whatever the loader order.
     """
 
     def __init__(self, data_dir: str | Path, split: str, n_points: int, n_query: int, seed: int = 0,
-                 objects_dir: str | Path | None = None, symmetry: str | None = None):
+                 objects_dir: str | Path | None = None, symmetry: str | None = None,
+                 part_frames: list[str] | None = None):
         self.manifest = read_manifest(data_dir)
         shards = [s for s in self.manifest["shards"] if s["split"] == split]
         if not shards:
@@ -91,6 +96,29 @@ class NDFShards(Dataset):
         if objects_dir is not None and symmetry is not None:
             names = [n for s in shards for n in s["instances"]]
             self.canonical, self.frame = self._canonical(arrays, names, Path(objects_dir), symmetry)
+        self.parts = None
+        if part_frames:
+            if self.canonical is None:
+                raise RndfError("part-frame targets need objects_dir and symmetry (the canonical targets)")
+            names = [n for s in shards for n in s["instances"]]
+            self.parts = self._part_positions(arrays, names, Path(objects_dir), list(part_frames))
+
+    @staticmethod
+    def _part_positions(arrays, names, objects_dir: Path, part_frames: list[str]) -> np.ndarray:
+        """(B, K, 3) world positions of each sample's semantic frames (its pose and scaling applied)."""
+        origins = {}
+        for name in set(names):
+            frames = json.loads((objects_dir / f"{name}.json").read_text()).get("frames", {})
+            missing = [f for f in part_frames if f not in frames]
+            if missing:
+                raise RndfError(f"{objects_dir / name}.json has no frame {', '.join(missing)} (it has "
+                                f"{', '.join(sorted(frames)) or 'none'}): set part_frames for this category "
+                                "to frames every instance has")
+            origins[name] = np.array([frames[f]["origin"] for f in part_frames], np.float64)
+        pose = np.concatenate([a["pose"] for a in arrays]).astype(np.float64)
+        scale = np.concatenate([a["scale"] for a in arrays]).astype(np.float64)
+        local = np.stack([origins[n] for n in names]) * scale[:, None, :]
+        return (np.einsum("bij,bkj->bki", pose[:, :3, :3], local) + pose[:, None, :3, 3]).astype(np.float32)
 
     def _canonical(self, arrays, names, objects_dir: Path, symmetry: str) -> tuple[np.ndarray, np.ndarray]:
         boxes = {}
@@ -127,4 +155,7 @@ class NDFShards(Dataset):
                 torch.from_numpy(self.sdf[i][qi]))
         if self.canonical is not None:
             item += (torch.from_numpy(self.canonical[i][qi]), torch.from_numpy(self.frame[i]))
+        if self.parts is not None:
+            q = self.query[i][qi]
+            item += (torch.from_numpy(np.linalg.norm(q[:, None, :] - self.parts[i][None], axis=-1)),)
         return item

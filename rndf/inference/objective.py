@@ -17,7 +17,8 @@ make it cheaper:
 For f = concat(parts), n = |f|, s = sign(f / n - Z): d|f/n - Z|_1 / df = (s - (s . f/n) f/n) / n.
 
 With `model.canonical_descriptor_weight` w > 0 the descriptor ends in w times the canonical head's
-output (3 numbers per query, not normalised); that part's L1 is left to autograd, it is small.
+output (3 numbers per query, not normalised), and with `model.part_descriptor_weight` > 0 in the
+weighted part head's (one distance per semantic frame); their L1 is left to autograd, they are small.
 """
 
 from __future__ import annotations
@@ -87,13 +88,15 @@ class DescriptorMatch:
         self.trunk = dec.trunk
         self.centre, self.unit = enc.centre[:1], enc.unit[:1]
         H = W.shape[0]
-        self.canonical_weight = float(ndf.cfg.canonical_descriptor_weight)
-        self.canonical = dec.canonical if self.canonical_weight > 0 else None
-        n_canonical = 3 if self.canonical is not None else 0
-        sizes = [L] + [1] * r + [L] + [H] * (len(dec.blocks) + 1) + [n_canonical]
+        # the weighted heads that end the descriptor, in its order: (weight, layer)
+        self.heads = [(float(w), layer) for w, layer in
+                      ((ndf.cfg.canonical_descriptor_weight, dec.canonical), (ndf.cfg.part_descriptor_weight, dec.part))
+                      if w > 0]
+        n_act = 2 + r + len(dec.blocks) + 1
+        sizes = [L] + [1] * r + [L] + [H] * (len(dec.blocks) + 1) + [layer.out_features for _, layer in self.heads]
         pieces = torch.split(target, sizes, dim=-1)
-        self.t_canonical = pieces[-1]
-        pieces = pieces[:-1]
+        self.t_heads = pieces[n_act:]
+        pieces = pieces[:n_act]
         self.t_inv = pieces[1 + r]
         self.targets = (*pieces[:1 + r], *pieces[2 + r:])
         self.descriptor_dim = ndf.descriptor_dim
@@ -110,9 +113,10 @@ class DescriptorMatch:
         parts.extend(self.trunk(h))
         denom = float(X.shape[1] * self.descriptor_dim)
         losses = _NormalisedL1.apply(self.targets, self.inv, self.t_inv, denom, *parts)
-        if self.canonical is not None:
-            c = self.canonical_weight * self.canonical(torch.relu(parts[-1]))
-            losses = losses + (c - self.t_canonical).abs().sum(dim=(1, 2)) / denom
+        if self.heads:
+            last = torch.relu(parts[-1])
+            for (weight, layer), t in zip(self.heads, self.t_heads):
+                losses = losses + (weight * layer(last) - t).abs().sum(dim=(1, 2)) / denom
         return losses
 
 

@@ -6,7 +6,7 @@ import lightning as L
 import torch
 import torch.nn.functional as F
 
-from rndf.data.ndf_dataset import canonical_mask
+from rndf.data.ndf_dataset import MIRROR_SYMMETRIES, canonical_mask
 from rndf.models.ndf import NDF, NDFConfig
 
 
@@ -84,7 +84,7 @@ def frame_loss(pred: torch.Tensor, frame: torch.Tensor, enc, symmetry: str) -> t
     err = (pred[..., 0] - up).square().sum(-1) + (pred[..., 2] - offset).square().sum(-1)
     if symmetry == "none":
         err = err + (pred[..., 1] - heading).square().sum(-1)
-    elif symmetry in ("box", "box_long"):
+    elif symmetry in MIRROR_SYMMETRIES:
         err = err + torch.minimum((pred[..., 1] - heading).square().sum(-1),
                                   (pred[..., 1] + heading).square().sum(-1))
     return err.mean()
@@ -98,7 +98,7 @@ class NDFModule(L.LightningModule):
         self.optim_cfg, self.loss_cfg = optim, loss
 
     def _supervised(self, enc, pred_n, acts, batch) -> tuple[torch.Tensor, dict]:
-        """The SDF, sign, canonical and frame losses of one observation of the batch's objects."""
+        """The SDF, sign, canonical, frame and part losses of one observation of the batch's objects."""
         sdf = batch[2]
         target_n = sdf / enc.unit[..., 0]
         loss = sdf_loss(pred_n, target_n, self.loss_cfg["clip"])
@@ -116,6 +116,12 @@ class NDFModule(L.LightningModule):
         if weight > 0:
             terms["frame_err"] = frame_loss(self.ndf.object_frame(enc), batch[4], enc, self.loss_cfg["symmetry"])
             loss = loss + weight * terms["frame_err"]
+        weight = float(self.loss_cfg.get("part_weight", 0.0))
+        if weight > 0:
+            # far from a part its exact distance does not matter: clipped (model units)
+            target = (batch[5] / enc.unit).clamp(max=float(self.loss_cfg["part_clip"]))
+            terms["part_err"] = F.smooth_l1_loss(self.ndf.part_from(acts), target, beta=0.05)
+            loss = loss + weight * terms["part_err"]
         return loss, terms
 
     def _step(self, batch, cut: bool = False):

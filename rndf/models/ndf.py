@@ -35,6 +35,8 @@ class NDFConfig:
     canonical_head: bool = False    # decoder head predicting canonical object coordinates (training aid)
     frame_head: bool = False        # encoder head predicting the object's axes and centre (training aid)
     canonical_descriptor_weight: float = 0.0  # > 0: the canonical head's output, times this, joins the descriptor
+    part_head: int = 0              # > 0: decoder head predicting the query's distance to this many semantic frames
+    part_descriptor_weight: float = 0.0  # > 0: the part head's output, times this, joins the descriptor
     input_scale: float = 10.0
 
     @classmethod
@@ -123,6 +125,9 @@ class SDFDecoder(nn.Module):
         # canonical coordinates of the query (rotation invariant, so an invariant head can predict
         # them): a training signal, and part of the descriptor when canonical_descriptor_weight > 0
         self.canonical = nn.Linear(H, 3) if cfg.canonical_head else None
+        # distance from the query to each of the category's semantic frames (handle, rim, ...),
+        # in model units and clipped in training: invariant, and zero at a part wherever it sits
+        self.part = nn.Linear(H, cfg.part_head) if cfg.part_head > 0 else None
         self.descriptor_dim = 2 * L + int(self.radial) + H * (cfg.n_blocks + 1)
 
     def latent_invariant(self, z: torch.Tensor) -> torch.Tensor:
@@ -158,10 +163,13 @@ class NDF(nn.Module):
         self.frame_head = VNLinear(cfg.latent_dim, 3) if cfg.frame_head else None
         if cfg.canonical_descriptor_weight > 0 and not cfg.canonical_head:
             raise ValueError("model.canonical_descriptor_weight > 0 needs model.canonical_head=true")
+        if cfg.part_descriptor_weight > 0 and cfg.part_head <= 0:
+            raise ValueError("model.part_descriptor_weight > 0 needs model.part_head > 0")
 
     @property
     def descriptor_dim(self) -> int:
-        return self.decoder.descriptor_dim + (3 if self.cfg.canonical_descriptor_weight > 0 else 0)
+        return (self.decoder.descriptor_dim + (3 if self.cfg.canonical_descriptor_weight > 0 else 0)
+                + (self.cfg.part_head if self.cfg.part_descriptor_weight > 0 else 0))
 
     def frame(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(centre (B, 1, 3), unit (B, 1, 1)): model coordinates are (x - centre) / unit."""
@@ -200,6 +208,12 @@ class NDF(nn.Module):
             raise RuntimeError("this NDF has no canonical head (model.canonical_head=false)")
         return self.decoder.canonical(torch.relu(acts[-1]))
 
+    def part_from(self, acts: list[torch.Tensor]) -> torch.Tensor:
+        """(B, M, K) predicted distances (model units) from the queries to the K semantic frames."""
+        if self.decoder.part is None:
+            raise RuntimeError("this NDF has no part head (model.part_head=0)")
+        return self.decoder.part(torch.relu(acts[-1]))
+
     def sdf(self, points: torch.Tensor, query: torch.Tensor) -> torch.Tensor:
         """Signed distance (metres) of each query point to the shape seen as `points`."""
         check_cloud(points)
@@ -220,11 +234,15 @@ class NDF(nn.Module):
             # the canonical head is one more decoder layer; weighted so that its 3 numbers count
             # against the ~10^3 normalised activations in the L1 of localisation
             f = torch.cat([f, w * self.canonical_from(acts)], dim=-1)
+        w = self.cfg.part_descriptor_weight
+        if w > 0:
+            f = torch.cat([f, w * self.part_from(acts)], dim=-1)
         return f
 
     def descriptors(self, points: torch.Tensor, query: torch.Tensor) -> torch.Tensor:
         """f(x | P): concatenated decoder activations, L2-normalised per point, (B, M, D); with
-        `canonical_descriptor_weight` > 0 followed by the weighted canonical-coordinate head."""
+        `canonical_descriptor_weight` > 0 followed by the weighted canonical-coordinate head, and with
+        `part_descriptor_weight` > 0 by the weighted part-distance head."""
         check_cloud(points)
         check_cloud(query, "query points", min_points=1)
         return self.descriptors_from(self.encode(points), query)

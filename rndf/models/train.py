@@ -48,19 +48,34 @@ class _ReleaseSnapshots(L.Callback):
                       {"step": step, "train_minutes": training_minutes(trainer)})
 
 
-def init_weights(ndf, payload: dict, path: str | Path, category: str) -> None:
+# model options a fine-tune may switch on over a checkpoint trained without them: a new head,
+# initialised fresh, on the same trunk
+GROWABLE_HEADS = {"part_head": "decoder.part.", "part_descriptor_weight": None}
+
+
+def init_weights(ndf, payload: dict, path: str | Path, category: str) -> list[str]:
     """Start from a release checkpoint's weights (`payload`, read from `path`; fine-tuning): the
-    same category and the same model config, else a clear error. The optimiser and schedule start
-    afresh."""
+    same category and the same model config, else a clear error, except that a head of
+    `GROWABLE_HEADS` off in the checkpoint may be on here (it starts fresh). The optimiser and
+    schedule start afresh. Returns the names of the parameters that did not come from the file."""
     if payload["category"] != category:
         raise RndfError(f"init_from {path} is an NDF for '{payload['category']}', not '{category}'")
     mine = ndf.cfg.to_dict()
-    if payload["model_config"] != mine:
-        diff = sorted(k for k in set(payload["model_config"]) | set(mine)
-                      if payload["model_config"].get(k) != mine.get(k))
-        raise RndfError(f"init_from {path} has another model config (differs in {', '.join(diff)}); "
-                        "train with its model group or start from scratch (init_from=null)")
-    ndf.load_state_dict(payload["state_dict"])
+    theirs = type(ndf.cfg).from_dict(payload["model_config"]).to_dict()   # options it predates: defaults
+    diff = sorted(k for k in mine if theirs[k] != mine[k])
+    grown = [k for k in diff if k in GROWABLE_HEADS and not theirs[k]]
+    if set(diff) - set(grown):
+        raise RndfError(f"init_from {path} has another model config (differs in "
+                        f"{', '.join(k for k in diff if k not in grown)}); train with its model group "
+                        "or start from scratch (init_from=null)")
+    missing, unexpected = ndf.load_state_dict(payload["state_dict"], strict=not grown)
+    fresh = tuple(GROWABLE_HEADS[k] for k in grown if GROWABLE_HEADS[k])
+    if unexpected or any(not m.startswith(fresh) for m in missing):
+        raise RndfError(f"init_from {path}: its weights do not fit this model (missing "
+                        f"{[m for m in missing if not m.startswith(fresh)]}, unexpected {unexpected})")
+    if grown:
+        logging.getLogger(__name__).info("init_from %s: new head(s) %s start fresh", path, ", ".join(grown))
+    return list(missing)
 
 
 def train(cfg: DictConfig) -> dict:
@@ -84,8 +99,16 @@ def train(cfg: DictConfig) -> dict:
         raise RndfError("profile.train_ndf.canonical_weight > 0 needs model.canonical_head=true")
     if frame_weight > 0 and not cfg.model.get("frame_head", False):
         raise RndfError("profile.train_ndf.frame_weight > 0 needs model.frame_head=true")
+    part_weight = float(tc.get("part_weight", 0.0))
+    part_frames = list(cfg.get("part_frames", {}).get(cfg.category.name, []))
+    if part_weight > 0 and int(cfg.model.get("part_head", 0)) != len(part_frames):
+        raise RndfError(f"profile.train_ndf.part_weight > 0 needs model.part_head = the number of "
+                        f"part_frames.{cfg.category.name} ({len(part_frames)}: {part_frames}), "
+                        f"not {cfg.model.get('part_head', 0)}")
     extra = ({"objects_dir": Path(cfg.objects.out_dir) / cfg.category.name, "symmetry": symmetry}
-             if canonical_weight > 0 or frame_weight > 0 else {})
+             if canonical_weight > 0 or frame_weight > 0 or part_weight > 0 else {})
+    if part_weight > 0:
+        extra["part_frames"] = part_frames
     train_set = NDFShards(data_dir, "train", tc.n_points, tc.n_query, seed=int(cfg.seed), **extra)
     val_set = NDFShards(data_dir, "test", tc.n_points, tc.n_query, seed=int(cfg.seed) + 1, **extra)
     train_loader = DataLoader(train_set, batch_size=tc.batch_size, shuffle=True, drop_last=True,
@@ -101,6 +124,7 @@ def train(cfg: DictConfig) -> dict:
                                      "view_weight": float(tc.get("view_weight", 0.0)),
                                      "view_keep": tuple(tc.get("view_keep", (0.5, 0.85))),
                                      "canonical_weight": canonical_weight, "frame_weight": frame_weight,
+                                     "part_weight": part_weight, "part_clip": float(tc.get("part_clip", 1.5)),
                                      "symmetry": symmetry}, cfg.category.name)
 
     run_dir = Path(cfg.run_dir)

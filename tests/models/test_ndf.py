@@ -27,8 +27,11 @@ def _cloud(seed: int, n: int = 200) -> torch.Tensor:
                                               "pooling": "attention", "canonical_head": True}),
                                  NDFConfig(**{**SMALL.to_dict(), "radial_input": False, "pooling": "attention",
                                               "canonical_head": True, "frame_head": True,
-                                              "canonical_descriptor_weight": 30.0})],
-                         ids=["reference", "unnormalised", "no_radial", "attention", "training_aids"])
+                                              "canonical_descriptor_weight": 30.0}),
+                                 NDFConfig(**{**SMALL.to_dict(), "radial_input": False, "pooling": "attention",
+                                              "canonical_head": True, "canonical_descriptor_weight": 30.0,
+                                              "part_head": 3, "part_descriptor_weight": 30.0})],
+                         ids=["reference", "unnormalised", "no_radial", "attention", "training_aids", "part_head"])
 def test_descriptors_sdf_and_latent_are_se3_equivariant(cfg):
     torch.manual_seed(0)
     ndf = NDF(cfg).double().eval()
@@ -74,6 +77,26 @@ def test_canonical_descriptor_weight_appends_the_weighted_head():
     assert torch.allclose(d[..., :-3].norm(dim=-1), torch.ones(1, 20, dtype=torch.float64))
     with pytest.raises(ValueError, match="canonical_head=true"):
         NDF(NDFConfig(**{**SMALL.to_dict(), "canonical_descriptor_weight": 1.0}))
+
+
+def test_part_descriptor_weight_appends_the_weighted_part_distances_after_the_canonical_head():
+    torch.manual_seed(0)
+    cfg = NDFConfig(**{**SMALL.to_dict(), "canonical_head": True, "canonical_descriptor_weight": 30.0,
+                       "part_head": 2, "part_descriptor_weight": 10.0})
+    ndf = NDF(cfg).double()
+    P, X = _cloud(0), _cloud(1, 20)
+    d = ndf.descriptors(P, X)
+    assert d.shape[-1] == ndf.descriptor_dim == ndf.decoder.descriptor_dim + 3 + 2
+    acts = ndf.decode(ndf.encode(P), X)[1]
+    assert torch.allclose(d[..., -2:], 10.0 * ndf.part_from(acts))
+    assert torch.allclose(d[..., -5:-2], 30.0 * ndf.canonical_from(acts))
+    # a head that only trains (weight 0) leaves the descriptor as it was
+    quiet = NDF(NDFConfig(**{**cfg.to_dict(), "part_descriptor_weight": 0.0})).double()
+    assert quiet.descriptor_dim == ndf.decoder.descriptor_dim + 3
+    with pytest.raises(ValueError, match="part_head > 0"):
+        NDF(NDFConfig(**{**SMALL.to_dict(), "part_descriptor_weight": 1.0}))
+    with pytest.raises(RuntimeError, match="no part head"):
+        NDF(SMALL).part_from([torch.zeros(1, 1, 32)])
 
 
 def test_frame_head_is_equivariant():

@@ -103,6 +103,56 @@ def test_canonical_and_frame_losses_train_heads_and_need_the_objects(tmp_path, n
         train(_cfg(tmp_path / "c", ndf_data, 2, [*extra[:3], f"objects.out_dir={tmp_path}/none"]))
 
 
+def test_part_targets_are_distances_to_the_frames_in_each_samples_pose(ndf_data, objects_dir):
+    from rndf.data.ndf_dataset import NDFShards
+    from rndf.errors import RndfError
+
+    ds = NDFShards(ndf_data, "train", 300, 300, objects_dir=objects_dir / "mug", symmetry="none",
+                   part_frames=["bottom", "rim"])
+    for i in range(len(ds)):
+        _, query, sdf, _, _, dist = ds[i]
+        assert dist.shape == (300, 2) and (dist >= 0).all()
+        # the bottom frame lies on the mug's surface, and an SDF is 1-Lipschitz: no query is closer
+        # to it than to the surface, and the nearest queries are about as close to both (a frame
+        # placed without the sample's pose or scaling breaks one or the other)
+        slack = dist[:, 0] - sdf.abs()
+        assert slack.min() > -2e-3
+        assert slack.min() < 5e-3
+        # the rim frame: on the axis at the top, so the surface reaches it in height along bottom -> rim
+        bottom, rim = torch.from_numpy(ds.parts[i])
+        up = (rim - bottom) / (rim - bottom).norm()
+        height = ((query[sdf.abs() < 2e-3] - bottom) @ up).max()
+        assert abs(height - (rim - bottom).norm()) < 3e-3
+    with pytest.raises(RndfError, match="no frame spout"):
+        NDFShards(ndf_data, "train", 300, 300, objects_dir=objects_dir / "mug", symmetry="none",
+                  part_frames=["rim", "spout"])
+
+
+def test_part_head_trains_and_grows_on_a_checkpoint_without_it(tmp_path, ndf_data, objects_dir):
+    from rndf.errors import RndfError
+    from rndf.models.checkpoint import read_checkpoint
+
+    aids = ["model.canonical_head=true", "profile.train_ndf.canonical_weight=0.5", f"objects.out_dir={objects_dir}"]
+    train(_cfg(tmp_path / "base", ndf_data, 3, aids))
+    start = tmp_path / "base" / "ndf_mug.ckpt"
+    part = ["+model.part_head=3", "+model.part_descriptor_weight=30.0", "+profile.train_ndf.part_weight=1.0"]
+    # zero steps: the trunk is the start's exactly and the new head is there, fresh
+    grown = train(_cfg(tmp_path / "grown", ndf_data, 0, [*aids, *part, f"init_from={start}"]))
+    assert grown["steps"] == 0
+    a, b = read_checkpoint(start)["state_dict"], read_checkpoint(tmp_path / "grown" / "ndf_mug.ckpt")["state_dict"]
+    assert set(b) - set(a) == {"decoder.part.weight", "decoder.part.bias"}
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    metrics = train(_cfg(tmp_path / "part", ndf_data, 4, [*aids, *part, f"init_from={start}"]))
+    assert metrics["val/part_err"] > 0
+    ndf = load_ndf(tmp_path / "part" / "ndf_mug.ckpt")
+    assert ndf.cfg.part_head == 3 and ndf.descriptor_dim == ndf.decoder.descriptor_dim + 3
+    with pytest.raises(RndfError, match="part_head = the number of part_frames.mug"):
+        train(_cfg(tmp_path / "two", ndf_data, 2, [*aids, "+model.part_head=2", part[2]]))
+    # the other way round is not a fine-tune: a checkpoint's head cannot be dropped
+    with pytest.raises(RndfError, match="another model config"):
+        train(_cfg(tmp_path / "drop", ndf_data, 2, [*aids, f"init_from={tmp_path / 'part' / 'ndf_mug.ckpt'}"]))
+
+
 def test_train_writes_a_small_auditable_release_and_resumes(tmp_path, ndf_data):
     first = train(_cfg(tmp_path, ndf_data, 10))
     assert first["steps"] == 10
