@@ -105,6 +105,9 @@ def train(cfg: DictConfig) -> dict:
         raise RndfError(f"profile.train_ndf.part_weight > 0 needs model.part_head = the number of "
                         f"part_frames.{cfg.category.name} ({len(part_frames)}: {part_frames}), "
                         f"not {cfg.model.get('part_head', 0)}")
+    if part_weight <= 0 and float(cfg.model.get("part_descriptor_weight", 0.0)) > 0:
+        raise RndfError("model.part_descriptor_weight > 0 puts the part head into the descriptor: train it "
+                        "(profile.train_ndf.part_weight > 0) or set the weight to 0")
     extra = ({"objects_dir": Path(cfg.objects.out_dir) / cfg.category.name, "symmetry": symmetry}
              if canonical_weight > 0 or frame_weight > 0 or part_weight > 0 else {})
     if part_weight > 0:

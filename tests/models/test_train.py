@@ -148,6 +148,8 @@ def test_part_head_trains_and_grows_on_a_checkpoint_without_it(tmp_path, ndf_dat
     assert ndf.cfg.part_head == 3 and ndf.descriptor_dim == ndf.decoder.descriptor_dim + 3
     with pytest.raises(RndfError, match="part_head = the number of part_frames.mug"):
         train(_cfg(tmp_path / "two", ndf_data, 2, [*aids, "+model.part_head=2", part[2]]))
+    with pytest.raises(RndfError, match="train it"):
+        train(_cfg(tmp_path / "untrained", ndf_data, 2, [*aids, *part[:2]]))
     # the other way round is not a fine-tune: a checkpoint's head cannot be dropped
     with pytest.raises(RndfError, match="another model config"):
         train(_cfg(tmp_path / "drop", ndf_data, 2, [*aids, f"init_from={tmp_path / 'part' / 'ndf_mug.ckpt'}"]))
