@@ -92,44 +92,46 @@ class NDFShards(Dataset):
         self.query = np.concatenate([a["query"] for a in arrays])
         self.sdf = np.concatenate([a["sdf"] for a in arrays])
         self.n_points, self.n_query, self.seed, self.epoch = n_points, n_query, seed, 0
-        self.canonical = None
+        self.canonical, self.parts = None, None
         if objects_dir is not None and symmetry is not None:
             names = [n for s in shards for n in s["instances"]]
-            self.canonical, self.frame = self._canonical(arrays, names, Path(objects_dir), symmetry)
-        self.parts = None
-        if part_frames:
-            if self.canonical is None:
-                raise RndfError("part-frame targets need objects_dir and symmetry (the canonical targets)")
-            names = [n for s in shards for n in s["instances"]]
-            self.parts = self._part_positions(arrays, names, Path(objects_dir), list(part_frames))
+            metas = self._instance_metas(set(names), Path(objects_dir))
+            pose = np.concatenate([a["pose"] for a in arrays]).astype(np.float64)
+            scale = np.concatenate([a["scale"] for a in arrays]).astype(np.float64)
+            self.canonical, self.frame = self._canonical(metas, names, pose, scale, symmetry)
+            if part_frames:
+                self.parts = self._part_positions(metas, names, pose, scale, list(part_frames), Path(objects_dir))
+        elif part_frames:
+            raise RndfError("part-frame targets need objects_dir and symmetry (the canonical targets)")
 
     @staticmethod
-    def _part_positions(arrays, names, objects_dir: Path, part_frames: list[str]) -> np.ndarray:
+    def _instance_metas(names, objects_dir: Path) -> dict[str, dict]:
+        metas = {}
+        for name in names:
+            meta = objects_dir / f"{name}.json"
+            if not meta.is_file():
+                raise RndfError(f"{meta} does not exist: the canonical-coordinate loss needs the "
+                                "objects the NDF samples were made from (dvc repro objects)")
+            metas[name] = json.loads(meta.read_text())
+        return metas
+
+    @staticmethod
+    def _part_positions(metas, names, pose, scale, part_frames: list[str], objects_dir: Path) -> np.ndarray:
         """(B, K, 3) world positions of each sample's semantic frames (its pose and scaling applied)."""
         origins = {}
-        for name in set(names):
-            frames = json.loads((objects_dir / f"{name}.json").read_text()).get("frames", {})
+        for name, meta in metas.items():
+            frames = meta.get("frames", {})
             missing = [f for f in part_frames if f not in frames]
             if missing:
                 raise RndfError(f"{objects_dir / name}.json has no frame {', '.join(missing)} (it has "
                                 f"{', '.join(sorted(frames)) or 'none'}): set part_frames for this category "
                                 "to frames every instance has")
             origins[name] = np.array([frames[f]["origin"] for f in part_frames], np.float64)
-        pose = np.concatenate([a["pose"] for a in arrays]).astype(np.float64)
-        scale = np.concatenate([a["scale"] for a in arrays]).astype(np.float64)
         local = np.stack([origins[n] for n in names]) * scale[:, None, :]
         return (np.einsum("bij,bkj->bki", pose[:, :3, :3], local) + pose[:, None, :3, 3]).astype(np.float32)
 
-    def _canonical(self, arrays, names, objects_dir: Path, symmetry: str) -> tuple[np.ndarray, np.ndarray]:
-        boxes = {}
-        for name in set(names):
-            meta = objects_dir / f"{name}.json"
-            if not meta.is_file():
-                raise RndfError(f"{meta} does not exist: the canonical-coordinate loss needs the "
-                                "objects the NDF samples were made from (dvc repro objects)")
-            boxes[name] = canonical_box(json.loads(meta.read_text()))
-        pose = np.concatenate([a["pose"] for a in arrays]).astype(np.float64)
-        scale = np.concatenate([a["scale"] for a in arrays]).astype(np.float64)
+    def _canonical(self, metas, names, pose, scale, symmetry: str) -> tuple[np.ndarray, np.ndarray]:
+        boxes = {name: canonical_box(meta) for name, meta in metas.items()}
         centre = np.stack([boxes[n][0] for n in names])
         half = np.stack([boxes[n][1] for n in names])
         rel = self.query.astype(np.float64) - pose[:, None, :3, 3]

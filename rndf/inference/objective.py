@@ -92,9 +92,9 @@ class DescriptorMatch:
         self.heads = [(float(w), layer) for w, layer in
                       ((ndf.cfg.canonical_descriptor_weight, dec.canonical), (ndf.cfg.part_descriptor_weight, dec.part))
                       if w > 0]
-        n_act = 2 + r + len(dec.blocks) + 1
-        sizes = [L] + [1] * r + [L] + [H] * (len(dec.blocks) + 1) + [layer.out_features for _, layer in self.heads]
-        pieces = torch.split(target, sizes, dim=-1)
+        act_sizes = [L] + [1] * r + [L] + [H] * (len(dec.blocks) + 1)
+        n_act = len(act_sizes)
+        pieces = torch.split(target, act_sizes + [layer.out_features for _, layer in self.heads], dim=-1)
         self.t_heads = pieces[n_act:]
         pieces = pieces[:n_act]
         self.t_inv = pieces[1 + r]

@@ -53,11 +53,11 @@ class _ReleaseSnapshots(L.Callback):
 GROWABLE_HEADS = {"part_head": "decoder.part.", "part_descriptor_weight": None}
 
 
-def init_weights(ndf, payload: dict, path: str | Path, category: str) -> list[str]:
+def init_weights(ndf, payload: dict, path: str | Path, category: str) -> None:
     """Start from a release checkpoint's weights (`payload`, read from `path`; fine-tuning): the
     same category and the same model config, else a clear error, except that a head of
     `GROWABLE_HEADS` off in the checkpoint may be on here (it starts fresh). The optimiser and
-    schedule start afresh. Returns the names of the parameters that did not come from the file."""
+    schedule start afresh."""
     if payload["category"] != category:
         raise RndfError(f"init_from {path} is an NDF for '{payload['category']}', not '{category}'")
     mine = ndf.cfg.to_dict()
@@ -75,7 +75,6 @@ def init_weights(ndf, payload: dict, path: str | Path, category: str) -> list[st
                         f"{[m for m in missing if not m.startswith(fresh)]}, unexpected {unexpected})")
     if grown:
         logging.getLogger(__name__).info("init_from %s: new head(s) %s start fresh", path, ", ".join(grown))
-    return list(missing)
 
 
 def train(cfg: DictConfig) -> dict:

@@ -113,8 +113,8 @@ def test_part_targets_are_distances_to_the_frames_in_each_samples_pose(ndf_data,
         _, query, sdf, _, _, dist = ds[i]
         assert dist.shape == (300, 2) and (dist >= 0).all()
         # the bottom frame lies on the mug's surface, and an SDF is 1-Lipschitz: no query is closer
-        # to it than to the surface, and the nearest queries are about as close to both (a frame
-        # placed without the sample's pose or scaling breaks one or the other)
+        # to it than to the surface, and some query is about as close to both (a frame placed
+        # without the sample's pose breaks one or the other; the rim below checks the scaling)
         slack = dist[:, 0] - sdf.abs()
         assert slack.min() > -2e-3
         assert slack.min() < 5e-3
