@@ -75,7 +75,8 @@ class NDFShards(Dataset):
     coordinates in its instance's unscaled canonical frame, relative to the centre of the
     instance's bounding box in units of its half extents (see `canonical_targets`), and the
     object's frame (3, 3); with `part_frames` (names of the instances' semantic frames) too, each
-    query's distance in metres to each of those frames in the sample's pose (n_query, K).
+    query's offset in metres to each of those frames in the sample's pose (n_query, K, 3); its norm
+    is the distance.
     The subsampling draws from a generator seeded per (seed, epoch, index), so an epoch is
     reproducible whatever the loader order.
     """
@@ -159,5 +160,5 @@ class NDFShards(Dataset):
             item += (torch.from_numpy(self.canonical[i][qi]), torch.from_numpy(self.frame[i]))
         if self.parts is not None:
             q = self.query[i][qi]
-            item += (torch.from_numpy(np.linalg.norm(q[:, None, :] - self.parts[i][None], axis=-1)),)
+            item += (torch.from_numpy((self.parts[i][None] - q[:, None, :]).astype(np.float32)),)
         return item

@@ -18,7 +18,8 @@ For f = concat(parts), n = |f|, s = sign(f / n - Z): d|f/n - Z|_1 / df = (s - (s
 
 With `model.canonical_descriptor_weight` w > 0 the descriptor ends in w times the canonical head's
 output (3 numbers per query, not normalised), and with `model.part_descriptor_weight` > 0 in the
-weighted part head's (one distance per semantic frame); their L1 is left to autograd, they are small.
+weighted part head's (one distance per semantic frame, from an offset vector with `part_offset`); their L1
+is left to autograd, they are small.
 """
 
 from __future__ import annotations
@@ -88,13 +89,17 @@ class DescriptorMatch:
         self.trunk = dec.trunk
         self.centre, self.unit = enc.centre[:1], enc.unit[:1]
         H = W.shape[0]
-        # the weighted heads that end the descriptor, in its order: (weight, layer)
-        self.heads = [(float(w), layer) for w, layer in
-                      ((ndf.cfg.canonical_descriptor_weight, dec.canonical), (ndf.cfg.part_descriptor_weight, dec.part))
-                      if w > 0]
+        # the weighted heads that end the descriptor, in its order: (weight, head(last, q), width)
+        heads = []
+        if ndf.cfg.canonical_descriptor_weight > 0:
+            heads.append((ndf.cfg.canonical_descriptor_weight, lambda last, q: dec.canonical(last), 3))
+        if ndf.cfg.part_descriptor_weight > 0:
+            heads.append((ndf.cfg.part_descriptor_weight,
+                          lambda last, q: dec.part_distances(last, q, self.z[None]), ndf.cfg.part_head))
+        self.heads = [(float(w), head) for w, head, _ in heads]
         act_sizes = [L] + [1] * r + [L] + [H] * (len(dec.blocks) + 1)
         n_act = len(act_sizes)
-        pieces = torch.split(target, act_sizes + [layer.out_features for _, layer in self.heads], dim=-1)
+        pieces = torch.split(target, act_sizes + [width for _, _, width in heads], dim=-1)
         self.t_heads = pieces[n_act:]
         pieces = pieces[:n_act]
         self.t_inv = pieces[1 + r]
@@ -115,8 +120,8 @@ class DescriptorMatch:
         losses = _NormalisedL1.apply(self.targets, self.inv, self.t_inv, denom, *parts)
         if self.heads:
             last = torch.relu(parts[-1])
-            for (weight, layer), t in zip(self.heads, self.t_heads):
-                losses = losses + (weight * layer(last) - t).abs().sum(dim=(1, 2)) / denom
+            for (weight, head), t in zip(self.heads, self.t_heads):
+                losses = losses + (weight * head(last, q) - t).abs().sum(dim=(1, 2)) / denom
         return losses
 
 

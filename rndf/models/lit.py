@@ -118,9 +118,15 @@ class NDFModule(L.LightningModule):
             loss = loss + weight * terms["frame_err"]
         weight = float(self.loss_cfg.get("part_weight", 0.0))
         if weight > 0:
-            # far from a part its exact distance does not matter: clipped (model units)
-            target = (batch[5] / enc.unit).clamp(max=float(self.loss_cfg["part_clip"]))
-            terms["part_err"] = F.smooth_l1_loss(self.ndf.part_from(acts), target, beta=0.05)
+            offset = batch[5] / enc.unit[..., None]                    # (B, M, K, 3) model units
+            if self.ndf.cfg.part_offset:
+                # the offset head is linear in the query far from a part as near it: no clip
+                pred = self.ndf.part_offsets_from(enc, batch[1], acts)
+                terms["part_err"] = F.smooth_l1_loss(pred, offset, beta=0.05)
+            else:
+                # far from a part its exact distance does not matter: clipped (model units)
+                target = offset.norm(dim=-1).clamp(max=float(self.loss_cfg["part_clip"]))
+                terms["part_err"] = F.smooth_l1_loss(self.ndf.part_from(enc, batch[1], acts), target, beta=0.05)
             loss = loss + weight * terms["part_err"]
         return loss, terms
 

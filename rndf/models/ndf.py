@@ -37,6 +37,7 @@ class NDFConfig:
     canonical_descriptor_weight: float = 0.0  # > 0: the canonical head's output, times this, joins the descriptor
     part_head: int = 0              # > 0: decoder head predicting the query's distance to this many semantic frames
     part_descriptor_weight: float = 0.0  # > 0: the part head's output, times this, joins the descriptor
+    part_offset: bool = False       # the part head predicts each frame's offset vector (equivariant), its norm the distance
     input_scale: float = 10.0
 
     @classmethod
@@ -105,6 +106,9 @@ class VNPointNetEncoder(nn.Module):
         return self.fc_out(self.pool(self.act_out(h)))
 
 
+PART_BASIS = 16   # equivariant basis vectors of the offset part head
+
+
 class SDFDecoder(nn.Module):
     """s(x, Z) = ResNet([<x, Z>, |x|^2, <Z, W Z>]) with every layer's activation kept."""
 
@@ -128,11 +132,39 @@ class SDFDecoder(nn.Module):
         # distance from the query to each of the category's semantic frames (handle, rim, ...),
         # in model units and clipped in training: invariant, and zero at a part wherever it sits
         self.part = nn.Linear(H, cfg.part_head) if cfg.part_head > 0 else None
+        self.part_k, self.part_basis = cfg.part_head, None
+        if cfg.part_head > 0 and cfg.part_offset:
+            # An invariant head regressing |c - x| must build a cone out of ReLUs and smooths its
+            # tip (measured on the container's floor: 1.6 cm predicted at the centre, its minimum
+            # ~1 cm off). Here the offset c - x is sum_j a_j(x) b_j + a_0(x) x with invariant
+            # coefficients a from the last activation and equivariant basis vectors b = W Z: with
+            # constant a (a_0 = -1, its start) it is exactly linear in x, and its norm a sharp cone.
+            self.part_basis = VNLinear(L, PART_BASIS)
+            self.part = nn.Linear(H, cfg.part_head * (PART_BASIS + 1))
+            with torch.no_grad():
+                self.part.weight.zero_()
+                self.part.bias.zero_()
+                self.part.bias.view(cfg.part_head, PART_BASIS + 1)[:, -1] = -1.0
         self.descriptor_dim = 2 * L + int(self.radial) + H * (cfg.n_blocks + 1)
 
     def latent_invariant(self, z: torch.Tensor) -> torch.Tensor:
         """<z_i, (W z)_i>: (B, 3, L) -> (B, L), the same for every query."""
         return (z * self.z_inv(z)).sum(1)
+
+    def part_offsets(self, last: torch.Tensor, q: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        """(B, M, K, 3) offsets from queries `q` (B, M, 3, model units) to the K semantic frames, from
+        the ReLU'd last activation (B, M, H) and the latent z (B or 1, 3, L); needs part_offset."""
+        B, M, _ = q.shape
+        coef = self.part(last).view(B, M, self.part_k, PART_BASIS + 1)
+        basis = self.part_basis(z).expand(B, -1, -1)                       # (B, 3, P)
+        return torch.einsum("bmkp,bdp->bmkd", coef[..., :-1], basis) + coef[..., -1:] * q[:, :, None, :]
+
+    def part_distances(self, last: torch.Tensor, q: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        """(B, M, K) distances (model units) from the queries to the K semantic frames."""
+        if self.part_basis is None:
+            return self.part(last)
+        # eps: the norm's gradient stays finite at a frame
+        return (self.part_offsets(last, q, z).square().sum(-1) + 1e-12).sqrt()
 
     def trunk(self, h: torch.Tensor) -> list[torch.Tensor]:
         """The first layer's output h and the output of every ResNet block after it."""
@@ -165,6 +197,8 @@ class NDF(nn.Module):
             raise ValueError("model.canonical_descriptor_weight > 0 needs model.canonical_head=true")
         if cfg.part_descriptor_weight > 0 and cfg.part_head <= 0:
             raise ValueError("model.part_descriptor_weight > 0 needs model.part_head > 0")
+        if cfg.part_offset and cfg.part_head <= 0:
+            raise ValueError("model.part_offset=true needs model.part_head > 0")
 
     @property
     def descriptor_dim(self) -> int:
@@ -208,11 +242,18 @@ class NDF(nn.Module):
             raise RuntimeError("this NDF has no canonical head (model.canonical_head=false)")
         return self.decoder.canonical(torch.relu(acts[-1]))
 
-    def part_from(self, acts: list[torch.Tensor]) -> torch.Tensor:
-        """(B, M, K) predicted distances (model units) from the queries to the K semantic frames."""
+    def part_from(self, enc: "Encoded", query: torch.Tensor, acts: list[torch.Tensor]) -> torch.Tensor:
+        """(B, M, K) predicted distances (model units) from the queries (world, B, M, 3) whose
+        activations are `acts` to the K semantic frames."""
         if self.decoder.part is None:
             raise RuntimeError("this NDF has no part head (model.part_head=0)")
-        return self.decoder.part(torch.relu(acts[-1]))
+        return self.decoder.part_distances(torch.relu(acts[-1]), (query - enc.centre) / enc.unit, enc.latent)
+
+    def part_offsets_from(self, enc: "Encoded", query: torch.Tensor, acts: list[torch.Tensor]) -> torch.Tensor:
+        """(B, M, K, 3) predicted offsets (model units, world axes) from the queries to the K frames."""
+        if self.decoder.part_basis is None:
+            raise RuntimeError("this NDF's part head predicts distances only (model.part_offset=false)")
+        return self.decoder.part_offsets(torch.relu(acts[-1]), (query - enc.centre) / enc.unit, enc.latent)
 
     def sdf(self, points: torch.Tensor, query: torch.Tensor) -> torch.Tensor:
         """Signed distance (metres) of each query point to the shape seen as `points`."""
@@ -236,7 +277,7 @@ class NDF(nn.Module):
             f = torch.cat([f, w * self.canonical_from(acts)], dim=-1)
         w = self.cfg.part_descriptor_weight
         if w > 0:
-            f = torch.cat([f, w * self.part_from(acts)], dim=-1)
+            f = torch.cat([f, w * self.part_from(enc, query, acts)], dim=-1)
         return f
 
     def descriptors(self, points: torch.Tensor, query: torch.Tensor) -> torch.Tensor:

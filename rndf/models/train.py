@@ -50,7 +50,7 @@ class _ReleaseSnapshots(L.Callback):
 
 # model options a fine-tune may switch on over a checkpoint trained without them: a new head,
 # initialised fresh, on the same trunk
-GROWABLE_HEADS = {"part_head": "decoder.part.", "part_descriptor_weight": None}
+GROWABLE_HEADS = {"part_head": "decoder.part.", "part_descriptor_weight": None, "part_offset": "decoder.part_basis."}
 
 
 def init_weights(ndf, payload: dict, path: str | Path, category: str) -> None:

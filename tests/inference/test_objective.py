@@ -11,14 +11,15 @@ from rndf.inference.so3 import so3_exp
 from rndf.models import NDF, NDFConfig
 
 
-@pytest.mark.parametrize("radial,canonical,part", [(True, 0.0, 0.0), (False, 0.0, 0.0), (False, 30.0, 0.0),
-                                                  (False, 30.0, 10.0), (False, 0.0, 10.0)])
-def test_fused_objective_matches_descriptor_l1_and_its_gradient(radial, canonical, part):
+@pytest.mark.parametrize("radial,canonical,part,offset", [(True, 0.0, 0.0, False), (False, 0.0, 0.0, False),
+                                                         (False, 30.0, 0.0, False), (False, 30.0, 10.0, False),
+                                                         (False, 0.0, 10.0, False), (True, 30.0, 10.0, True)])
+def test_fused_objective_matches_descriptor_l1_and_its_gradient(radial, canonical, part, offset):
     torch.manual_seed(0)
     ndf = NDF(NDFConfig(encoder_width=16, latent_dim=24, decoder_width=32, n_blocks=3, knn=8,
                         normalize_scale=True, radial_input=radial, canonical_head=canonical > 0,
                         canonical_descriptor_weight=canonical, part_head=3 if part else 0,
-                        part_descriptor_weight=part)).double().eval()
+                        part_descriptor_weight=part, part_offset=offset)).double().eval()
     for _, fc1 in ndf.decoder.blocks:       # zero-initialised in a fresh model: make them matter
         torch.nn.init.normal_(fc1.weight, std=0.1)
     rng = np.random.default_rng(0)

@@ -30,8 +30,11 @@ def _cloud(seed: int, n: int = 200) -> torch.Tensor:
                                               "canonical_descriptor_weight": 30.0}),
                                  NDFConfig(**{**SMALL.to_dict(), "radial_input": False, "pooling": "attention",
                                               "canonical_head": True, "canonical_descriptor_weight": 30.0,
-                                              "part_head": 3, "part_descriptor_weight": 30.0})],
-                         ids=["reference", "unnormalised", "no_radial", "attention", "training_aids", "part_head"])
+                                              "part_head": 3, "part_descriptor_weight": 30.0}),
+                                 NDFConfig(**{**SMALL.to_dict(), "part_head": 2, "part_descriptor_weight": 30.0,
+                                              "part_offset": True})],
+                         ids=["reference", "unnormalised", "no_radial", "attention", "training_aids", "part_head",
+                              "part_offset"])
 def test_descriptors_sdf_and_latent_are_se3_equivariant(cfg):
     torch.manual_seed(0)
     ndf = NDF(cfg).double().eval()
@@ -87,8 +90,9 @@ def test_part_descriptor_weight_appends_the_weighted_part_distances_after_the_ca
     P, X = _cloud(0), _cloud(1, 20)
     d = ndf.descriptors(P, X)
     assert d.shape[-1] == ndf.descriptor_dim == ndf.decoder.descriptor_dim + 3 + 2
-    acts = ndf.decode(ndf.encode(P), X)[1]
-    assert torch.allclose(d[..., -2:], 10.0 * ndf.part_from(acts))
+    enc = ndf.encode(P)
+    acts = ndf.decode(enc, X)[1]
+    assert torch.allclose(d[..., -2:], 10.0 * ndf.part_from(enc, X, acts))
     assert torch.allclose(d[..., -5:-2], 30.0 * ndf.canonical_from(acts))
     # a head that only trains (weight 0) leaves the descriptor as it was
     quiet = NDF(NDFConfig(**{**cfg.to_dict(), "part_descriptor_weight": 0.0})).double()
@@ -96,7 +100,30 @@ def test_part_descriptor_weight_appends_the_weighted_part_distances_after_the_ca
     with pytest.raises(ValueError, match="part_head > 0"):
         NDF(NDFConfig(**{**SMALL.to_dict(), "part_descriptor_weight": 1.0}))
     with pytest.raises(RuntimeError, match="no part head"):
-        NDF(SMALL).part_from([torch.zeros(1, 1, 32)])
+        NDF(SMALL).part_from(enc, X, [torch.zeros(1, 1, 32)])
+    with pytest.raises(RuntimeError, match="part_offset=false"):
+        ndf.part_offsets_from(enc, X, acts)
+
+
+def test_offset_part_head_starts_at_the_cloud_centre_and_can_hold_a_sharp_cone():
+    torch.manual_seed(0)
+    ndf = NDF(NDFConfig(**{**SMALL.to_dict(), "part_head": 1, "part_offset": True})).double()
+    P, X = _cloud(0), _cloud(1, 30)
+    enc = ndf.encode(P)
+    acts = ndf.decode(enc, X)[1]
+    q = (X - enc.centre) / enc.unit
+    # a fresh head: offset -x (to the cloud's mean), its norm the query's distance from there
+    assert torch.allclose(ndf.part_offsets_from(enc, X, acts)[:, :, 0], -q)
+    assert torch.allclose(ndf.part_from(enc, X, acts)[..., 0], q.norm(dim=-1))
+    # constant coefficients on the basis put the frame at a point c(Z): exactly a cone about it,
+    # which moves with the cloud
+    with torch.no_grad():
+        ndf.decoder.part.weight.zero_()
+        ndf.decoder.part.bias[:3] = torch.tensor([0.5, -0.2, 0.1])
+    c = ndf.decoder.part_basis(enc.latent)[..., :3] @ torch.tensor([0.5, -0.2, 0.1], dtype=torch.float64)
+    assert torch.allclose(ndf.part_from(enc, X, acts)[..., 0], (q - c[:, None, :]).norm(dim=-1))
+    with pytest.raises(ValueError, match="part_offset=true needs"):
+        NDF(NDFConfig(**{**SMALL.to_dict(), "part_offset": True}))
 
 
 def test_frame_head_is_equivariant():

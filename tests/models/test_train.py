@@ -103,15 +103,18 @@ def test_canonical_and_frame_losses_train_heads_and_need_the_objects(tmp_path, n
         train(_cfg(tmp_path / "c", ndf_data, 2, [*extra[:3], f"objects.out_dir={tmp_path}/none"]))
 
 
-def test_part_targets_are_distances_to_the_frames_in_each_samples_pose(ndf_data, objects_dir):
+def test_part_targets_are_offsets_to_the_frames_in_each_samples_pose(ndf_data, objects_dir):
     from rndf.data.ndf_dataset import NDFShards
     from rndf.errors import RndfError
 
     ds = NDFShards(ndf_data, "train", 300, 300, objects_dir=objects_dir / "mug", symmetry="none",
                    part_frames=["bottom", "rim"])
     for i in range(len(ds)):
-        _, query, sdf, _, _, dist = ds[i]
-        assert dist.shape == (300, 2) and (dist >= 0).all()
+        _, query, sdf, _, _, offset = ds[i]
+        assert offset.shape == (300, 2, 3)
+        assert torch.allclose(query[:, None, :] + offset, torch.from_numpy(ds.parts[i]).float()[None].expand(300, -1, -1),
+                              atol=1e-6)
+        dist = offset.norm(dim=-1)
         # the bottom frame lies on the mug's surface, and an SDF is 1-Lipschitz: no query is closer
         # to it than to the surface, and some query is about as close to both (a frame placed
         # without the sample's pose breaks one or the other; the rim below checks the scaling)
@@ -150,6 +153,13 @@ def test_part_head_trains_and_grows_on_a_checkpoint_without_it(tmp_path, ndf_dat
         train(_cfg(tmp_path / "two", ndf_data, 2, [*aids, "+model.part_head=2", part[2]]))
     with pytest.raises(RndfError, match="train it"):
         train(_cfg(tmp_path / "untrained", ndf_data, 2, [*aids, *part[:2]]))
+    # the offset head grows the same way, and trains
+    offset = [*part, "+model.part_offset=true"]
+    grown = train(_cfg(tmp_path / "offset", ndf_data, 3, [*aids, *offset, f"init_from={start}"]))
+    assert grown["val/part_err"] > 0
+    b = read_checkpoint(tmp_path / "offset" / "ndf_mug.ckpt")["state_dict"]
+    assert set(b) - set(a) == {"decoder.part.weight", "decoder.part.bias", "decoder.part_basis.weight"}
+    assert load_ndf(tmp_path / "offset" / "ndf_mug.ckpt").cfg.part_offset
     # the other way round is not a fine-tune: a checkpoint's head cannot be dropped
     with pytest.raises(RndfError, match="another model config"):
         train(_cfg(tmp_path / "drop", ndf_data, 2, [*aids, f"init_from={tmp_path / 'part' / 'ndf_mug.ckpt'}"]))
