@@ -17,9 +17,10 @@ categories: [mug, bowl, bottle, rack, container]
 # release container was trained); box_long = the same with x the longer horizontal side, which an
 # equivariant model can tell apart (docs/figures.md, "Eighteenth session").
 canonical_symmetry: {mug: none, rack: none, bowl: axial, bottle: axial, container: box}
-# The semantic frames whose distance the NDF's optional part head learns per category
-# (model.part_head = their number, profile.train_ndf.part_weight > 0; off in the release recipe;
-# docs/figures.md, "Nineteenth session").
+# The semantic frames whose distance (with model.part_offset=true: offset vector) the NDF's
+# optional part head learns per category (model.part_head = their number,
+# profile.train_ndf.part_weight > 0; off in the release recipe; docs/figures.md, "Nineteenth
+# session" and "Twentieth session").
 part_frames: {mug: [handle, rim, bottom], bowl: [rim, bottom], bottle: [top, bottom], rack: [peg_base, peg_tip], container: [floor]}
 # NDF training length per category, x profile.train_ndf.max_steps and max_minutes: the mug's
 # handle/rim and the bowl's lateral descriptors were still improving at 1,200 steps, and the
