@@ -131,9 +131,10 @@ class SDFDecoder(nn.Module):
         self.canonical = nn.Linear(H, 3) if cfg.canonical_head else None
         # distance from the query to each of the category's semantic frames (handle, rim, ...),
         # in model units and clipped in training: invariant, and zero at a part wherever it sits
-        self.part = nn.Linear(H, cfg.part_head) if cfg.part_head > 0 else None
-        self.part_k, self.part_basis = cfg.part_head, None
-        if cfg.part_head > 0 and cfg.part_offset:
+        self.part_k, self.part, self.part_basis = cfg.part_head, None, None
+        if cfg.part_head > 0 and not cfg.part_offset:
+            self.part = nn.Linear(H, cfg.part_head)
+        elif cfg.part_head > 0:
             # An invariant head regressing |c - x| must build a cone out of ReLUs and smooths its
             # tip (measured on the container's floor: 1.6 cm predicted at the centre, its minimum
             # ~1 cm off). Here the offset c - x is sum_j a_j(x) b_j + a_0(x) x with invariant
