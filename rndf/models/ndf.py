@@ -130,7 +130,8 @@ class SDFDecoder(nn.Module):
         # them): a training signal, and part of the descriptor when canonical_descriptor_weight > 0
         self.canonical = nn.Linear(H, 3) if cfg.canonical_head else None
         # distance from the query to each of the category's semantic frames (handle, rim, ...),
-        # in model units and clipped in training: invariant, and zero at a part wherever it sits
+        # in model units (the distance head is trained clipped, the offset head not): invariant,
+        # and zero at a part wherever it sits
         self.part_k, self.part, self.part_basis = cfg.part_head, None, None
         if cfg.part_head > 0 and not cfg.part_offset:
             self.part = nn.Linear(H, cfg.part_head)

@@ -50,7 +50,9 @@ class _ReleaseSnapshots(L.Callback):
 
 # model options a fine-tune may switch on over a checkpoint trained without them: a new head,
 # initialised fresh, on the same trunk
-GROWABLE_HEADS = {"part_head": "decoder.part.", "part_descriptor_weight": None, "part_offset": "decoder.part_basis."}
+# (the weights' prefixes that start fresh); an offset part head also replaces a distance head's layer
+GROWABLE_HEADS = {"part_head": ("decoder.part.",), "part_descriptor_weight": (),
+                  "part_offset": ("decoder.part.", "decoder.part_basis.")}
 
 
 def init_weights(ndf, payload: dict, path: str | Path, category: str) -> None:
@@ -68,8 +70,9 @@ def init_weights(ndf, payload: dict, path: str | Path, category: str) -> None:
         raise RndfError(f"init_from {path} has another model config (differs in "
                         f"{', '.join(k for k in diff if k not in grown)}); train with its model group "
                         "or start from scratch (init_from=null)")
-    missing, unexpected = ndf.load_state_dict(payload["state_dict"], strict=not grown)
-    fresh = tuple(GROWABLE_HEADS[k] for k in grown if GROWABLE_HEADS[k])
+    fresh = tuple(prefix for k in grown for prefix in GROWABLE_HEADS[k])
+    state = {k: v for k, v in payload["state_dict"].items() if not k.startswith(fresh)} if fresh else payload["state_dict"]
+    missing, unexpected = ndf.load_state_dict(state, strict=not grown)
     if unexpected or any(not m.startswith(fresh) for m in missing):
         raise RndfError(f"init_from {path}: its weights do not fit this model (missing "
                         f"{[m for m in missing if not m.startswith(fresh)]}, unexpected {unexpected})")

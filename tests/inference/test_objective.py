@@ -22,6 +22,8 @@ def test_fused_objective_matches_descriptor_l1_and_its_gradient(radial, canonica
                         part_descriptor_weight=part, part_offset=offset)).double().eval()
     for _, fc1 in ndf.decoder.blocks:       # zero-initialised in a fresh model: make them matter
         torch.nn.init.normal_(fc1.weight, std=0.1)
+    if offset:                              # likewise the offset head (-x at the start)
+        torch.nn.init.normal_(ndf.decoder.part.weight, std=0.1)
     rng = np.random.default_rng(0)
     cloud = torch.tensor(rng.normal(size=(1, 200, 3)) * 0.05)
     query = torch.tensor(rng.normal(size=(60, 3)) * 0.02)

@@ -126,6 +126,25 @@ def test_offset_part_head_starts_at_the_cloud_centre_and_can_hold_a_sharp_cone()
         NDF(NDFConfig(**{**SMALL.to_dict(), "part_offset": True}))
 
 
+def test_offset_part_head_vectors_rotate_with_the_object():
+    torch.manual_seed(0)
+    ndf = NDF(NDFConfig(**{**SMALL.to_dict(), "part_head": 2, "part_offset": True})).double().eval()
+    for p in ndf.parameters():   # non-trivial coefficients, basis and trunk
+        p.data.add_(0.1 * torch.randn_like(p))
+    P, X = _cloud(0), _cloud(1, 40)
+    R = torch.linalg.qr(torch.randn(3, 3, dtype=torch.float64))[0]
+    R = R * torch.sign(torch.det(R))
+    t = torch.tensor([0.3, -0.1, 0.2], dtype=torch.float64)
+
+    def offsets(points, query):
+        enc = ndf.encode(points)
+        return ndf.part_offsets_from(enc, query, ndf.decode(enc, query)[1])
+
+    v, v_moved = offsets(P, X), offsets(P @ R.T + t, X @ R.T + t)
+    assert v.abs().max() > 0.1 and (v - (-(X - P.mean(1, keepdim=True)) / ndf.frame(P)[1])[:, :, None]).abs().max() > 1e-3
+    assert torch.allclose(v_moved, v @ R.T, atol=1e-9)
+
+
 def test_frame_head_is_equivariant():
     torch.manual_seed(0)
     ndf = NDF(NDFConfig(**{**SMALL.to_dict(), "frame_head": True, "pooling": "attention"})).double()

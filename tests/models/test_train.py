@@ -160,6 +160,13 @@ def test_part_head_trains_and_grows_on_a_checkpoint_without_it(tmp_path, ndf_dat
     b = read_checkpoint(tmp_path / "offset" / "ndf_mug.ckpt")["state_dict"]
     assert set(b) - set(a) == {"decoder.part.weight", "decoder.part.bias", "decoder.part_basis.weight"}
     assert load_ndf(tmp_path / "offset" / "ndf_mug.ckpt").cfg.part_offset
+    assert b["decoder.part.weight"].abs().sum() > 0   # zero at the start: the offset loss trained it
+    # and replaces a distance head: its layer starts fresh, the trunk loads exactly
+    train(_cfg(tmp_path / "swap", ndf_data, 0, [*aids, *offset, f"init_from={tmp_path / 'part' / 'ndf_mug.ckpt'}"]))
+    c = read_checkpoint(tmp_path / "swap" / "ndf_mug.ckpt")["state_dict"]
+    assert c["decoder.part.weight"].shape == b["decoder.part.weight"].shape and not c["decoder.part.weight"].any()
+    d = read_checkpoint(tmp_path / "part" / "ndf_mug.ckpt")["state_dict"]
+    assert all(torch.equal(d[k], c[k]) for k in d if not k.startswith("decoder.part."))
     # the other way round is not a fine-tune: a checkpoint's head cannot be dropped
     with pytest.raises(RndfError, match="another model config"):
         train(_cfg(tmp_path / "drop", ndf_data, 2, [*aids, f"init_from={tmp_path / 'part' / 'ndf_mug.ckpt'}"]))
