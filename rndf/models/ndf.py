@@ -137,7 +137,7 @@ class SDFDecoder(nn.Module):
             self.part = nn.Linear(H, cfg.part_head)
         elif cfg.part_head > 0:
             # An invariant head regressing |c - x| must build a cone out of ReLUs and smooths its
-            # tip (measured on the container's floor: 1.6 cm predicted at the centre, its minimum
+            # tip (measured on the container's floor: ~2 cm predicted at the centre, its minimum
             # ~1 cm off). Here the offset c - x is sum_j a_j(x) b_j + a_0(x) x with invariant
             # coefficients a from the last activation and equivariant basis vectors b = W Z: with
             # constant a (a_0 = -1, its start) it is exactly linear in x, and its norm a sharp cone.
