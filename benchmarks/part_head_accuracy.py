@@ -54,7 +54,8 @@ def main() -> None:
     ndf = load_ndf(args.checkpoint)
     if not ndf.cfg.part_head:
         raise SystemExit(f"{args.checkpoint} has no part head (model.part_head=0)")
-    frames = list(OmegaConf.load(ROOT / "conf" / "config.yaml").part_frames[ndf.category])
+    # the frames the head was trained on, in its output order: the checkpoint's own config
+    frames = list(ndf.metadata["config"]["part_frames"][ndf.category])
     frame = args.frame or frames[0]
     if frame not in frames:
         raise SystemExit(f"--frame {frame}: not one of part_frames.{ndf.category} {frames}")

@@ -230,7 +230,7 @@ class NDF(nn.Module):
         return Encoded(z, centre, unit)
 
     def decode(self, enc: "Encoded", query: torch.Tensor) -> tuple[torch.Tensor, list[torch.Tensor]]:
-        return self.decoder((query - enc.centre) / enc.unit, enc.latent)
+        return self.decoder(enc.model_coords(query), enc.latent)
 
     def object_frame(self, enc: "Encoded") -> torch.Tensor:
         """(B, 3, 3): columns up axis, heading axis, centre offset, predicted from the latent."""
@@ -249,13 +249,13 @@ class NDF(nn.Module):
         activations are `acts` to the K semantic frames."""
         if self.decoder.part is None:
             raise RuntimeError("this NDF has no part head (model.part_head=0)")
-        return self.decoder.part_distances(torch.relu(acts[-1]), (query - enc.centre) / enc.unit, enc.latent)
+        return self.decoder.part_distances(torch.relu(acts[-1]), enc.model_coords(query), enc.latent)
 
     def part_offsets_from(self, enc: "Encoded", query: torch.Tensor, acts: list[torch.Tensor]) -> torch.Tensor:
         """(B, M, K, 3) predicted offsets (model units, world axes) from the queries to the K frames."""
         if self.decoder.part_basis is None:
             raise RuntimeError("this NDF's part head predicts distances only (model.part_offset=false)")
-        return self.decoder.part_offsets(torch.relu(acts[-1]), (query - enc.centre) / enc.unit, enc.latent)
+        return self.decoder.part_offsets(torch.relu(acts[-1]), enc.model_coords(query), enc.latent)
 
     def sdf(self, points: torch.Tensor, query: torch.Tensor) -> torch.Tensor:
         """Signed distance (metres) of each query point to the shape seen as `points`."""
@@ -296,6 +296,10 @@ class Encoded:
     latent: torch.Tensor   # (B, 3, L)
     centre: torch.Tensor   # (B, 1, 3)
     unit: torch.Tensor     # (B, 1, 1)
+
+    def model_coords(self, points: torch.Tensor) -> torch.Tensor:
+        """World points (B, M, 3) in this cloud's model coordinates: (x - centre) / unit."""
+        return (points - self.centre) / self.unit
 
     def expand(self, n: int) -> "Encoded":
         """The same encoding repeated for n batch entries (B must be 1)."""

@@ -71,7 +71,7 @@ def init_weights(ndf, payload: dict, path: str | Path, category: str) -> None:
                         f"{', '.join(k for k in diff if k not in grown)}); train with its model group "
                         "or start from scratch (init_from=null)")
     fresh = tuple(prefix for k in grown for prefix in GROWABLE_HEADS[k])
-    state = {k: v for k, v in payload["state_dict"].items() if not k.startswith(fresh)} if fresh else payload["state_dict"]
+    state = {k: v for k, v in payload["state_dict"].items() if not k.startswith(fresh)}   # () matches none
     missing, unexpected = ndf.load_state_dict(state, strict=not grown)
     if unexpected or any(not m.startswith(fresh) for m in missing):
         raise RndfError(f"init_from {path}: its weights do not fit this model (missing "
