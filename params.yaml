@@ -144,6 +144,78 @@ train_steps_scale:
   bowl: 2.0
   bottle: 2.0
   container: 2.0
+release_phases:
+  rack:
+  - start: scratch
+    overrides:
+    - profile.train_ndf.max_steps=2400
+  - start: resume
+    overrides:
+    - profile.train_ndf.max_steps=4800
+  - start: resume
+    overrides:
+    - profile.train_ndf.max_steps=7200
+    - profile.train_ndf.stop_at_step=6424
+  bottle:
+  - start: scratch
+    overrides:
+    - profile.train_ndf.max_steps=2400
+  - start: init_from
+    overrides:
+    - profile.train_ndf.lr=0.0005
+    - profile.train_ndf.warmup_steps=100
+    - profile.train_ndf.max_steps=1800
+  bowl:
+  - start: scratch
+    overrides: []
+  - start: init_from
+    overrides:
+    - profile.train_ndf.lr=0.0005
+    - profile.train_ndf.warmup_steps=100
+    - profile.train_ndf.max_steps=800
+  mug:
+  - start: scratch
+    overrides:
+    - profile.train_ndf.max_steps=3600
+    - profile.train_ndf.stop_at_step=3000
+  - start: resume
+    overrides:
+    - profile.train_ndf.max_steps=2400
+  - start: resume
+    overrides:
+    - profile.train_ndf.max_steps=3600
+  - start: init_from
+    overrides:
+    - profile.train_ndf.lr=0.0005
+    - profile.train_ndf.warmup_steps=100
+    - profile.train_ndf.max_steps=1400
+    - model.part_head=3
+    - model.part_offset=true
+    - model.part_descriptor_weight=30
+    - profile.train_ndf.part_weight=1.0
+  container:
+  - start: scratch
+    overrides: []
+  - start: init_from
+    overrides:
+    - profile.train_ndf.lr=0.0005
+    - profile.train_ndf.warmup_steps=100
+    - profile.train_ndf.max_steps=1300
+    - profile.train_ndf.stop_at_step=2432
+  - start: init_from
+    overrides:
+    - profile.train_ndf.lr=0.0005
+    - profile.train_ndf.warmup_steps=100
+    - profile.train_ndf.max_steps=1500
+  - start: init_from
+    overrides:
+    - profile.train_ndf.lr=0.0005
+    - profile.train_ndf.warmup_steps=100
+    - profile.train_ndf.max_steps=1250
+    - model.part_head=1
+    - model.part_offset=true
+    - model.part_descriptor_weight=30
+    - profile.train_ndf.part_weight=1.0
 objects:
   out_dir: data/objects
   test_fraction: 0.2

@@ -151,8 +151,11 @@ def train(cfg: DictConfig) -> dict:
     snapshots = _ReleaseSnapshots(run_dir / "snapshots", int(tc.snapshot_every), save_release)
     ckpt_cb = ModelCheckpoint(dirpath=run_dir / "checkpoints", save_last=True, save_top_k=0,
                               every_n_train_steps=int(tc.checkpoint_every))
+    # stop_at_step: where a phase of a recipe stopped short of its schedule (a time cap when it was
+    # trained); the cosine schedule still spans max_steps
+    stop = tc.get("stop_at_step")
     trainer = L.Trainer(
-        max_steps=max_steps, max_time={"minutes": max_minutes},
+        max_steps=max_steps if stop is None else min(int(stop), max_steps), max_time={"minutes": max_minutes},
         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
         limit_val_batches=int(tc.val_batches), logger=CSVLogger(run_dir, name="logs"),
         callbacks=[ckpt_cb, snapshots, _EpochSeeder()], enable_progress_bar=False, enable_model_summary=False,

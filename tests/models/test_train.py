@@ -278,3 +278,45 @@ def test_view_term_trains_on_a_second_cut_view_and_init_from_fine_tunes(tmp_path
     del view_meta["metrics"]["init_from_steps"]
     with pytest.raises(RndfError, match="missing or changed"):
         training_totals(view_meta)
+
+
+def test_release_phases_chain_warm_restarts_and_fine_tunes_and_resume_finished(tmp_path, ndf_data):
+    from omegaconf import OmegaConf
+
+    from rndf.errors import RndfError
+    from rndf.models.checkpoint import read_checkpoint, training_totals
+    from rndf.models.phases import plan_phases, train_phases
+
+    phases = [{"start": "scratch", "overrides": ["profile.train_ndf.max_steps=4"]},
+              {"start": "resume", "overrides": ["profile.train_ndf.max_steps=6"]},
+              {"start": "init_from", "overrides": ["profile.train_ndf.max_steps=5",
+                                                   "profile.train_ndf.stop_at_step=3",
+                                                   "profile.train_ndf.lr=0.0005"]}]
+    cfg = _cfg(tmp_path, ndf_data, 99, ["recipe=release"])
+    cfg.phases = phases
+    metrics = train_phases(cfg)
+    release = tmp_path / "ndf_mug.ckpt"
+    first, second = (tmp_path / "run" / f"phase_{i}" / "ndf_mug.ckpt" for i in (0, 1))
+    # the warm restart continues the first phase's run: its steps count on from 4
+    assert read_checkpoint(first)["metrics"]["steps"] == 4
+    assert read_checkpoint(second)["metrics"]["steps"] == 6
+    # the fine-tune starts from the second phase's file and stops at its stop_at_step, short of its 5
+    assert metrics["steps"] == 3 and metrics["init_from_sha256"] == sha256_file(second)
+    final = read_checkpoint(release)
+    assert final["config"]["init_from"] == str(second)
+    assert final["config"]["profile"]["train_ndf"]["lr"] == 0.0005
+    assert training_totals(final)[0] == 9
+    # run again: every phase is done, nothing trains, the files stay as they were
+    before = {p: p.read_bytes() for p in (first, second, release)}
+    again = train_phases(cfg)
+    assert again["steps"] == 3 and all(p.read_bytes() == b for p, b in before.items())
+    # a changed phase trains again from the phase it changed
+    cfg.phases[2]["overrides"][1] = "profile.train_ndf.stop_at_step=2"
+    assert train_phases(cfg)["steps"] == 2 and first.read_bytes() == before[first]
+    bad = OmegaConf.create(OmegaConf.to_container(cfg))
+    bad.phases = [{"start": "resume", "overrides": []}]
+    with pytest.raises(RndfError, match=r"release_phases.mug\[0\]"):
+        plan_phases(bad)
+    bad.phases = []
+    with pytest.raises(RndfError, match="recipe=single"):
+        plan_phases(bad)
