@@ -90,6 +90,13 @@ class RelationTargets:
                 raise RndfError(f"targets of {self.task}: {role} descriptors have {tgt.shape[1]} "
                                 f"dimensions, the {cat} NDF gives {ndf.descriptor_dim}; rebuild "
                                 "the targets with this checkpoint")
+            # descriptors of another checkpoint of the same size would match nothing, silently
+            built_with = self.meta.get(f"{role}_checkpoint_sha256")
+            loaded = getattr(ndf, "metadata", {}).get("checkpoint_sha256")
+            if built_with and loaded and built_with != loaded:
+                raise RndfError(f"targets of {self.task} were built with another {cat} NDF (checkpoint "
+                                f"sha256 {built_with[:12]}, this one {loaded[:12]}): rebuild them with this "
+                                f"checkpoint (python -m pipelines.build_targets task={self.task})")
 
 
 def _subsample(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:

@@ -184,3 +184,21 @@ def test_relation_defaults_to_the_evaluations_surface_weight_and_pruning(setup):
     assert (Relation(mug, bowl, t).settings.prune_after, Relation(mug, bowl, t).settings.prune_keep) == EVAL_PRUNE
     t.distance_parent = t.distance_child = None         # targets from before the distances
     assert Relation(mug, bowl, t).settings.surface_weight == 0.0
+
+
+def test_targets_refuse_a_checkpoint_other_than_the_one_they_were_built_with(setup, tmp_path):
+    from rndf.models import load_ndf, save_ndf
+
+    task, demos, mug, bowl = setup
+    paths = {}
+    for name, ndf in (("mug", mug), ("bowl", bowl), ("bowl_b", NDF(TINY, "bowl").eval())):
+        paths[name] = tmp_path / f"{name}.ckpt"
+        save_ndf(paths[name], ndf, {"data_dir": "d"}, "0" * 64, {"git_rev": "unknown"}, {})
+    mug_f, bowl_f, other_f = (load_ndf(paths[k]) for k in ("mug", "bowl", "bowl_b"))
+    t = build_targets(task.name, mug_f, bowl_f, demos, n_query=20, rounds=0, settings=FAST)
+    t.meta.update(parent_checkpoint_sha256=mug_f.metadata["checkpoint_sha256"],
+                  child_checkpoint_sha256=bowl_f.metadata["checkpoint_sha256"])
+    t.check_models(mug_f, bowl_f)
+    t.check_models(mug, bowl)   # modules not read from a file: nothing to compare
+    with pytest.raises(RndfError, match="built with another bowl NDF .*rebuild them"):
+        t.check_models(mug_f, other_f)
