@@ -158,6 +158,13 @@ def check_energy_fits(meta: dict, parent_ndf: NDF, child_ndf: NDF, path: str = "
         if ndf.descriptor_dim != meta[f"{role}_dim"]:
             raise RndfError(f"{path}: the {role} NDF gives {ndf.descriptor_dim}-dimensional descriptors, the "
                             f"energy was trained on {meta[f'{role}_dim']}; retrain it with these checkpoints")
+        # another checkpoint of the same size: descriptors the energy never saw
+        trained_with = meta.get("inputs", {}).get(meta.get("config", {}).get(f"{role}_checkpoint"))
+        loaded = getattr(ndf, "metadata", {}).get("checkpoint_sha256")
+        if trained_with and loaded and trained_with != loaded:
+            raise RndfError(f"{path} was trained on another {ndf.category} NDF as {role} (checkpoint sha256 "
+                            f"{trained_with[:12]}, this one {loaded[:12]}); retrain it with these checkpoints "
+                            f"(python -m pipelines.train_ebm task={meta.get('task')})")
 
 
 # -- entry point --------------------------------------------------------------------------------

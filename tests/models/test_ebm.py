@@ -122,6 +122,13 @@ def test_release_file_round_trip_and_errors(tmp_path):
     wide = NDF(NDFConfig(encoder_width=8, latent_dim=16, decoder_width=24, n_blocks=1, knn=8), "mug")
     with pytest.raises(RndfError, match="retrain it"):
         check_energy_fits(meta, wide, child)
+    # the same size, another file than the one it was trained on
+    parent.metadata = {"checkpoint_sha256": "a" * 64}
+    trained = {**meta, "config": {"parent_checkpoint": "p.ckpt"}, "inputs": {"p.ckpt": "a" * 64}}
+    check_energy_fits(trained, parent, child)
+    parent.metadata = {"checkpoint_sha256": "b" * 64}
+    with pytest.raises(RndfError, match="trained on another mug NDF as parent"):
+        check_energy_fits(trained, parent, child)
     bad = tmp_path / "bad.ckpt"
     bad.write_bytes(path.read_bytes()[:200])
     with pytest.raises(RndfError, match="bad.ckpt"):
