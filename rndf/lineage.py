@@ -205,7 +205,22 @@ def _checkpoint(full: Path, link: Link, root: Path, seen: dict) -> None:
     _child(link, str(Path(data_dir) / "manifest.json"), ck["data_manifest_sha256"], root, seen)
     init_sha = ck.get("metrics", {}).get("init_from_sha256")
     if init_sha and ck["config"].get("init_from"):
-        _child(link, str(ck["config"]["init_from"]), init_sha, root, seen)   # the fine-tuning start
+        start = str(ck["config"]["init_from"])
+        full_start = Path(start) if Path(start).is_absolute() else root / start
+        if not (full_start.is_file() and sha256_file(full_start) == init_sha):
+            moved = _checkpoint_by_sha(root, init_sha, seen)
+            if moved is not None:   # the start file moved (a promoted release kept its start under models/)
+                link.checks.append((f"fine-tuning start {start} moved to {moved}", OK))
+                start = moved
+        _child(link, start, init_sha, root, seen)   # the fine-tuning start
+
+
+def _checkpoint_by_sha(root: Path, sha: str, seen: dict) -> str | None:
+    """A checkpoint under root/models/ with this sha256 (hashed once per walk), or None."""
+    if "__models_by_sha__" not in seen:
+        seen["__models_by_sha__"] = {sha256_file(f): _relative(f, root)
+                                     for f in sorted((root / "models").rglob("*.ckpt"))}
+    return seen["__models_by_sha__"].get(sha)
 
 
 def _targets(full: Path, link: Link, root: Path, seen: dict) -> None:

@@ -313,6 +313,13 @@ def test_release_phases_chain_warm_restarts_and_fine_tunes_and_resume_finished(t
     # a changed phase trains again from the phase it changed
     cfg.phases[2]["overrides"][1] = "profile.train_ndf.stop_at_step=2"
     assert train_phases(cfg)["steps"] == 2 and first.read_bytes() == before[first]
+    # the fine-tuning start moved under models/ (a promoted release keeps its start there): lineage finds it
+    from rndf.lineage import OK, walk
+
+    (tmp_path / "models").mkdir()
+    second.rename(tmp_path / "models" / "start.ckpt")
+    starts = [c for c in walk(release, root=tmp_path).children if c.kind == "checkpoint"]
+    assert [(c.path, c.status) for c in starts] == [("models/start.ckpt", OK)]
     bad = OmegaConf.create(OmegaConf.to_container(cfg))
     bad.phases = [{"start": "resume", "overrides": []}]
     with pytest.raises(RndfError, match=r"release_phases.mug\[0\]"):
