@@ -191,7 +191,7 @@ def _ndf_evaluation(full: Path, link: Link, root: Path, seen: dict) -> None:
 
 
 def _checkpoint(full: Path, link: Link, root: Path, seen: dict) -> None:
-    from rndf.models.checkpoint import read_checkpoint
+    from rndf.models.checkpoint import fine_tuning_start, read_checkpoint
     from rndf.provenance import config_hash
 
     ck = read_checkpoint(full)
@@ -206,21 +206,12 @@ def _checkpoint(full: Path, link: Link, root: Path, seen: dict) -> None:
     init_sha = ck.get("metrics", {}).get("init_from_sha256")
     if init_sha and ck["config"].get("init_from"):
         start = str(ck["config"]["init_from"])
-        full_start = Path(start) if Path(start).is_absolute() else root / start
-        if not (full_start.is_file() and sha256_file(full_start) == init_sha):
-            moved = _checkpoint_by_sha(root, init_sha, seen)
-            if moved is not None:   # the start file moved (a promoted release kept its start under models/)
-                link.checks.append((f"fine-tuning start {start} moved to {moved}", OK))
-                start = moved
+        found = fine_tuning_start(ck, root, seen.setdefault("__models_by_sha__", {}))
+        if found is not None and _relative(found, root) != _relative(root / start, root):
+            # the start file moved (a promoted release kept its start under models/)
+            link.checks.append((f"fine-tuning start {start} moved to {_relative(found, root)}", OK))
+            start = _relative(found, root)
         _child(link, start, init_sha, root, seen)   # the fine-tuning start
-
-
-def _checkpoint_by_sha(root: Path, sha: str, seen: dict) -> str | None:
-    """A checkpoint under root/models/ with this sha256 (hashed once per walk), or None."""
-    if "__models_by_sha__" not in seen:
-        seen["__models_by_sha__"] = {sha256_file(f): _relative(f, root)
-                                     for f in sorted((root / "models").rglob("*.ckpt"))}
-    return seen["__models_by_sha__"].get(sha)
 
 
 def _targets(full: Path, link: Link, root: Path, seen: dict) -> None:

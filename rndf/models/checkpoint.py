@@ -85,6 +85,26 @@ def load_ndf(path: str | Path, category: str | None = None, dtype: torch.dtype =
     return ndf.to(dtype).eval()
 
 
+def fine_tuning_start(metadata: dict, root: str | Path | None = None, _index: dict | None = None) -> Path | None:
+    """The file a fine-tuned checkpoint (`metadata`: its payload or `ndf.metadata`) started from:
+    its recorded `init_from` when that file still has the recorded sha256, else a checkpoint
+    under `root`/models/ with that sha256 (the start moved, e.g. a release promoted over it kept
+    its start as a candidate file); None when it has no start or the start is gone. `_index`: a
+    dict to cache the models/ hashes in across calls."""
+    sha = metadata.get("metrics", {}).get("init_from_sha256")
+    start = metadata.get("config", {}).get("init_from")
+    if not (sha and start):
+        return None
+    root = Path(root) if root is not None else Path.cwd()
+    path = Path(start) if Path(start).is_absolute() else root / start
+    if path.is_file() and sha256_file(path) == sha:
+        return path
+    index = _index if _index is not None else {}
+    if not index:
+        index.update({sha256_file(f): f for f in sorted((root / "models").rglob("*.ckpt"))})
+    return index.get(sha)
+
+
 def training_totals(metadata: dict, _depth: int = 0) -> tuple[int, float]:
     """(steps, training minutes) of a checkpoint counted from scratch: a fine-tuned one
     (`init_from`) adds its start's totals, read from the start file when its sha256 still matches
@@ -94,12 +114,13 @@ def training_totals(metadata: dict, _depth: int = 0) -> tuple[int, float]:
     sha = m.get("init_from_sha256")
     if not sha:
         return steps, minutes
-    start = Path(str(metadata.get("config", {}).get("init_from") or ""))
-    if _depth < 16 and start.is_file() and sha256_file(start) == sha:
+    start = fine_tuning_start(metadata)
+    if _depth < 16 and start is not None:
         p = read_checkpoint(start)
         s0, m0 = training_totals(p, _depth + 1)
     elif "init_from_steps" in m:
         s0, m0 = int(m["init_from_steps"]), float(m.get("init_from_train_minutes", float("nan")))
     else:
-        raise RndfError(f"fine-tuned from {start}, which is missing or changed: its steps are unknown")
+        raise RndfError(f"fine-tuned from {metadata.get('config', {}).get('init_from')}, which is missing or "
+                        "changed: its steps are unknown")
     return steps + s0, minutes + m0

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from rndf.models.checkpoint import read_checkpoint
+from rndf.models.checkpoint import fine_tuning_start, read_checkpoint
 from rndf.models.ndf import NDFConfig
 from rndf.models.phases import plan_phases
 from tests.conftest import compose_config
@@ -26,12 +26,13 @@ LATER_DEFAULTS = {"view_weight": 0.0, "view_keep": [0.5, 0.85], "part_weight": 0
 
 
 def _chain(path: str) -> list[dict]:
-    """The checkpoints from scratch to `path`, following each file's init_from."""
-    links = []
-    while path:
-        payload = read_checkpoint(ROOT / path)
+    """The checkpoints from scratch to `path`, following each file's start (init_from, by sha256)."""
+    links, path = [], ROOT / path
+    while path is not None:
+        payload = read_checkpoint(path)
         links.insert(0, payload)
-        path = payload["config"].get("init_from")
+        path = fine_tuning_start(payload, ROOT)
+        assert path is not None or "init_from_sha256" not in payload["metrics"], "a start is missing"
     return links
 
 
