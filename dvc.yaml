@@ -70,13 +70,14 @@ stages:
     do:
       cmd: >-
         python -m pipelines.train_ndf params_file=params.yaml category=${item} profile=${profile.name} seed=${seed}
-        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/train_ndf/${item}
+        data_root=${data_root} recipe=release hydra.run.dir=outputs/hydra/dvc/train_ndf/${item}
       deps:
         - rndf/models/ndf.py
         - rndf/models/vn.py
         - rndf/models/lit.py
         - rndf/models/train.py
         - rndf/models/checkpoint.py
+        - rndf/models/phases.py
         - rndf/data/ndf_dataset.py
         - pipelines/train_ndf.py
         - ${data_root}/ndf_data/${item}
@@ -85,7 +86,9 @@ stages:
         - model
         - profile.train_ndf
         - canonical_symmetry
+        - part_frames.${item}
         - train_steps_scale.${item}
+        - release_phases.${item}
       outs:
         - models/ndf_${item}.ckpt:
             cache: false

@@ -13,10 +13,10 @@ from rndf.models.phases import plan_phases
 from tests.conftest import compose_config
 
 ROOT = Path(__file__).resolve().parents[2]
-# the gate-passing file of each category (models/candidates/README.md)
-CHAIN_ENDS = {"rack": "models/candidates/ndf_rack_6424.ckpt", "bottle": "models/candidates/ndf_bottle_8400.ckpt",
-              "bowl": "models/candidates/ndf_bowl_4000.ckpt", "mug": "models/candidates/ndf_mug_offset_10000.ckpt",
-              "container": "models/candidates/ndf_container_offset_10332.ckpt"}
+# the release file of each category
+CHAIN_ENDS = {"rack": "models/ndf_rack.ckpt", "bottle": "models/ndf_bottle.ckpt",
+              "bowl": "models/ndf_bowl.ckpt", "mug": "models/ndf_mug.ckpt",
+              "container": "models/ndf_container.ckpt"}
 # what does not change the weights (time caps, logging, snapshots)
 RUNTIME = {"max_minutes", "snapshot_every", "checkpoint_every", "val_every", "val_batches", "log_every",
            "stop_at_step"}   # (stop_at_step: checked against the steps each file records)
