@@ -214,7 +214,7 @@ stages:
     matrix:
       task: [mug_on_rack, bowl_on_mug, bottle_in_container]
       pose: [upright, arbitrary, both_arbitrary]
-      method: [rndf, rndf_ebm, patch_match]
+      method: [rndf, patch_match]
     cmd: >-
       python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=${item.method}
       profile=${profile.name} seed=${seed} data_root=${data_root}
@@ -239,6 +239,38 @@ stages:
           cache: false
     metrics:
       - metrics/evaluate/${item.task}/${item.method}_${item.pose}/metrics.json:
+          cache: false
+  # R-NDF + EBM (no clearance step, no registration) on the evaluate stages' R-NDF localisations
+  # (eval.predictions_from: deterministic, the same as localising again, in a fraction of the time)
+  evaluate_ebm:
+    matrix:
+      task: [mug_on_rack, bowl_on_mug, bottle_in_container]
+      pose: [upright, arbitrary, both_arbitrary]
+    cmd: >-
+      python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf_ebm
+      profile=${profile.name} seed=${seed} data_root=${data_root}
+      eval.predictions_from=metrics/evaluate/${item.task}/rndf_${item.pose}
+      eval.out_dir=metrics/evaluate/${item.task}/rndf_ebm_${item.pose} eval.threads=1 eval.clearance.enabled=false
+      eval.local_registration.enabled=false
+      hydra.run.dir=outputs/hydra/dvc/evaluate/${item.task}_rndf_ebm_${item.pose}
+    deps:
+      - rndf/evaluation
+      - rndf/inference
+      - rndf/tasks
+      - pipelines/evaluate.py
+      - conf/evaluate.yaml
+      - conf/task/${item.task}.yaml
+      - models
+      - ${data_root}/demos/${item.task}
+      - ${data_root}/objects
+      - metrics/evaluate/${item.task}/rndf_${item.pose}/trials.jsonl
+    params:
+      - profile.evaluate
+    outs:
+      - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}/trials.jsonl:
+          cache: false
+    metrics:
+      - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}/metrics.json:
           cache: false
   # The methods with the clearance step (conf/evaluate.yaml eval.clearance), on the evaluate stages'
   # own R-NDF localisations (eval.predictions_from: the same trials, not localised again): R-NDF
@@ -297,8 +329,7 @@ stages:
         - metrics/evaluate/${item}/rndf_both_arbitrary_clearance/metrics.json:
             cache: false
   # R-NDF with the local registration of its query frames (conf/evaluate.yaml eval.local_registration,
-  # the demos' patches: build_patches) and the clearance step: localised afresh (the evaluate runs
-  # predate the query poses it needs); the same trials and localisations as evaluate@<task>-<pose>-rndf
+  # the demos' patches: build_patches) and the clearance step, on the evaluate stages' localisations
   evaluate_registration:
     matrix:
       task: [mug_on_rack, bowl_on_mug, bottle_in_container]
@@ -306,6 +337,7 @@ stages:
     cmd: >-
       python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf
       profile=${profile.name} seed=${seed} data_root=${data_root} eval.local_registration.enabled=true
+      eval.predictions_from=metrics/evaluate/${item.task}/rndf_${item.pose}
       eval.out_dir=metrics/evaluate/${item.task}/rndf_registration_${item.pose} eval.threads=1 eval.clearance.max_push=0.015
       hydra.run.dir=outputs/hydra/dvc/evaluate_registration/${item.task}_${item.pose}
     deps:
@@ -318,6 +350,7 @@ stages:
       - conf/task/${item.task}.yaml
       - models
       - ${data_root}/objects
+      - metrics/evaluate/${item.task}/rndf_${item.pose}/trials.jsonl
     params:
       - profile.evaluate
     outs:
