@@ -26,39 +26,6 @@ part_frames: {mug: [handle, rim, bottom], bowl: [rim, bottom], bottle: [top, bot
 # handle/rim and the bowl's lateral descriptors were still improving at 1,200 steps, and the
 # container was the weakest (docs/figures.md, "Release NDF checkpoints")
 train_steps_scale: {mug: 2.0, rack: 1.0, bowl: 2.0, bottle: 2.0, container: 2.0}
-# How the gate-passing NDFs (models/candidates/, README "Neural Descriptor Fields") were trained, in
-# phases (rndf/models/phases.py; `pipelines.train_ndf recipe=release` replays one category's): a
-# scratch run, warm restarts of it to a longer cosine (resume: the same run, a new max_steps), and
-# fine-tunes of the file before (init_from: a fresh optimiser). max_steps is x train_steps_scale
-# as above; stop_at_step (a trainer step, not scaled) is where the run stopped short of its
-# schedule (a time cap then). The overrides are those the runs were started with
-# (docs/figures.md, sessions 13-20); tests/models/test_release_recipe.py checks them against the
-# configs embedded in each file of the chain.
-release_phases:
-  rack:
-    - {start: scratch, overrides: [profile.train_ndf.max_steps=2400]}
-    - {start: resume, overrides: [profile.train_ndf.max_steps=4800]}
-    - {start: resume, overrides: [profile.train_ndf.max_steps=7200, profile.train_ndf.stop_at_step=6424]}
-  bottle:
-    - {start: scratch, overrides: [profile.train_ndf.max_steps=2400]}
-    - {start: init_from, overrides: [profile.train_ndf.lr=0.0005, profile.train_ndf.warmup_steps=100, profile.train_ndf.max_steps=1800]}
-  bowl:
-    - {start: scratch, overrides: []}
-    - {start: init_from, overrides: [profile.train_ndf.lr=0.0005, profile.train_ndf.warmup_steps=100, profile.train_ndf.max_steps=800]}
-  mug:
-    - {start: scratch, overrides: [profile.train_ndf.max_steps=3600, profile.train_ndf.stop_at_step=3000]}
-    - {start: resume, overrides: [profile.train_ndf.max_steps=2400]}
-    - {start: resume, overrides: [profile.train_ndf.max_steps=3600]}
-    - {start: init_from, overrides: [profile.train_ndf.lr=0.0005, profile.train_ndf.warmup_steps=100, profile.train_ndf.max_steps=1400,
-                                     model.part_head=3, model.part_offset=true, model.part_descriptor_weight=30, profile.train_ndf.part_weight=1.0]}
-  container:
-    - {start: scratch, overrides: []}
-    - {start: init_from, overrides: [profile.train_ndf.lr=0.0005, profile.train_ndf.warmup_steps=100, profile.train_ndf.max_steps=1300,
-                                     profile.train_ndf.stop_at_step=2432]}
-    - {start: init_from, overrides: [profile.train_ndf.lr=0.0005, profile.train_ndf.warmup_steps=100, profile.train_ndf.max_steps=1500]}
-    - {start: init_from, overrides: [profile.train_ndf.lr=0.0005, profile.train_ndf.warmup_steps=100, profile.train_ndf.max_steps=1250,
-                                     model.part_head=1, model.part_offset=true, model.part_descriptor_weight=30, profile.train_ndf.part_weight=1.0]}
-
 objects:
   out_dir: ${data_root}/objects
   test_fraction: 0.2

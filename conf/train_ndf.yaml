@@ -2,6 +2,7 @@
 defaults:
   - config
   - category: mug
+  - release_phases   # conf/release_phases.yaml: the release recipe's phases per category
   - _self_
 
 data_dir: ${ndf_data.out_dir}/${category.name}
@@ -10,8 +11,10 @@ release_path: models/ndf_${category.name}.ckpt
 resume: true    # continue from run_dir/checkpoints/last.ckpt when it exists
 init_from: null # a release checkpoint to fine-tune from (same category and model); ignored on resume
 threads: 2
-# single: one run of profile.train_ndf (the default profile: under an hour per category on 2 cores);
-# release: the phases of release_phases.<category> in order (conf/config.yaml; hours per category)
+# single: one run of profile.train_ndf (the default profile); release: the phases of
+# release_phases.<category> in order (conf/release_phases.yaml; hours per category)
 recipe: single
 phases: ${oc.select:release_phases.${category.name},[]}
-phase_max_minutes: 600   # recipe=release: each phase's time cap (x train_steps_scale); its steps decide
+# recipe=release: the time cap of each phase (x train_steps_scale), counted from its run's first step
+# (a warm restart carries its run's minutes on); a phase stopped short of its steps is an error
+phase_max_minutes: 600

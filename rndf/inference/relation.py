@@ -94,9 +94,12 @@ class RelationTargets:
             built_with = self.meta.get(f"{role}_checkpoint_sha256")
             loaded = getattr(ndf, "metadata", {}).get("checkpoint_sha256")
             if built_with and loaded and built_with != loaded:
-                raise RndfError(f"targets of {self.task} were built with another {cat} NDF (checkpoint "
-                                f"sha256 {built_with[:12]}, this one {loaded[:12]}): rebuild them with this "
-                                f"checkpoint (python -m pipelines.build_targets task={self.task})")
+                source = next((p for p, h in self.meta.get("inputs", {}).items() if h == built_with), "another file")
+                path = ndf.metadata.get("checkpoint_path", "this checkpoint")
+                raise RndfError(f"targets of {self.task} were built with {source} as the {cat} NDF (sha256 "
+                                f"{built_with[:12]}), not {path} ({loaded[:12]}): use that file, or build targets "
+                                f"for this one (python -m pipelines.build_targets task={self.task} "
+                                f"{role}_checkpoint={path} out_path=<a new file>)")
 
 
 def _subsample(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:

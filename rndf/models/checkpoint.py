@@ -81,7 +81,7 @@ def load_ndf(path: str | Path, category: str | None = None, dtype: torch.dtype =
         raise RndfError(f"checkpoint {path}: weights do not fit its model config ({exc})") from None
     ndf.metadata = {k: payload[k] for k in ("config", "data_manifest_sha256", "provenance", "metrics")}
     # what the targets and energies built with this file recorded (RelationTargets.check_models)
-    ndf.metadata["checkpoint_sha256"] = sha256_file(path)
+    ndf.metadata.update(checkpoint_sha256=sha256_file(path), checkpoint_path=str(path))
     return ndf.to(dtype).eval()
 
 

@@ -162,9 +162,12 @@ def check_energy_fits(meta: dict, parent_ndf: NDF, child_ndf: NDF, path: str = "
         trained_with = meta.get("inputs", {}).get(meta.get("config", {}).get(f"{role}_checkpoint"))
         loaded = getattr(ndf, "metadata", {}).get("checkpoint_sha256")
         if trained_with and loaded and trained_with != loaded:
-            raise RndfError(f"{path} was trained on another {ndf.category} NDF as {role} (checkpoint sha256 "
-                            f"{trained_with[:12]}, this one {loaded[:12]}); retrain it with these checkpoints "
-                            f"(python -m pipelines.train_ebm task={meta.get('task')})")
+            source = meta.get("config", {}).get(f"{role}_checkpoint")
+            here = ndf.metadata.get("checkpoint_path", "this checkpoint")
+            raise RndfError(f"{path} was trained on {source} as the {role} {ndf.category} NDF (sha256 "
+                            f"{trained_with[:12]}), not {here} ({loaded[:12]}): use that file, or train an energy "
+                            f"for this one (python -m pipelines.train_ebm task={meta.get('task')} "
+                            f"{role}_checkpoint={here} out_path=<a new file>)")
 
 
 # -- entry point --------------------------------------------------------------------------------

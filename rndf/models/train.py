@@ -151,7 +151,7 @@ def train(cfg: DictConfig) -> dict:
     snapshots = _ReleaseSnapshots(run_dir / "snapshots", int(tc.snapshot_every), save_release)
     ckpt_cb = ModelCheckpoint(dirpath=run_dir / "checkpoints", save_last=True, save_top_k=0,
                               every_n_train_steps=int(tc.checkpoint_every))
-    # stop_at_step: where a phase of a recipe stopped short of its schedule (a time cap when it was
+    # stop_at_step: where a phase of a recipe stopped short of its schedule (a time cap or a kill when it was
     # trained); the cosine schedule still spans max_steps
     stop = tc.get("stop_at_step")
     trainer = L.Trainer(

@@ -197,8 +197,9 @@ def test_targets_refuse_a_checkpoint_other_than_the_one_they_were_built_with(set
     mug_f, bowl_f, other_f = (load_ndf(paths[k]) for k in ("mug", "bowl", "bowl_b"))
     t = build_targets(task.name, mug_f, bowl_f, demos, n_query=20, rounds=0, settings=FAST)
     t.meta.update(parent_checkpoint_sha256=mug_f.metadata["checkpoint_sha256"],
-                  child_checkpoint_sha256=bowl_f.metadata["checkpoint_sha256"])
+                  child_checkpoint_sha256=bowl_f.metadata["checkpoint_sha256"],
+                  inputs={str(paths[k]): f.metadata["checkpoint_sha256"] for k, f in (("mug", mug_f), ("bowl", bowl_f))})
     t.check_models(mug_f, bowl_f)
     t.check_models(mug, bowl)   # modules not read from a file: nothing to compare
-    with pytest.raises(RndfError, match="built with another bowl NDF .*rebuild them"):
+    with pytest.raises(RndfError, match="built with .*bowl.ckpt as the bowl NDF .*bowl_b.ckpt"):
         t.check_models(mug_f, other_f)

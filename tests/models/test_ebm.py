@@ -127,7 +127,7 @@ def test_release_file_round_trip_and_errors(tmp_path):
     trained = {**meta, "config": {"parent_checkpoint": "p.ckpt"}, "inputs": {"p.ckpt": "a" * 64}}
     check_energy_fits(trained, parent, child)
     parent.metadata = {"checkpoint_sha256": "b" * 64}
-    with pytest.raises(RndfError, match="trained on another mug NDF as parent"):
+    with pytest.raises(RndfError, match="trained on p.ckpt as the parent mug NDF"):
         check_energy_fits(trained, parent, child)
     bad = tmp_path / "bad.ckpt"
     bad.write_bytes(path.read_bytes()[:200])

@@ -1,15 +1,16 @@
-"""The release recipe (release_phases in conf/config.yaml) against the files it describes: each
-fine-tuning link of a committed checkpoint's chain was trained with the config its phases compose."""
+"""The release recipe (conf/release_phases.yaml) against the files it describes: each file of a
+candidate's init_from chain was trained with the config of its link's last phase (a warm restart
+inside one file leaves no config of its own), for the steps that file records."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
+from omegaconf import OmegaConf
 
 from rndf.models.checkpoint import fine_tuning_start, read_checkpoint
-from rndf.models.ndf import NDFConfig
-from rndf.models.phases import plan_phases
+from rndf.models.phases import plan_phases, planned_steps, trained_with
 from tests.conftest import compose_config
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -17,12 +18,6 @@ ROOT = Path(__file__).resolve().parents[2]
 CHAIN_ENDS = {"rack": "models/candidates/ndf_rack_6424.ckpt", "bottle": "models/candidates/ndf_bottle_8400.ckpt",
               "bowl": "models/candidates/ndf_bowl_4000.ckpt", "mug": "models/candidates/ndf_mug_offset_10000.ckpt",
               "container": "models/candidates/ndf_container_offset_10332.ckpt"}
-# what does not change the weights (time caps, logging, snapshots)
-RUNTIME = {"max_minutes", "snapshot_every", "checkpoint_every", "val_every", "val_batches", "log_every",
-           "stop_at_step"}   # (stop_at_step: checked against the steps each file records)
-# train_ndf options added after some links were trained, at the values those links ran with
-LATER_DEFAULTS = {"view_weight": 0.0, "view_keep": [0.5, 0.85], "part_weight": 0.0,
-                  "part_clip": 1.5}
 
 
 def _chain(path: str) -> list[dict]:
@@ -36,29 +31,21 @@ def _chain(path: str) -> list[dict]:
     return links
 
 
-def _trained_with(cfg: dict, category: str) -> dict:
-    tc = {k: v for k, v in {**LATER_DEFAULTS, **cfg["profile"]["train_ndf"]}.items() if k not in RUNTIME}
-    out = {"model": NDFConfig.from_dict(cfg["model"]).to_dict(), "train_ndf": tc, "seed": cfg["seed"],
-           "scale": cfg["train_steps_scale"][category], "symmetry": cfg["canonical_symmetry"][category]}
-    if tc["part_weight"] > 0:
-        out["part_frames"] = cfg["part_frames"][category]
-    return out
-
-
 @pytest.mark.parametrize("category", sorted(CHAIN_ENDS))
 def test_release_phases_are_how_the_chain_was_trained(category):
-    from omegaconf import OmegaConf
-
-    cfg = compose_config("train_ndf", [f"category={category}", "recipe=release"])
-    plans = plan_phases(cfg)
+    plans = plan_phases(compose_config("train_ndf", [f"category={category}", "recipe=release"]))
     # a link of the chain: a scratch or init_from phase and the warm restarts after it
     last_of_link = [p for i, p in enumerate(plans) if i + 1 == len(plans) or plans[i + 1].start != "resume"]
     chain = _chain(CHAIN_ENDS[category])
     assert len(chain) == len(last_of_link), f"{category}: {len(chain)} files in the chain, {len(last_of_link)} links"
     for k, (plan, link) in enumerate(zip(last_of_link, chain)):
         mine = OmegaConf.to_container(plan.cfg, resolve=True)
-        assert _trained_with(link["config"], category) == _trained_with(mine, category), f"{category} link {k}"
-        tc = mine["profile"]["train_ndf"]
-        planned = int(round(tc["max_steps"] * mine["train_steps_scale"][category]))
-        stop = tc.get("stop_at_step")
-        assert link["metrics"]["steps"] == (planned if stop is None else stop), f"{category} link {k}"
+        # stop_at_step (newer than most links) is checked through the steps each file records
+        assert trained_with(link["config"], category, ignore=("stop_at_step",)) == \
+            trained_with(mine, category, ignore=("stop_at_step",)), f"{category} link {k}"
+        assert link["metrics"]["steps"] == planned_steps(mine, category), f"{category} link {k}"
+    # the warm restarts inside a file: each phase ends later than the one it continues
+    for before, after in zip(plans, plans[1:]):
+        if after.start == "resume":
+            ends = [planned_steps(OmegaConf.to_container(p.cfg, resolve=True), category) for p in (before, after)]
+            assert ends[1] > ends[0], f"{category} phase {after.index}"

@@ -310,9 +310,18 @@ def test_release_phases_chain_warm_restarts_and_fine_tunes_and_resume_finished(t
     before = {p: p.read_bytes() for p in (first, second, release)}
     again = train_phases(cfg)
     assert again["steps"] == 3 and all(p.read_bytes() == b for p, b in before.items())
+    # nor when what does not change the weights changes: another category's recipe, the time cap
+    cfg.release_phases.bowl, cfg.phase_max_minutes = [], 300
+    assert train_phases(cfg)["steps"] == 3 and all(p.read_bytes() == b for p, b in before.items())
     # a changed phase trains again from the phase it changed
     cfg.phases[2]["overrides"][1] = "profile.train_ndf.stop_at_step=2"
     assert train_phases(cfg)["steps"] == 2 and first.read_bytes() == before[first]
+    assert second.read_bytes() == before[second]
+    # a phase killed before its file was written continues from its Lightning checkpoint
+    release.unlink()
+    resumed = train_phases(cfg)
+    assert resumed["steps"] == 2
+    assert (tmp_path / "run" / "phase_2" / "logs" / "version_1").is_dir(), "the killed phase's run went on"
     # the fine-tuning start moved under models/ (a promoted release keeps its start there): lineage finds it
     from rndf.lineage import OK, walk
 
@@ -326,4 +335,7 @@ def test_release_phases_chain_warm_restarts_and_fine_tunes_and_resume_finished(t
         plan_phases(bad)
     bad.phases = []
     with pytest.raises(RndfError, match="recipe=single"):
+        plan_phases(bad)
+    bad.phases = [{"start": "scratch", "overrides": ["profile.train_ndf.warmup_step=1"]}]
+    with pytest.raises(RndfError, match="no setting 'profile.train_ndf.warmup_step'"):
         plan_phases(bad)
