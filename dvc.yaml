@@ -80,6 +80,8 @@ stages:
         - rndf/models/phases.py
         - rndf/data/ndf_dataset.py
         - pipelines/train_ndf.py
+        - conf/train_ndf.yaml
+        - conf/release_phases.yaml
         - ${data_root}/ndf_data/${item}
       params:
         - seed
@@ -88,7 +90,6 @@ stages:
         - canonical_symmetry
         - part_frames.${item}
         - train_steps_scale.${item}
-        - release_phases.${item}
       outs:
         - models/ndf_${item}.ckpt:
             cache: false
