@@ -25,6 +25,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from rndf.errors import RndfError
 from rndf.io import dumps_json, write_text
+from rndf.models.train import planned_steps
 
 STARTS = ("scratch", "resume", "init_from")
 # profile.train_ndf settings that do not change the weights (time caps, logging, snapshots)
@@ -51,13 +52,6 @@ def trained_with(cfg: dict, category: str, ignore: tuple[str, ...] = ()) -> dict
     if tc.get("part_weight", 0.0) > 0:
         out["part_frames"] = list(cfg["part_frames"][category])
     return out
-
-
-def planned_steps(cfg: dict, category: str) -> int:
-    """The trainer step a phase ends at: its stop_at_step, else max_steps x the step scale."""
-    tc = cfg["profile"]["train_ndf"]
-    planned = int(round(int(tc["max_steps"]) * float(cfg.get("train_steps_scale", {}).get(category, 1.0))))
-    return planned if tc.get("stop_at_step") is None else min(int(tc["stop_at_step"]), planned)
 
 
 @dataclass(frozen=True)
@@ -134,9 +128,10 @@ def phase_done(plan: PhasePlan, prev: PhasePlan | None = None) -> bool:
     except RndfError:
         return False
     category = plan.cfg.category.name
-    embedded = {"phase": plan.index, "start": plan.start, **trained_with(payload["config"], category)}
+    mine = OmegaConf.to_container(plan.cfg, resolve=True)
     manifest = Path(plan.cfg.data_dir) / "manifest.json"
-    if embedded != _identity(plan) or payload["metrics"].get("steps") != planned_steps(payload["config"], category):
+    if trained_with(payload["config"], category) != trained_with(mine, category) or \
+            payload["metrics"].get("steps") != planned_steps(mine, category):
         return False
     if manifest.is_file() and payload.get("data_manifest_sha256") != sha256_file(manifest):
         return False

@@ -80,6 +80,19 @@ def init_weights(ndf, payload: dict, path: str | Path, category: str) -> None:
         logging.getLogger(__name__).info("init_from %s: new head(s) %s start fresh", path, ", ".join(grown))
 
 
+def steps_scale(cfg, category: str) -> float:
+    """The category's train_steps_scale in a train_ndf config (DictConfig or resolved dict)."""
+    return float(cfg.get("train_steps_scale", {}).get(category, 1.0))
+
+
+def planned_steps(cfg, category: str) -> int:
+    """The trainer step a run of this train_ndf config ends at: max_steps x the category's
+    train_steps_scale (the cosine's length), or its stop_at_step when that comes first."""
+    tc = cfg["profile"]["train_ndf"]
+    planned = int(round(int(tc["max_steps"]) * steps_scale(cfg, category)))
+    return planned if tc.get("stop_at_step") is None else min(int(tc["stop_at_step"]), planned)
+
+
 def train(cfg: DictConfig) -> dict:
     """Train (or resume) the NDF of `cfg.category.name`; returns the release metrics."""
     t_start = time.perf_counter()
@@ -87,7 +100,7 @@ def train(cfg: DictConfig) -> dict:
     torch.set_num_threads(int(cfg.threads))
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
     tc = cfg.profile.train_ndf
-    scale = float(cfg.get("train_steps_scale", {}).get(cfg.category.name, 1.0))
+    scale = steps_scale(cfg, cfg.category.name)
     max_steps, max_minutes = int(round(int(tc.max_steps) * scale)), float(tc.max_minutes) * scale
     # the scale multiplies a command-line max_steps too: say what the cosine schedule will span
     logging.getLogger(__name__).info(
@@ -153,9 +166,8 @@ def train(cfg: DictConfig) -> dict:
                               every_n_train_steps=int(tc.checkpoint_every))
     # stop_at_step: where a phase of a recipe stopped short of its schedule (a time cap or a kill when it was
     # trained); the cosine schedule still spans max_steps
-    stop = tc.get("stop_at_step")
     trainer = L.Trainer(
-        max_steps=max_steps if stop is None else min(int(stop), max_steps), max_time={"minutes": max_minutes},
+        max_steps=planned_steps(cfg, cfg.category.name), max_time={"minutes": max_minutes},
         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
         limit_val_batches=int(tc.val_batches), logger=CSVLogger(run_dir, name="logs"),
         callbacks=[ckpt_cb, snapshots, _EpochSeeder()], enable_progress_bar=False, enable_model_summary=False,

@@ -10,7 +10,8 @@ import pytest
 from omegaconf import OmegaConf
 
 from rndf.models.checkpoint import fine_tuning_start, read_checkpoint
-from rndf.models.phases import plan_phases, planned_steps, trained_with
+from rndf.models.phases import plan_phases, trained_with
+from rndf.models.train import planned_steps
 from tests.conftest import compose_config
 
 ROOT = Path(__file__).resolve().parents[2]
