@@ -22,8 +22,11 @@ release_phases:
     - {start: scratch, overrides: [profile.train_ndf.max_steps=3600, profile.train_ndf.stop_at_step=3000]}
     - {start: resume, overrides: [profile.train_ndf.max_steps=2400]}
     - {start: resume, overrides: [profile.train_ndf.max_steps=3600]}
+    # trained with part_descriptor_weight=30; the release file says 10, chosen on mug_on_rack's and bowl_on_mug's
+    # train trials (docs/figures.md, "Twenty-second session"). The weight is read only where descriptors are
+    # computed (NDF.descriptors_from), never in training, so the trained weights are the same either way.
     - {start: init_from, overrides: [profile.train_ndf.lr=0.0005, profile.train_ndf.warmup_steps=100, profile.train_ndf.max_steps=1400,
-                                     model.part_head=3, model.part_offset=true, model.part_descriptor_weight=30, profile.train_ndf.part_weight=1.0]}
+                                     model.part_head=3, model.part_offset=true, model.part_descriptor_weight=10, profile.train_ndf.part_weight=1.0]}
   container:
     - {start: scratch, overrides: []}
     - {start: init_from, overrides: [profile.train_ndf.lr=0.0005, profile.train_ndf.warmup_steps=100, profile.train_ndf.max_steps=1300,

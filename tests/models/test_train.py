@@ -161,6 +161,13 @@ def test_part_head_trains_and_grows_on_a_checkpoint_without_it(tmp_path, ndf_dat
     assert set(b) - set(a) == {"decoder.part.weight", "decoder.part.bias", "decoder.part_basis.weight"}
     assert load_ndf(tmp_path / "offset" / "ndf_mug.ckpt").cfg.part_offset
     assert b["decoder.part.weight"].abs().sum() > 0   # zero at the start: the offset loss trained it
+    # the head's weight in the descriptor is read at inference only: another weight trains the same weights
+    # (conf/release_phases.yaml relies on it: the release mug, trained at 30, says 10)
+    reweighted = [part[0], "+model.part_descriptor_weight=10.0", part[2], "+model.part_offset=true"]
+    train(_cfg(tmp_path / "offset10", ndf_data, 3, [*aids, *reweighted, f"init_from={start}"]))
+    b10 = read_checkpoint(tmp_path / "offset10" / "ndf_mug.ckpt")
+    assert b10["model_config"]["part_descriptor_weight"] == 10.0
+    assert set(b10["state_dict"]) == set(b) and all(torch.equal(b[k], b10["state_dict"][k]) for k in b)
     # and replaces a distance head: its layer starts fresh, the trunk loads exactly
     train(_cfg(tmp_path / "swap", ndf_data, 0, [*aids, *offset, f"init_from={tmp_path / 'part' / 'ndf_mug.ckpt'}"]))
     c = read_checkpoint(tmp_path / "swap" / "ndf_mug.ckpt")["state_dict"]
