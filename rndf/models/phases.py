@@ -25,7 +25,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from rndf.errors import RndfError
 from rndf.io import dumps_json, write_text
-from rndf.models.train import planned_steps
+from rndf.models.train import planned_steps, steps_scale
 
 STARTS = ("scratch", "resume", "init_from")
 # profile.train_ndf settings that do not change the weights (time caps, logging, snapshots)
@@ -47,7 +47,7 @@ def trained_with(cfg: dict, category: str, ignore: tuple[str, ...] = ()) -> dict
     tc = {k: v for k, v in {**LATER_DEFAULTS, **cfg["profile"]["train_ndf"]}.items()
           if k not in RUNTIME and k not in ignore}
     out = {"model": NDFConfig.from_dict(cfg["model"]).to_dict(), "train_ndf": tc, "seed": cfg["seed"],
-           "scale": cfg.get("train_steps_scale", {}).get(category, 1.0),
+           "scale": steps_scale(cfg, category),
            "symmetry": cfg.get("canonical_symmetry", {}).get(category, "none")}
     if tc.get("part_weight", 0.0) > 0:
         out["part_frames"] = list(cfg["part_frames"][category])

@@ -85,12 +85,16 @@ def steps_scale(cfg, category: str) -> float:
     return float(cfg.get("train_steps_scale", {}).get(category, 1.0))
 
 
+def scheduled_steps(cfg, category: str) -> int:
+    """The cosine schedule's length: max_steps x the category's train_steps_scale."""
+    return int(round(int(cfg["profile"]["train_ndf"]["max_steps"]) * steps_scale(cfg, category)))
+
+
 def planned_steps(cfg, category: str) -> int:
-    """The trainer step a run of this train_ndf config ends at: max_steps x the category's
-    train_steps_scale (the cosine's length), or its stop_at_step when that comes first."""
-    tc = cfg["profile"]["train_ndf"]
-    planned = int(round(int(tc["max_steps"]) * steps_scale(cfg, category)))
-    return planned if tc.get("stop_at_step") is None else min(int(tc["stop_at_step"]), planned)
+    """The trainer step a run of this train_ndf config ends at: its scheduled steps, or its
+    stop_at_step when that comes first."""
+    stop, planned = cfg["profile"]["train_ndf"].get("stop_at_step"), scheduled_steps(cfg, category)
+    return planned if stop is None else min(int(stop), planned)
 
 
 def train(cfg: DictConfig) -> dict:
@@ -101,7 +105,7 @@ def train(cfg: DictConfig) -> dict:
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
     tc = cfg.profile.train_ndf
     scale = steps_scale(cfg, cfg.category.name)
-    max_steps, max_minutes = int(round(int(tc.max_steps) * scale)), float(tc.max_minutes) * scale
+    max_steps, max_minutes = scheduled_steps(cfg, cfg.category.name), float(tc.max_minutes) * scale
     # the scale multiplies a command-line max_steps too: say what the cosine schedule will span
     logging.getLogger(__name__).info(
         "train_ndf: %s: %d steps, at most %.0f min (profile.train_ndf.max_steps %d and max_minutes %g "
