@@ -70,7 +70,7 @@ stages:
     do:
       cmd: >-
         python -m pipelines.train_ndf params_file=params.yaml category=${item} profile=${profile.name} seed=${seed}
-        data_root=${data_root} recipe=release hydra.run.dir=outputs/hydra/dvc/train_ndf/${item}
+        data_root=${data_root} recipe=${profile.ndf_recipe} hydra.run.dir=outputs/hydra/dvc/train_ndf/${item}
       deps:
         - rndf/models/ndf.py
         - rndf/models/vn.py
@@ -87,6 +87,7 @@ stages:
         - seed
         - model
         - profile.train_ndf
+        - profile.ndf_recipe
         - canonical_symmetry
         - part_frames.${item}
         - train_steps_scale.${item}
@@ -257,10 +258,13 @@ stages:
     deps:
       - rndf/evaluation
       - rndf/inference
+      - rndf/models/ebm.py
+      - rndf/sim
       - rndf/tasks
       - pipelines/evaluate.py
       - conf/evaluate.yaml
       - conf/task/${item.task}.yaml
+      - conf/refine/${item.task}.yaml
       - models
       - ${data_root}/demos/${item.task}
       - ${data_root}/objects
@@ -289,11 +293,13 @@ stages:
     deps:
       - rndf/evaluation
       - rndf/inference
+      - rndf/models/ebm.py
       - rndf/sim
       - rndf/tasks
       - pipelines/evaluate.py
       - conf/evaluate.yaml
       - conf/task/${item.task}.yaml
+      - conf/refine/${item.task}.yaml
       - models
       - ${data_root}/objects
       - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}/trials.jsonl
@@ -476,6 +482,7 @@ stages:
       deps:
         - rndf/evaluation
         - rndf/inference
+        - rndf/models/ebm.py
         - pipelines/ablation.py
         - pipelines/build_targets.py
         - pipelines/evaluate.py

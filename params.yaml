@@ -41,6 +41,7 @@ profile:
     checkpoint_every: 250
     snapshot_every: 1000
     log_every: 25
+  ndf_recipe: release
   keypoints:
     n_pairs: 50
     n_iters: 150

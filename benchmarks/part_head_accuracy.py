@@ -1,6 +1,6 @@
 """How well an NDF's part head knows where a semantic frame is, on unseen test instances.
 
-    python benchmarks/part_head_accuracy.py models/candidates/ndf_container_offset_10332.ckpt [--frame floor]
+    python benchmarks/part_head_accuracy.py models/ndf_container.ckpt [--frame floor]
 
 Each test instance is observed (the gate's cameras, 1,000 points) upright and in a uniformly random
 orientation (`rndf.evaluation.keypoints`), `--draws` times; the head's predicted distance to the frame

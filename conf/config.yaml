@@ -19,7 +19,7 @@ categories: [mug, bowl, bottle, rack, container]
 canonical_symmetry: {mug: none, rack: none, bowl: axial, bottle: axial, container: box}
 # The semantic frames whose distance (with model.part_offset=true: offset vector) the NDF's
 # optional part head learns per category (model.part_head = their number,
-# profile.train_ndf.part_weight > 0; off in the release recipe; docs/figures.md, "Nineteenth
+# profile.train_ndf.part_weight > 0; on for mug and container in conf/release_phases.yaml; docs/figures.md, "Nineteenth
 # session" and "Twentieth session").
 part_frames: {mug: [handle, rim, bottom], bowl: [rim, bottom], bottle: [top, bottom], rack: [peg_base, peg_tip], container: [floor]}
 # NDF training length per category, x profile.train_ndf.max_steps and max_minutes: the mug's

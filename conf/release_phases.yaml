@@ -1,10 +1,10 @@
-# How the gate-passing NDFs (models/candidates/, README "Neural Descriptor Fields") were trained, in
+# How the release NDFs (models/ndf_<c>.ckpt, README "Neural Descriptor Fields") were trained, in
 # phases (rndf/models/phases.py; `pipelines.train_ndf recipe=release` replays one category's): a
 # scratch run, warm restarts of it to a longer cosine (resume: the same run, a new max_steps), and
 # fine-tunes of the file before (init_from: a fresh optimiser). max_steps is x train_steps_scale
 # (conf/config.yaml); stop_at_step (a trainer step, not scaled) is where the run stopped short of
 # its schedule (a time cap or a kill then). The overrides are those the runs were started with
-# (docs/figures.md, sessions 13-20); tests/models/test_release_recipe.py checks the last phase of each
+# (docs/figures.md, sessions 13-20), but for the mug's part_descriptor_weight (10 since, see there); tests/models/test_release_recipe.py checks the last phase of each
 # file of the chain against the config that file embeds, and the steps it records (the warm
 # restarts inside one file leave no config of their own).
 release_phases:

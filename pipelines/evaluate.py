@@ -318,6 +318,9 @@ def resume_key(cfg: DictConfig, prov: dict) -> str:
     resolved = OmegaConf.to_container(cfg, resolve=True)
     resolved.pop("hydra", None)
     resolved["eval"] = {k: v for k, v in resolved["eval"].items() if k not in _NOT_IN_RESUME_KEY}
+    # which recipe DVC trains the NDFs by: the checkpoints are inputs, hashed below; dropped rather
+    # than kept so that the keys of runs from before the key existed stay the same
+    resolved.get("profile", {}).pop("ndf_recipe", None)
     return config_hash({"config": resolved, "inputs": prov["inputs"]})
 
 

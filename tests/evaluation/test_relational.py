@@ -208,6 +208,20 @@ def test_a_killed_run_resumes_from_its_partial_log_and_only_with_the_same_settin
     assert m["resumed_trials"] == 0 and "marker" not in trials(other)[0]
 
 
+def test_the_resume_key_leaves_out_how_dvc_trains_the_ndfs(objects_dir):
+    """profile.ndf_recipe only picks DVC's training recipe (the checkpoints are inputs, hashed): a run
+    keeps its key when it changes, and another seed still changes the key."""
+    from pipelines.evaluate import provenance, resume_key
+
+    def key(*extra):
+        c = compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=oracle",
+                                        "eval.n_trials=2", *extra])
+        return resume_key(c, provenance(c, None))
+
+    assert key("profile.ndf_recipe=release") == key("profile.ndf_recipe=single")
+    assert key("profile.ndf_recipe=release") != key("profile.ndf_recipe=release", "eval.seed=5")
+
+
 def test_a_finished_run_is_reused_only_by_the_same_setting_and_code(tmp_path, objects_dir):
     import json
 
