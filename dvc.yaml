@@ -70,21 +70,26 @@ stages:
     do:
       cmd: >-
         python -m pipelines.train_ndf params_file=params.yaml category=${item} profile=${profile.name} seed=${seed}
-        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/train_ndf/${item}
+        data_root=${data_root} recipe=${profile.ndf_recipe} hydra.run.dir=outputs/hydra/dvc/train_ndf/${item}
       deps:
         - rndf/models/ndf.py
         - rndf/models/vn.py
         - rndf/models/lit.py
         - rndf/models/train.py
         - rndf/models/checkpoint.py
+        - rndf/models/phases.py
         - rndf/data/ndf_dataset.py
         - pipelines/train_ndf.py
+        - conf/train_ndf.yaml
+        - conf/release_phases.yaml
         - ${data_root}/ndf_data/${item}
       params:
         - seed
         - model
         - profile.train_ndf
+        - profile.ndf_recipe
         - canonical_symmetry
+        - part_frames.${item}
         - train_steps_scale.${item}
       outs:
         - models/ndf_${item}.ckpt:
@@ -211,7 +216,7 @@ stages:
     matrix:
       task: [mug_on_rack, bowl_on_mug, bottle_in_container]
       pose: [upright, arbitrary, both_arbitrary]
-      method: [rndf, rndf_ebm, patch_match]
+      method: [rndf, patch_match]
     cmd: >-
       python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=${item.method}
       profile=${profile.name} seed=${seed} data_root=${data_root}
@@ -237,6 +242,41 @@ stages:
     metrics:
       - metrics/evaluate/${item.task}/${item.method}_${item.pose}/metrics.json:
           cache: false
+  # R-NDF + EBM (no clearance step, no registration) on the evaluate stages' R-NDF localisations
+  # (eval.predictions_from: deterministic, the same as localising again, in a fraction of the time)
+  evaluate_ebm:
+    matrix:
+      task: [mug_on_rack, bowl_on_mug, bottle_in_container]
+      pose: [upright, arbitrary, both_arbitrary]
+    cmd: >-
+      python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf_ebm
+      profile=${profile.name} seed=${seed} data_root=${data_root}
+      eval.predictions_from=metrics/evaluate/${item.task}/rndf_${item.pose}
+      eval.out_dir=metrics/evaluate/${item.task}/rndf_ebm_${item.pose} eval.threads=1 eval.clearance.enabled=false
+      eval.local_registration.enabled=false
+      hydra.run.dir=outputs/hydra/dvc/evaluate/${item.task}_rndf_ebm_${item.pose}
+    deps:
+      - rndf/evaluation
+      - rndf/inference
+      - rndf/models/ebm.py
+      - rndf/sim
+      - rndf/tasks
+      - pipelines/evaluate.py
+      - conf/evaluate.yaml
+      - conf/task/${item.task}.yaml
+      - conf/refine/${item.task}.yaml
+      - models
+      - ${data_root}/demos/${item.task}
+      - ${data_root}/objects
+      - metrics/evaluate/${item.task}/rndf_${item.pose}/trials.jsonl
+    params:
+      - profile.evaluate
+    outs:
+      - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}/trials.jsonl:
+          cache: false
+    metrics:
+      - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}/metrics.json:
+          cache: false
   # The methods with the clearance step (conf/evaluate.yaml eval.clearance), on the evaluate stages'
   # own R-NDF localisations (eval.predictions_from: the same trials, not localised again): R-NDF
   # (the unrefined poses) and R-NDF + EBM each followed by the clearance step.
@@ -253,11 +293,13 @@ stages:
     deps:
       - rndf/evaluation
       - rndf/inference
+      - rndf/models/ebm.py
       - rndf/sim
       - rndf/tasks
       - pipelines/evaluate.py
       - conf/evaluate.yaml
       - conf/task/${item.task}.yaml
+      - conf/refine/${item.task}.yaml
       - models
       - ${data_root}/objects
       - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}/trials.jsonl
@@ -294,8 +336,7 @@ stages:
         - metrics/evaluate/${item}/rndf_both_arbitrary_clearance/metrics.json:
             cache: false
   # R-NDF with the local registration of its query frames (conf/evaluate.yaml eval.local_registration,
-  # the demos' patches: build_patches) and the clearance step: localised afresh (the evaluate runs
-  # predate the query poses it needs); the same trials and localisations as evaluate@<task>-<pose>-rndf
+  # the demos' patches: build_patches) and the clearance step, on the evaluate stages' localisations
   evaluate_registration:
     matrix:
       task: [mug_on_rack, bowl_on_mug, bottle_in_container]
@@ -303,6 +344,7 @@ stages:
     cmd: >-
       python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf
       profile=${profile.name} seed=${seed} data_root=${data_root} eval.local_registration.enabled=true
+      eval.predictions_from=metrics/evaluate/${item.task}/rndf_${item.pose}
       eval.out_dir=metrics/evaluate/${item.task}/rndf_registration_${item.pose} eval.threads=1 eval.clearance.max_push=0.015
       hydra.run.dir=outputs/hydra/dvc/evaluate_registration/${item.task}_${item.pose}
     deps:
@@ -315,6 +357,7 @@ stages:
       - conf/task/${item.task}.yaml
       - models
       - ${data_root}/objects
+      - metrics/evaluate/${item.task}/rndf_${item.pose}/trials.jsonl
     params:
       - profile.evaluate
     outs:
@@ -439,6 +482,7 @@ stages:
       deps:
         - rndf/evaluation
         - rndf/inference
+        - rndf/models/ebm.py
         - pipelines/ablation.py
         - pipelines/build_targets.py
         - pipelines/evaluate.py

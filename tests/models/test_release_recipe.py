@@ -1,5 +1,5 @@
 """The release recipe (conf/release_phases.yaml) against the files it describes: each file of a
-candidate's init_from chain was trained with the config of its link's last phase (a warm restart
+release checkpoint's init_from chain was trained with the config of its link's last phase (a warm restart
 inside one file leaves no config of its own), for the steps that file records."""
 
 from __future__ import annotations
@@ -15,10 +15,8 @@ from rndf.models.train import planned_steps
 from tests.conftest import compose_config
 
 ROOT = Path(__file__).resolve().parents[2]
-# the gate-passing file of each category (models/candidates/README.md)
-CHAIN_ENDS = {"rack": "models/candidates/ndf_rack_6424.ckpt", "bottle": "models/candidates/ndf_bottle_8400.ckpt",
-              "bowl": "models/candidates/ndf_bowl_4000.ckpt", "mug": "models/candidates/ndf_mug_offset_10000.ckpt",
-              "container": "models/candidates/ndf_container_offset_10332.ckpt"}
+# the release file of each category
+CHAIN_ENDS = {c: f"models/ndf_{c}.ckpt" for c in ("rack", "bottle", "bowl", "mug", "container")}
 
 
 def _chain(path: str) -> list[dict]:
