@@ -351,7 +351,7 @@ def test_local_registration_refines_the_reused_localisations(tmp_path, objects_d
     def cfg(out, *extra):
         return compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=rndf",
                                            f"eval.out_dir={out}", "eval.n_trials=2", "eval.seed=4", "eval.threads=1",
-                                           "eval.localize.n_inits=2", "eval.localize.n_iters=4",
+                                           "eval.localize.n_inits=4", "eval.localize.n_iters=60",
                                            "eval.localize.prune_after=null", "eval.clearance.enabled=false",
                                            "eval.local_registration.enabled=false", *extra])
 
