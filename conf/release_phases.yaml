@@ -4,9 +4,10 @@
 # fine-tunes of the file before (init_from: a fresh optimiser). max_steps is x train_steps_scale
 # (conf/config.yaml); stop_at_step (a trainer step, not scaled) is where the run stopped short of
 # its schedule (a time cap or a kill then). The overrides are those the runs were started with
-# (docs/figures.md, sessions 13-20), but for the mug's part_descriptor_weight (10 since, see there); tests/models/test_release_recipe.py checks the last phase of each
-# file of the chain against the config that file embeds, and the steps it records (the warm
-# restarts inside one file leave no config of their own).
+# (docs/figures.md, sessions 13-20), but for the mug's part_descriptor_weight (10 since: see there);
+# tests/models/test_release_recipe.py checks the last phase of each file of the chain against the
+# config that file embeds, and the steps it records (the warm restarts inside one file leave no
+# config of their own).
 release_phases:
   rack:
     - {start: scratch, overrides: [profile.train_ndf.max_steps=2400]}

@@ -306,6 +306,9 @@ from rndf.evaluation.trial_log import PARTIAL  # noqa: E402
 # Settings that do not change any trial's outcome: a run differing only in these may resume.
 _NOT_IN_RESUME_KEY = ("n_trials", "threads", "out_dir", "resume", "record", "record_formats", "record_every",
                       "record_sim_every")
+# profile keys that only say how DVC trains the NDFs (the checkpoints are inputs, hashed in the key);
+# dropped rather than kept so that the keys of runs from before they existed stay the same
+_PROFILE_NOT_IN_RESUME_KEY = ("ndf_recipe",)
 
 
 def resume_key(cfg: DictConfig, prov: dict) -> str:
@@ -318,9 +321,7 @@ def resume_key(cfg: DictConfig, prov: dict) -> str:
     resolved = OmegaConf.to_container(cfg, resolve=True)
     resolved.pop("hydra", None)
     resolved["eval"] = {k: v for k, v in resolved["eval"].items() if k not in _NOT_IN_RESUME_KEY}
-    # which recipe DVC trains the NDFs by: the checkpoints are inputs, hashed below; dropped rather
-    # than kept so that the keys of runs from before the key existed stay the same
-    resolved.get("profile", {}).pop("ndf_recipe", None)
+    resolved["profile"] = {k: v for k, v in resolved["profile"].items() if k not in _PROFILE_NOT_IN_RESUME_KEY}
     return config_hash({"config": resolved, "inputs": prov["inputs"]})
 
 
