@@ -1,0 +1,102 @@
+"""How far the relation energy brings a child back from a known error: its basin and its precision.
+
+    python benchmarks/ebm_basin.py --task mug_on_rack --trials 20 --levels 0:0,0.01:5,0.025:10,0.05:15
+
+Each trial poses a random pair as an evaluation trial does (own seed stream, `ebm_basin`), takes
+the oracle's T_B (the true poses and semantic frames) and moves the child off it, about its
+observed centroid, by each `metres:degrees` level (a random direction and a random axis), then
+refines that pose with the task's test-time settings (`eval.refine`, conf/refine/<task>.yaml) and
+with the energy as trained (its own dof and step bounds, gain 1). Prints, per level and setting,
+the median relation error against the oracle relation (`relation_errors`: the child frame's
+distance from the peg or axis, and its tilt) before -> after, and the success check before ->
+after. Nothing is chosen from it (the split is a flag; default test: the instances no energy saw).
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import replace
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+
+from _release_on_train import config_on_split
+from pipelines.evaluate import _instances
+from rndf.evaluation.relational import judge_relation, observe_pair, relation_errors, trial_setup
+from rndf.geometry import make_pose, random_rotation, transform_points
+from rndf.inference.refine import EnergyRefiner, RefineSettings
+from rndf.io import rng_for
+from rndf.models import load_ndf
+from rndf.sim import Scene
+from rndf.tasks.oracle import oracle_relation
+
+
+def off_by(T_B: np.ndarray, centroid: np.ndarray, metres: float, degrees: float, rng) -> np.ndarray:
+    """T_B followed by a turn of `degrees` about a random axis through `centroid` and a shift of `metres`."""
+    axis = random_rotation(rng)[:, 0]
+    angle = np.radians(degrees)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    R = np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+    shift = random_rotation(rng)[:, 0] * metres
+    turn = make_pose(R, centroid - R @ centroid + shift)
+    return turn @ T_B
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--task", default="mug_on_rack")
+    ap.add_argument("--pose", default="upright")
+    ap.add_argument("--split", default="test")
+    ap.add_argument("--levels", default="0:0,0.01:5,0.025:10,0.05:15")
+    ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=5)
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    levels = [tuple(float(v) for v in s.split(":")) for s in args.levels.split(",")]
+    cfg, task = config_on_split(args.task, args.split)
+    parents, children = _instances(cfg, "parent"), _instances(cfg, "child")
+    parent_ndf = load_ndf(cfg.eval.parent_checkpoint, category=task.parent)
+    child_ndf = load_ndf(cfg.eval.child_checkpoint, category=task.child)
+    tuned = RefineSettings(**OmegaConf.to_container(cfg.eval.refine))
+    trained = replace(tuned, dof=None, max_step_translation=None, max_step_rotation=None, gain_scale=1.0)
+    settings = {"test-time (conf/refine)": tuned, "as trained": trained}
+    refiner = EnergyRefiner(cfg.eval.ebm, task.name, parent_ndf, child_ndf, tuned)
+    rows = {(lv, name): [] for lv in levels for name in ("start", *settings)}
+    scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
+    with Scene(scene_cfg) as scene, Scene(scene_cfg, table=False) as free:
+        for i in range(args.trials):
+            rng = rng_for(args.seed, "ebm_basin", task.name, args.pose, i)
+            setup = trial_setup(scene, args.pose, parents, children, rng)
+            parent_points, child_points = observe_pair(scene, setup)
+            rel = oracle_relation(free, setup.parent, setup.child, task.relation, rng)
+            T_oracle = setup.parent_pose @ rel @ np.linalg.inv(setup.child_pose)
+            seed = int(rng.integers(1 << 30))
+            for lv in levels:
+                centroid = transform_points(T_oracle, child_points).mean(axis=0)
+                start = off_by(T_oracle, centroid, *lv, rng)
+                poses = {"start": start}
+                for name, s in settings.items():
+                    refiner.settings = s
+                    poses[name] = refiner(parent_points, child_points, start, seed).T_B
+                for name, T in poses.items():
+                    rows[lv, name].append({**relation_errors(task, setup, T),
+                                           "success": judge_relation(scene, task, setup, T).success})
+            print(f"trial {i + 1}/{args.trials} done", flush=True)
+    print(f"\n{task.name}, {args.pose}, {args.split} instances, {args.trials} trials (seed {args.seed}); "
+          f"relation error median (cm, deg) and success\n")
+    print("| off the oracle by | start | " + " | ".join(settings) + " |")
+    print("|---|---|" + "---|" * len(settings))
+    for lv in levels:
+        cells = []
+        for name in ("start", *settings):
+            rs = rows[lv, name]
+            cells.append(f"{np.median([r['relation_err_m'] for r in rs]) * 100:.2f} cm, "
+                         f"{np.median([r['relation_err_deg'] for r in rs]):.1f} deg, "
+                         f"{np.mean([r['success'] for r in rs]) * 100:.0f} %")
+        print(f"| {lv[0] * 100:g} cm, {lv[1]:g} deg | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
