@@ -36,8 +36,10 @@ def config_on_split(task_name: str, split: str = "train") -> tuple[DictConfig, T
     return cfg, TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
 
 
-def release_on_train(task_name: str) -> ReleaseOnTrain:
-    cfg, task = config_on_split(task_name, "train")
+def release_on_train(task_name: str, split: str = "train") -> ReleaseOnTrain:
+    """The release files and `task_name`'s instances of `split` (train unless a benchmark that
+    chooses nothing asks for another)."""
+    cfg, task = config_on_split(task_name, split)
     return ReleaseOnTrain(cfg, task, _instances(cfg, "parent"), _instances(cfg, "child"),
                           load_ndf(cfg.eval.parent_checkpoint, category=task.parent),
                           load_ndf(cfg.eval.child_checkpoint, category=task.child),

@@ -20,24 +20,20 @@ from dataclasses import replace
 import numpy as np
 import torch
 from omegaconf import OmegaConf
+from scipy.spatial.transform import Rotation
 
-from _release_on_train import config_on_split
-from pipelines.evaluate import _instances
+from _release_on_train import release_on_train
 from rndf.evaluation.relational import judge_relation, observe_pair, relation_errors, trial_setup
 from rndf.geometry import make_pose, random_rotation, transform_points
 from rndf.inference.refine import EnergyRefiner, RefineSettings
 from rndf.io import rng_for
-from rndf.models import load_ndf
 from rndf.sim import Scene
 from rndf.tasks.oracle import oracle_relation
 
 
 def off_by(T_B: np.ndarray, centroid: np.ndarray, metres: float, degrees: float, rng) -> np.ndarray:
     """T_B followed by a turn of `degrees` about a random axis through `centroid` and a shift of `metres`."""
-    axis = random_rotation(rng)[:, 0]
-    angle = np.radians(degrees)
-    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    R = np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+    R = Rotation.from_rotvec(random_rotation(rng)[:, 0] * np.radians(degrees)).as_matrix()
     shift = random_rotation(rng)[:, 0] * metres
     turn = make_pose(R, centroid - R @ centroid + shift)
     return turn @ T_B
@@ -55,14 +51,12 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     levels = [tuple(float(v) for v in s.split(":")) for s in args.levels.split(",")]
-    cfg, task = config_on_split(args.task, args.split)
-    parents, children = _instances(cfg, "parent"), _instances(cfg, "child")
-    parent_ndf = load_ndf(cfg.eval.parent_checkpoint, category=task.parent)
-    child_ndf = load_ndf(cfg.eval.child_checkpoint, category=task.child)
+    rel = release_on_train(args.task, args.split)
+    cfg, task, parents, children = rel.cfg, rel.task, rel.parents, rel.children
     tuned = RefineSettings(**OmegaConf.to_container(cfg.eval.refine))
     trained = replace(tuned, dof=None, max_step_translation=None, max_step_rotation=None, gain_scale=1.0)
     settings = {"test-time (conf/refine)": tuned, "as trained": trained}
-    refiner = EnergyRefiner(cfg.eval.ebm, task.name, parent_ndf, child_ndf, tuned)
+    refiner = EnergyRefiner(cfg.eval.ebm, task.name, rel.parent_ndf, rel.child_ndf, tuned)
     rows = {(lv, name): [] for lv in levels for name in ("start", *settings)}
     scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
     with Scene(scene_cfg) as scene, Scene(scene_cfg, table=False) as free:
@@ -70,11 +64,11 @@ def main() -> None:
             rng = rng_for(args.seed, "ebm_basin", task.name, args.pose, i)
             setup = trial_setup(scene, args.pose, parents, children, rng)
             parent_points, child_points = observe_pair(scene, setup)
-            rel = oracle_relation(free, setup.parent, setup.child, task.relation, rng)
-            T_oracle = setup.parent_pose @ rel @ np.linalg.inv(setup.child_pose)
+            relation = oracle_relation(free, setup.parent, setup.child, task.relation, rng)
+            T_oracle = setup.parent_pose @ relation @ np.linalg.inv(setup.child_pose)
             seed = int(rng.integers(1 << 30))
+            centroid = transform_points(T_oracle, child_points).mean(axis=0)
             for lv in levels:
-                centroid = transform_points(T_oracle, child_points).mean(axis=0)
                 start = off_by(T_oracle, centroid, *lv, rng)
                 poses = {"start": start}
                 for name, s in settings.items():
