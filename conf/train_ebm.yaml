@@ -37,6 +37,9 @@ augment:
   noise_std: 0.002
   max_translation: ${oc.select:task.ebm_training.max_translation,0.05}
   max_rotation_deg: 15.0
+  # a fraction of the samples perturbed hold_scale x less, so the energy also learns to hold the true pose
+  hold_fraction: ${oc.select:task.ebm_training.hold_fraction,0.0}
+  hold_scale: 0.1
 # the training loss: Chamfer between refined and true child clouds (mean over the unrolled steps)
 # + penetration_weight x mean depth of the refined child points inside the parent (parent NDF's
 # SDF), counted from penetration_margin inside its surface (the NDF's own SDF error near it)

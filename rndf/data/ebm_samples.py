@@ -13,7 +13,10 @@ sample (spec A3's augmentations):
 
 The child is then moved by a random rigid motion about its centroid, translation uniform in
 +-`max_translation` per axis and Euler angles uniform in +-`max_rotation_deg`; the energy is trained
-to undo it.
+to undo it. With `hold_fraction` > 0, that fraction of the samples has its motion scaled down by
+`hold_scale` (millimetres and a degree or so at the defaults): there the energy learns to stay
+where it is, so that its minimum is the true pose and not merely near it (`benchmarks/ebm_basin.py`
+measures how far from the oracle an energy moves a child started there).
 """
 
 from __future__ import annotations
@@ -43,6 +46,8 @@ class AugmentConfig:
     noise_std: float = 0.002         # metres
     max_translation: float = 0.05    # metres per axis
     max_rotation_deg: float = 15.0   # per Euler angle
+    hold_fraction: float = 0.0       # samples perturbed only by hold_scale x the bounds above
+    hold_scale: float = 0.1
 
 
 def _resample(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -94,10 +99,17 @@ def augment_scene(parent: np.ndarray, child: np.ndarray, cfg: AugmentConfig, rng
 
 
 def perturbation(cfg: AugmentConfig, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """(rotation (3, 3), translation (3,)) of a random small rigid motion."""
+    """(rotation (3, 3), translation (3,)) of a random small rigid motion; a `hold_fraction` of
+    them `hold_scale` times smaller. The hold draw comes last and only when `hold_fraction` > 0,
+    so that energies trained without it see the same samples as before it existed."""
+    if not 0.0 <= cfg.hold_fraction <= 1.0 or cfg.hold_scale < 0.0:
+        raise RndfError(f"augment.hold_fraction must be in [0, 1] and augment.hold_scale >= 0, not "
+                        f"{cfg.hold_fraction} and {cfg.hold_scale}")
     angles = np.deg2rad(rng.uniform(-cfg.max_rotation_deg, cfg.max_rotation_deg, 3))
-    return (Rotation.from_euler("xyz", angles).as_matrix(),
-            rng.uniform(-cfg.max_translation, cfg.max_translation, 3))
+    t = rng.uniform(-cfg.max_translation, cfg.max_translation, 3)
+    if cfg.hold_fraction > 0.0 and rng.uniform() < cfg.hold_fraction:
+        angles, t = angles * cfg.hold_scale, t * cfg.hold_scale
+    return Rotation.from_euler("xyz", angles).as_matrix(), t
 
 
 class EBMSamples(Dataset):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from rndf.data.ebm_samples import AugmentConfig, EBMSamples, augment_scene
+from rndf.data.ebm_samples import AugmentConfig, EBMSamples, augment_scene, perturbation
 from rndf.errors import RndfError
 from rndf.inference.refine import RefineSettings, refine_relation
 from rndf.models import NDF, NDFConfig
@@ -53,6 +53,24 @@ def test_samples_are_deterministic_augmented_and_perturbed_within_bounds():
     p, c = augment_scene(*(np.asarray(x) for x in (_demo(rng).parent_final_cloud, _demo(rng).child_final_cloud)),
                          cfg, np.random.default_rng(1))
     assert np.isfinite(p).all() and np.isfinite(c).all()
+
+
+def test_hold_samples_are_scaled_down_and_off_by_default_draws_nothing_more():
+    off = AugmentConfig()
+    rng, ref = np.random.default_rng(2), np.random.default_rng(2)
+    R, t = perturbation(off, rng)
+    angles, shift = np.deg2rad(ref.uniform(-15, 15, 3)), ref.uniform(-0.05, 0.05, 3)
+    assert np.allclose(t, shift) and rng.uniform() == ref.uniform()   # the same draws as before the option
+    hold = AugmentConfig(hold_fraction=1.0, hold_scale=0.1)
+    for seed in range(20):
+        R, t = perturbation(hold, np.random.default_rng(seed))
+        assert (np.abs(t) <= 0.005 + 1e-12).all()
+        assert np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))) <= 1.5 * np.sqrt(3) + 1e-9
+    half = AugmentConfig(hold_fraction=0.5)
+    small = [np.abs(perturbation(half, np.random.default_rng(s))[1]).max() <= 0.005 for s in range(200)]
+    assert 0.35 < np.mean(small) < 0.65
+    with pytest.raises(RndfError, match="hold_fraction"):
+        perturbation(AugmentConfig(hold_fraction=1.5), np.random.default_rng(0))
 
 
 class _CoordinateRefiner(Refiner):
@@ -159,7 +177,7 @@ def test_a_task_scales_the_profile_run_length_and_sets_its_own_perturbation():
     assert bowl.ebm.dof == "rotation" and bowl.augment.max_translation == 0.01
     mug = compose_config("train_ebm", ["task=mug_on_rack"])
     assert run_length(mug) == (1000, pytest.approx(25.0))
-    assert mug.ebm.dof == "rigid" and mug.augment.max_translation == 0.05
+    assert mug.ebm.dof == "rigid" and mug.augment.max_translation == 0.05 and mug.augment.hold_fraction == 0.0
     assert run_length(compose_config("train_ebm", ["task=bowl_on_mug", "profile=quick"]))[0] == 2
 
 
