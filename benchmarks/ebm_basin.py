@@ -10,6 +10,9 @@ with the energy as trained (its own dof and step bounds, gain 1). Prints, per le
 the median relation error against the oracle relation (`relation_errors`: the child frame's
 distance from the peg or axis, and its tilt) before -> after, and the success check before ->
 after. Nothing is chosen from it (the split is a flag; default test: the instances no energy saw).
+`--ebm PATH` refines with another energy file (default: the release's, `eval.ebm`); `--setting
+NAME:key=value,...` adds a column refined with those `eval.refine` settings over the test-time ones
+(e.g. `tr5:max_step_translation=0.005,max_step_rotation=0.02`).
 """
 
 from __future__ import annotations
@@ -39,6 +42,13 @@ def off_by(T_B: np.ndarray, centroid: np.ndarray, metres: float, degrees: float,
     return turn @ T_B
 
 
+def type_of(key: str):
+    """The type a `--setting` value of `key` (a RefineSettings field) is read as."""
+    if key not in RefineSettings.__dataclass_fields__:
+        raise SystemExit(f"--setting: {key} is not an eval.refine setting ({', '.join(RefineSettings.__dataclass_fields__)})")
+    return {"steps": int, "n_parent_points": int, "dof": str}.get(key, float)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--task", default="mug_on_rack")
@@ -48,6 +58,8 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=20)
     ap.add_argument("--seed", type=int, default=5)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--ebm", default=None, help="an energy file (default: eval.ebm, the release's)")
+    ap.add_argument("--setting", action="append", default=[], help="NAME:key=value,... over the test-time settings")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     levels = [tuple(float(v) for v in s.split(":")) for s in args.levels.split(",")]
@@ -56,7 +68,11 @@ def main() -> None:
     tuned = RefineSettings(**OmegaConf.to_container(cfg.eval.refine))
     trained = replace(tuned, dof=None, max_step_translation=None, max_step_rotation=None, gain_scale=1.0)
     settings = {"test-time (conf/refine)": tuned, "as trained": trained}
-    refiner = EnergyRefiner(cfg.eval.ebm, task.name, rel.parent_ndf, rel.child_ndf, tuned)
+    for spec in args.setting:
+        name, _, pairs = spec.partition(":")
+        over = dict(kv.split("=", 1) for kv in pairs.split(",") if kv)
+        settings[name] = replace(tuned, **{k: None if v == "null" else type_of(k)(v) for k, v in over.items()})
+    refiner = EnergyRefiner(args.ebm or cfg.eval.ebm, task.name, rel.parent_ndf, rel.child_ndf, tuned)
     rows = {(lv, name): [] for lv in levels for name in ("start", *settings)}
     scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
     with Scene(scene_cfg) as scene, Scene(scene_cfg, table=False) as free:
