@@ -70,6 +70,8 @@ def main() -> None:
     settings = {"test-time (conf/refine)": tuned, "as trained": trained}
     for spec in args.setting:
         name, _, pairs = spec.partition(":")
+        if not name or not pairs or any("=" not in kv for kv in pairs.split(",")):
+            raise SystemExit(f"--setting {spec!r}: expected NAME:key=value,...")
         over = dict(kv.split("=", 1) for kv in pairs.split(",") if kv)
         settings[name] = replace(tuned, **{k: None if v == "null" else type_of(k)(v) for k, v in over.items()})
     refiner = EnergyRefiner(args.ebm or cfg.eval.ebm, task.name, rel.parent_ndf, rel.child_ndf, tuned)

@@ -49,6 +49,11 @@ class AugmentConfig:
     hold_fraction: float = 0.0       # samples perturbed only by hold_scale x the bounds above
     hold_scale: float = 0.1
 
+    def __post_init__(self):
+        if not 0.0 <= self.hold_fraction <= 1.0 or self.hold_scale < 0.0:
+            raise RndfError(f"augment.hold_fraction must be in [0, 1] and augment.hold_scale >= 0, not "
+                            f"{self.hold_fraction} and {self.hold_scale}")
+
 
 def _resample(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
     return points[rng.choice(len(points), n, replace=len(points) < n)]
@@ -102,9 +107,6 @@ def perturbation(cfg: AugmentConfig, rng: np.random.Generator) -> tuple[np.ndarr
     """(rotation (3, 3), translation (3,)) of a random small rigid motion; a `hold_fraction` of
     them `hold_scale` times smaller. The hold draw comes last and only when `hold_fraction` > 0,
     so that energies trained without it see the same samples as before it existed."""
-    if not 0.0 <= cfg.hold_fraction <= 1.0 or cfg.hold_scale < 0.0:
-        raise RndfError(f"augment.hold_fraction must be in [0, 1] and augment.hold_scale >= 0, not "
-                        f"{cfg.hold_fraction} and {cfg.hold_scale}")
     angles = np.deg2rad(rng.uniform(-cfg.max_rotation_deg, cfg.max_rotation_deg, 3))
     t = rng.uniform(-cfg.max_translation, cfg.max_translation, 3)
     if cfg.hold_fraction > 0.0 and rng.uniform() < cfg.hold_fraction:

@@ -8,6 +8,7 @@ import types
 import numpy as np
 import pytest
 import torch
+from scipy.spatial.transform import Rotation
 
 from rndf.data.ebm_samples import AugmentConfig, EBMSamples, augment_scene, perturbation
 from rndf.errors import RndfError
@@ -60,7 +61,8 @@ def test_hold_samples_are_scaled_down_and_off_by_default_draws_nothing_more():
     rng, ref = np.random.default_rng(2), np.random.default_rng(2)
     R, t = perturbation(off, rng)
     angles, shift = np.deg2rad(ref.uniform(-15, 15, 3)), ref.uniform(-0.05, 0.05, 3)
-    assert np.allclose(t, shift) and rng.uniform() == ref.uniform()   # the same draws as before the option
+    assert np.allclose(R, Rotation.from_euler("xyz", angles).as_matrix()) and np.allclose(t, shift)
+    assert rng.uniform() == ref.uniform()   # the same draws as before the option, and no more
     hold = AugmentConfig(hold_fraction=1.0, hold_scale=0.1)
     for seed in range(20):
         R, t = perturbation(hold, np.random.default_rng(seed))
@@ -69,8 +71,8 @@ def test_hold_samples_are_scaled_down_and_off_by_default_draws_nothing_more():
     half = AugmentConfig(hold_fraction=0.5)
     small = [np.abs(perturbation(half, np.random.default_rng(s))[1]).max() <= 0.005 for s in range(200)]
     assert 0.35 < np.mean(small) < 0.65
-    with pytest.raises(RndfError, match="hold_fraction"):
-        perturbation(AugmentConfig(hold_fraction=1.5), np.random.default_rng(0))
+    with pytest.raises(RndfError, match="hold_fraction"):   # when the config is built, before training
+        AugmentConfig(hold_fraction=1.5)
 
 
 class _CoordinateRefiner(Refiner):
