@@ -42,13 +42,6 @@ def off_by(T_B: np.ndarray, centroid: np.ndarray, metres: float, degrees: float,
     return turn @ T_B
 
 
-def type_of(key: str):
-    """The type a `--setting` value of `key` (a RefineSettings field) is read as."""
-    if key not in RefineSettings.__dataclass_fields__:
-        raise SystemExit(f"--setting: {key} is not an eval.refine setting ({', '.join(RefineSettings.__dataclass_fields__)})")
-    return {"steps": int, "n_parent_points": int, "dof": str}.get(key, float)
-
-
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--task", default="mug_on_rack")
@@ -72,8 +65,12 @@ def main() -> None:
         name, _, pairs = spec.partition(":")
         if not name or not pairs or any("=" not in kv for kv in pairs.split(",")):
             raise SystemExit(f"--setting {spec!r}: expected NAME:key=value,...")
-        over = dict(kv.split("=", 1) for kv in pairs.split(",") if kv)
-        settings[name] = replace(tuned, **{k: None if v == "null" else type_of(k)(v) for k, v in over.items()})
+        over = OmegaConf.to_container(OmegaConf.from_dotlist(pairs.split(",")))   # values typed as in overrides
+        unknown = sorted(set(over) - set(RefineSettings.__dataclass_fields__))
+        if unknown:
+            raise SystemExit(f"--setting: {', '.join(unknown)} not eval.refine settings "
+                             f"({', '.join(RefineSettings.__dataclass_fields__)})")
+        settings[name] = replace(tuned, **over)
     refiner = EnergyRefiner(args.ebm or cfg.eval.ebm, task.name, rel.parent_ndf, rel.child_ndf, tuned)
     rows = {(lv, name): [] for lv in levels for name in ("start", *settings)}
     scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
