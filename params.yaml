@@ -3,7 +3,8 @@ profile:
   name: default
   objects:
     n_train: 40
-    n_test: 10
+    n_val: 10
+    n_test: 50
     visual_segments: 48
     collision_segments: 16
   sdf:
@@ -11,7 +12,7 @@ profile:
     near_fraction: 0.5
   ndf_data:
     n_samples: 6000
-    n_test_samples: 200
+    n_val_samples: 200
     shard_size: 500
     n_points: 1000
     n_query: 1500
@@ -147,6 +148,7 @@ train_steps_scale:
   container: 2.0
 objects:
   out_dir: data/objects
+  val_fraction: 0.1
   test_fraction: 0.2
   import:
     shell: 0.003

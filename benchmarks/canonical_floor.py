@@ -63,7 +63,7 @@ def category_symmetry(text: str) -> tuple[str, str]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--objects-dir", type=Path, default=ROOT / "data" / "objects")
-    ap.add_argument("--split", default="test")
+    ap.add_argument("--split", default="val")
     ap.add_argument("--symmetry", action="append", default=[], type=category_symmetry, metavar="CATEGORY=SYMMETRY",
                     help="override conf/config.yaml canonical_symmetry, e.g. container=box_long")
     args = ap.parse_args()

@@ -46,7 +46,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--task", default="mug_on_rack")
     ap.add_argument("--pose", default="upright")
-    ap.add_argument("--split", default="test")
+    ap.add_argument("--split", default="val")
     ap.add_argument("--levels", default="0:0,0.01:5,0.025:10,0.05:15")
     ap.add_argument("--trials", type=int, default=20)
     ap.add_argument("--seed", type=int, default=5)

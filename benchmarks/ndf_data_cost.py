@@ -38,7 +38,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         make_procedural(args.category, OmegaConf.load(CONF / "category" / f"{args.category}.yaml").generator,
-                        tmp / "objects", 8, 2, seed=0)
+                        tmp / "objects", {"train": 8, "val": 2}, seed=0)
         make_sdf_samples(args.category, tmp / "objects", tmp / "sdf", 20000, 0.5, (0.005, 0.02), 0)
         print(f"category {args.category}, {args.n} train samples per profile, 1 worker\n")
         print("| profile | image | points | queries | s / sample | bytes / sample |")
@@ -46,7 +46,7 @@ def main() -> None:
         for prof in args.profiles:
             cfg = cfg_for(prof)
             sizes = OmegaConf.to_container(cfg.profile.ndf_data, resolve=True)
-            sizes.update(n_samples=args.n, n_test_samples=0, shard_size=args.n)
+            sizes.update(n_samples=args.n, n_val_samples=0, shard_size=args.n)
             rand = OmegaConf.to_container(base.ndf_data, resolve=True)
             rand.pop("out_dir")
             out = tmp / f"ndf_{prof}"

@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def rendered_clouds(category_dir: Path) -> dict:
-    inst = list_instances(category_dir, "test")
+    inst = list_instances(category_dir, "val")
     scene_cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "scene" / "reference.yaml"))
     out = {}
     with Scene(scene_cfg) as scene:

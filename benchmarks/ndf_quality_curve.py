@@ -171,7 +171,7 @@ def main() -> None:
         results = (results_from_gate(args.gate_json, digest, frames, cfg)
                    if args.gate_json and not reweighted else None)
         if results is None:
-            instances = list_instances(args.objects_dir / ndf.category, "test")
+            instances = list_instances(args.objects_dir / ndf.category, "val")
             results = [transfer_errors(ndf, instances, f, scene, cfg) for f in frames]
         else:
             from_gate += 1

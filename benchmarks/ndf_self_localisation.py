@@ -36,7 +36,7 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(2)
     ndf = load_ndf(args.checkpoint)
-    inst = list_instances(args.objects_dir / ndf.category, "test")[0]
+    inst = list_instances(args.objects_dir / ndf.category, "val")[0]
     scene_cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "scene" / "reference.yaml"))
     rng = np.random.default_rng(0)
     with Scene(scene_cfg) as scene:

@@ -43,7 +43,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def views(category_dir: Path, frames: list[str], pairs: int, seed: int, n_points: int = 1000) -> list[dict]:
     """Per pair: the two clouds, and per frame the object-fixed query set in each view's world frame."""
-    inst = list_instances(category_dir, "test")
+    inst = list_instances(category_dir, "val")
     scene_cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "scene" / "reference.yaml"))
     rng = np.random.default_rng(seed)
     out = []

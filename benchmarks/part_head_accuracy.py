@@ -60,7 +60,7 @@ def main() -> None:
     if frame not in frames:
         raise SystemExit(f"--frame {frame}: not one of part_frames.{ndf.category} {frames}")
     k = frames.index(frame)
-    instances = list_instances(args.objects_dir / ndf.category, "test")
+    instances = list_instances(args.objects_dir / ndf.category, "val")
     scene_cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "scene" / "reference.yaml"))
     rng = np.random.default_rng(0)
     rows = {"upright": [], "random pose": []}

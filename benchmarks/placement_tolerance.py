@@ -32,7 +32,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--task", default="bowl_on_mug")
     ap.add_argument("--trials", default="0,1,2,3")
-    ap.add_argument("--split", default="test")
+    ap.add_argument("--split", default="val")
     ap.add_argument("--seed", type=int, default=123)
     ap.add_argument("--heights-mm", default="0,4")
     args = ap.parse_args()

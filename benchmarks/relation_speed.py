@@ -48,7 +48,7 @@ def main() -> None:
     task = load_task(args.task)
     model = NDFConfig.from_dict(OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / f"{args.model}.yaml")))
     # the evaluation's own settings (inits, iterations, points, surface term, pruning)
-    settings = LocalizeSettings(**OmegaConf.to_container(config_on_split(task.name, "test")[0].eval.localize))
+    settings = LocalizeSettings(**OmegaConf.to_container(config_on_split(task.name, "val")[0].eval.localize))
     if args.release:
         from rndf.inference.relation import Relation
 
@@ -62,7 +62,7 @@ def main() -> None:
                                 rounds=0, settings=settings)
     scene = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "scene" / "reference.yaml"))
     objects = ROOT / "data" / "objects"
-    parents, children = list_instances(objects / task.parent, "test"), list_instances(objects / task.child, "test")
+    parents, children = list_instances(objects / task.parent, "val"), list_instances(objects / task.child, "val")
 
     def predictor(s: LocalizeSettings):
         def predict(p, c, seed, recorder=None):

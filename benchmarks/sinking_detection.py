@@ -31,7 +31,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--pairs", type=int, default=6)
     ap.add_argument("--depths-cm", default="0.5,0.75,1,1.5")
-    ap.add_argument("--split", default="test")
+    ap.add_argument("--split", default="val")
     args = ap.parse_args()
     depths = [float(d) / 100 for d in args.depths_cm.split(",")]
     print("| task | sunk | flip test passes | overlap at release (mm) | this check passes |")
@@ -49,7 +49,7 @@ def main() -> None:
                 into = np.array([0.0, 0.0, -1.0]) if task.relation.kind == "rest_on" else -cp[:3, 0]
                 for d in depths:
                     rows[d].append(check_success(scene, parent, child, pp, make_pose(None, d * into) @ cp,
-                                                 task.success))
+                                                 task.success, relation=task.relation))
         for d, results in rows.items():
             print(f"| {name} | {100 * d:.2f} cm | {sum(r.fell_away for r in results)}/{len(results)} | "
                   f"{', '.join(f'{1000 * r.penetration_m:.1f}' for r in results)} | "

@@ -28,6 +28,9 @@ part_frames: {mug: [handle, rim, bottom], bowl: [rim, bottom], bottle: [top, bot
 train_steps_scale: {mug: 2.0, rack: 1.0, bowl: 2.0, bottle: 2.0, container: 2.0}
 objects:
   out_dir: ${data_root}/objects
+  # with make_objects n=N (or imported meshes): the fractions of N in the val and test splits
+  # (train: demos and training; val: every choice; test: the evaluation alone; rndf/objects/splits.py)
+  val_fraction: 0.1
   test_fraction: 0.2
   import:                  # user meshes (make_objects source_dir=...)
     shell: 0.003           # metres: thickness given to open or single-sided surfaces

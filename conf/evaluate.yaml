@@ -13,7 +13,7 @@ eval:
   pose: upright           # upright | arbitrary | both_arbitrary
   n_trials: ${profile.evaluate.n_trials}
   seed: 123
-  split: test             # procedural instances used (unless task.<role>.mesh_dir is set)
+  split: test             # procedural instances used (unless task.<role>.mesh_dir is set); val for every choice
   out_dir: outputs/evaluate/${task.name}/${eval.method}_${eval.pose}
   parent_checkpoint: models/ndf_${task.parent.category}.ckpt
   child_checkpoint: models/ndf_${task.child.category}.ckpt

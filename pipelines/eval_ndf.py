@@ -1,4 +1,4 @@
-"""Evaluate one category's NDF on unseen test instances: keypoint transfer (the gate) and
+"""Evaluate one category's NDF on unseen validation instances (the split every choice is made on): keypoint transfer (the gate) and
 reconstruction; writes models/ndf_<category>.eval.json and prints tables.
 
     python -m pipelines.eval_ndf category=mug [gate.n_pairs=50] [checkpoint=models/ndf_mug.ckpt]
@@ -25,7 +25,7 @@ def main(cfg: DictConfig) -> None:
 
     torch.set_num_threads(int(cfg.threads))
     ndf = load_ndf(cfg.checkpoint, category=cfg.category.name)
-    instances = list_instances(Path(cfg.objects_dir) / cfg.category.name, "test")
+    instances = list_instances(Path(cfg.objects_dir) / cfg.category.name, "val")
     tcfg = TransferConfig(**OmegaConf.to_container(cfg.gate, resolve=True))
     scene = OmegaConf.to_container(cfg.scene, resolve=True)
     results = [transfer_errors(ndf, instances, f, scene, tcfg) for f in GATE_FRAMES[cfg.category.name]]
@@ -41,7 +41,7 @@ def main(cfg: DictConfig) -> None:
     for r in results:
         print(f"| {cfg.category.name} | {r['frame']} | {r['n_pairs']} | {100 * r['median_m']:.2f} | "
               f"{100 * r['p90_m']:.2f} | {r['within_2.5cm']:.0%} | {r['seconds_per_pair']:.1f} |")
-    print(f"reconstruction on {recon['n_instances']} test instances: IoU {recon['iou']:.3f}, "
+    print(f"reconstruction on {recon['n_instances']} val instances: IoU {recon['iou']:.3f}, "
           f"mean |SDF error| within 1 cm of the surface {1000 * recon['near_surface_abs_err_m']:.1f} mm")
 
 

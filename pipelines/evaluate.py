@@ -25,7 +25,7 @@ def _instances(cfg: DictConfig, role: str):
     if side.get("mesh_dir"):
         cat_cfg = OmegaConf.load(Path(__file__).resolve().parents[1] / "conf" / "category" / f"{category}.yaml")
         out = Path(cfg.eval.out_dir) / "imported"
-        import_directory(category, side.mesh_dir, out, height_range=cat_cfg.import_height, test_fraction=1.0,
+        import_directory(category, side.mesh_dir, out, height_range=cat_cfg.import_height, val_fraction=0.0, test_fraction=1.0,
                          coacd_cfg=OmegaConf.to_container(cfg.objects["import"].coacd),
                          shell=cfg.objects["import"].shell)
         found = list_instances(out / category)
@@ -255,11 +255,13 @@ def evaluate(cfg: DictConfig) -> dict:
     from rndf.evaluation.relational import markdown_table, run_trials, summarise
     from rndf.tasks.success import CRITERIA
     from rndf.io import atomic_path, ensure_dir, write_json
+    from rndf.objects.splits import reading_test_split
     from rndf.tasks.spec import TaskSpec
 
     torch.set_num_threads(int(cfg.eval.threads))
     task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
-    parents, children = _instances(cfg, "parent"), _instances(cfg, "child")
+    with reading_test_split("pipelines.evaluate"):   # the evaluation is the test split's one reader
+        parents, children = _instances(cfg, "parent"), _instances(cfg, "child")
     predict = predictor(cfg, task)
     scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
     if predict is None:
@@ -285,7 +287,7 @@ def evaluate(cfg: DictConfig) -> dict:
                              int(cfg.eval.seed), on_trial=on_trial, recorder_for=recorder_for, done=done,
                              place=placer(cfg))
     metrics = summarise(records, task.name, cfg.eval.pose, cfg.eval.method)
-    metrics.update(seed=int(cfg.eval.seed), split=str(cfg.eval.split),
+    metrics.update(seed=int(cfg.eval.seed), split=str(cfg.eval.split), objects_dir=str(cfg.objects_dir),
                    resumed_trials=sum(r["trial"] in done for r in records), resume_key=key)
     if cfg.eval.get("predictions_from"):
         metrics["localisations_from"] = str(cfg.eval.predictions_from)

@@ -31,8 +31,8 @@ for t in "${tasks[@]}"; do
     tail -n 1 $out/table.md >> $table.tmp
   done
 done
-{ echo "| task | pose | method | success | contact | upright | no penetration | trials | s / trial |"
-  echo "|---|---|---|---|---|---|---|---|---|"; cat $table.tmp; } > $table && rm $table.tmp
+{ echo "| task | pose | method | success | contact | upright | no penetration | in place | trials | s / trial |"
+  echo "|---|---|---|---|---|---|---|---|---|---|"; cat $table.tmp; } > $table && rm $table.tmp
 cat $table
 [ -f models/targets_mug_on_rack.pt ] || echo "main: no R-NDF rows: release checkpoints and targets are not committed yet (see README, Neural Descriptor Fields)"
 echo "main: done in $(( $(date +%s) - start )) s; per-trial records under outputs/main/<task>/<method>_upright/"

@@ -36,12 +36,12 @@ def ranges():
 
 @pytest.fixture(scope="session")
 def objects_dir(tmp_path_factory, ranges):
-    """Three instances per category (2 train, 1 test), seed 0."""
+    """Four instances per category (2 train, 1 val, 1 test), seed 0."""
     from rndf.objects.dataset import make_procedural
 
     root = tmp_path_factory.mktemp("objects")
     for c in CATEGORIES:
-        make_procedural(c, ranges[c], root, 2, 1, seed=0, visual_segments=48, collision_segments=16)
+        make_procedural(c, ranges[c], root, {"train": 2, "val": 1, "test": 1}, seed=0, visual_segments=48, collision_segments=16)
     return root
 
 

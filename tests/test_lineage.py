@@ -14,7 +14,7 @@ from rndf.lineage import MISMATCH, MISSING, OK, walk
 from tests.conftest import compose_config
 
 REPO = Path(__file__).resolve().parents[1]
-SIZES = {"n_samples": 4, "n_test_samples": 2, "shard_size": 2, "n_points": 300, "n_query": 300,
+SIZES = {"n_samples": 4, "n_val_samples": 2, "shard_size": 2, "n_points": 300, "n_query": 300,
          "image_width": 160, "image_height": 120}
 
 

@@ -1,8 +1,8 @@
 # The paper's sizes (spec A1): ~200 instances, M = 200k SDF samples, ~100k training samples.
 name: paper
-objects: {n_train: 200, n_test: 50, visual_segments: 64, collision_segments: 20}
+objects: {n_train: 200, n_val: 50, n_test: 100, visual_segments: 64, collision_segments: 20}
 sdf: {n_points: 200000, near_fraction: 0.5}
-ndf_data: {n_samples: 100000, n_test_samples: 2000, shard_size: 1000, n_points: 1000, n_query: 1500, image_width: 640, image_height: 480}
+ndf_data: {n_samples: 100000, n_val_samples: 2000, shard_size: 1000, n_points: 1000, n_query: 1500, image_width: 640, image_height: 480}
 train_ndf: {max_steps: 150000, max_minutes: 1440, batch_size: 16, n_points: 1000, n_query: 1500, lr: 0.0001, warmup_steps: 0, final_lr_fraction: 1.0, sdf_clip: 3.0, sign_weight: 0.0, sign_temperature: 0.02, consistency_weight: 0.0, view_weight: 0.0, view_keep: [0.5, 0.85], canonical_weight: 0.0, frame_weight: 0.0, val_every: 5000, val_batches: 20, checkpoint_every: 1000, snapshot_every: 10000, log_every: 100}
 ndf_recipe: single   # DVC train_ndf's recipe=: one run of train_ndf below
 keypoints: {n_pairs: 100, n_iters: 650}

@@ -3,7 +3,7 @@ name: bottle_in_container
 parent: {category: container, mesh_dir: null}
 child: {category: bottle, mesh_dir: null}
 relation: {kind: rest_on, parent_frame: floor, child_frame: bottom, clearance: 0.001}
-success: {settle_steps: 480, flip_steps: 240, upright_deg: 15.0, contact_margin: 0.002, lift: 0.3}
+success: {settle_steps: 480, flip_steps: 240, upright_deg: 15.0, contact_margin: 0.002, lift: 0.3, placement: inside}
 # targets from each demo's own x_AB, averaged (no alignment rounds): on 10 train trials (seed 7)
 # 80 % against 30 % with the 3 alignment rounds, which drift the query set off the bottle's bottom
 # (docs/figures.md, "bottle_in_container: the alignment rounds hurt")

@@ -3,7 +3,7 @@ name: bowl_on_mug
 parent: {category: mug, mesh_dir: null}
 child: {category: bowl, mesh_dir: null}
 relation: {kind: rest_on, parent_frame: rim, child_frame: bottom, clearance: 0.001}
-success: {settle_steps: 480, flip_steps: 240, upright_deg: 15.0, contact_margin: 0.002, lift: 0.3}
+success: {settle_steps: 480, flip_steps: 240, upright_deg: 15.0, contact_margin: 0.002, lift: 0.3, placement: within_rim}
 # R-NDF's query frames registered by the demos' patches (eval.local_registration): on 20 train
 # trials (seed 7) 80 -> 85 % upright, 55 -> 90 % arbitrary (docs/figures.md, "Local registration")
 local_registration: true

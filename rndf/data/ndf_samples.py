@@ -118,11 +118,12 @@ def _make_shard(task: tuple[int, int, str, int, str]) -> dict[str, np.ndarray]:
 def make_ndf_samples(category: str, objects_dir: str | Path, sdf_dir: str | Path,
                      out_dir: str | Path, scene_cfg: Mapping, cfg: Mapping, sizes: Mapping,
                      seed: int, n_workers: int = 1) -> dict:
-    """Write `out_dir/<category>/{train,test}_<k>.npz` shards and `manifest.json`."""
+    """Write `out_dir/<category>/{train,val}_<k>.npz` shards and `manifest.json` (the val shards
+    from the val instances: the NDF's validation during training)."""
     objects_dir, sdf_dir = Path(objects_dir) / category, Path(sdf_dir) / category
     ensure_dir(out_dir)
     shards = []
-    counts = {"train": int(sizes["n_samples"]), "test": int(sizes["n_test_samples"])}
+    counts = {"train": int(sizes["n_samples"]), "val": int(sizes["n_val_samples"])}
     with atomic_dir(Path(out_dir) / category) as tmp:
         for split, n in counts.items():
             if n == 0:

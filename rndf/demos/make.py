@@ -40,7 +40,7 @@ def make_demo(scene: Scene, task: TaskSpec, parents: Sequence[ObjectInstance],
         parent, child = setup.parent, setup.child
         parent_start, child_start = setup.parent_pose, setup.child_pose
         child_final = parent_start @ oracle_relation(scene, parent, child, task.relation, rng)
-        result = check_success(scene, parent, child, parent_start, child_final, task.success)
+        result = check_success(scene, parent, child, parent_start, child_final, task.success, relation=task.relation)
         if not result.success:
             failures.append(f"{parent.name}+{child.name}")
             continue

@@ -6,7 +6,8 @@ localisation that missed or a relative pose that was close and still did not hol
 Reads each directory's `trials.jsonl` (or the `trials.partial.jsonl` of a run still going).
 Modes are exclusive, in the check's order: `error` (no prediction), `no_penetration` (the
 released child overlaps or interlocks with the parent), `contact` (it did not end on the parent),
-`upright` (it ended tilted). A failure is `localised` when both query origins were within `near`
+`upright` (it ended tilted), `in_place` (held, but not where the task puts it: the peg not through
+the handle, the bowl off the rim, the bottle outside the container). A failure is `localised` when both query origins were within `near`
 of their true frames (`parent_frame_err_m`, `child_frame_err_m`): the remaining error is in the
 relative pose itself, not in finding the parts. For a refining method (`before_refinement` in the
 records) the same is counted for the unrefined prediction, with the trials gained and lost.
@@ -29,7 +30,7 @@ import numpy as np
 from rndf.errors import RndfError
 from rndf.evaluation.relational import FRAME_ERRORS, RELATION_ERRORS, medians, spec_success_rate
 
-MODES = ("error", "no_penetration", "contact", "upright")
+MODES = ("error", "no_penetration", "contact", "upright", "in_place")
 
 
 def failure_mode(record: Mapping) -> str | None:
@@ -38,7 +39,7 @@ def failure_mode(record: Mapping) -> str | None:
         return None
     if "error" in record:
         return "error"
-    for c in ("no_penetration", "contact", "upright"):
+    for c in ("no_penetration", "contact", "upright", "in_place"):
         if not record.get(c):
             return c
     return "error"   # judged failed without a failed criterion: count it, do not hide it
@@ -134,7 +135,7 @@ def markdown(rows: Sequence[tuple[str, dict]]) -> str:
     def pct(v: float | None) -> str:
         return "-" if v is None else f"{100 * v:.0f}%"
 
-    lines = ["| run | trials | success | fails: penetration / contact / upright / error | localised fails "
+    lines = ["| run | trials | success | fails: penetration / contact / upright / placement / error | localised fails "
              "| median relation error | success, spec's criteria |",
              "|---|---|---|---|---|---|---|"]
     for name, m in rows:
@@ -142,7 +143,7 @@ def markdown(rows: Sequence[tuple[str, dict]]) -> str:
                                       if "before_refinement" in m else ())):
             f = s["failures"]
             lines.append(f"| {label} | {s['n_trials']} | {100 * s['successes'] / max(s['n_trials'], 1):.0f}% | "
-                         f"{f['no_penetration']} / {f['contact']} / {f['upright']} / {f['error']} | "
+                         f"{f['no_penetration']} / {f['contact']} / {f['upright']} / {f['in_place']} / {f['error']} | "
                          f"{s['localised_failures']} | {cm_deg(s)} | {pct(s['spec_success_rate'])} |")
     return "\n".join(lines)
 

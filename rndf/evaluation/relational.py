@@ -22,9 +22,13 @@ from rndf.io import rng_for
 from rndf.objects.instance import ObjectInstance
 from rndf.sim import Scene, cameras_from_config
 from rndf.tasks.spec import TaskSpec
-from rndf.tasks.success import CRITERIA, check_success
+from rndf.tasks.success import CRITERIA, HELD_CRITERIA, check_success
 
 POSE_MODES = ("upright", "arbitrary", "both_arbitrary")
+# 2: each record holds the seed, the judged parent pose, the released and settled child poses
+# (`placed_child_pose`, `final_child_pose`), `in_place` with its `placement` measures and `spec_success`,
+# so `rndf.evaluation.rejudge` can judge it again from the record alone
+RECORD_VERSION = 2
 
 # predict(parent_points, child_points, seed) -> (T_B 4x4, info dict)
 Predictor = Callable[[np.ndarray, np.ndarray, int], tuple[np.ndarray, dict]]
@@ -162,14 +166,15 @@ def judge_relation(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B, trace=N
     predicted = np.asarray(T_B) @ setup.child_pose
     child_judged = setup.parent_judged @ np.linalg.inv(setup.parent_pose) @ predicted
     return check_success(scene, setup.parent, setup.child, setup.parent_judged, child_judged, task.success,
-                         trace=trace, trace_every=trace_every)
+                         trace=trace, trace_every=trace_every, relation=task.relation)
 
 
 def _judge_unrefined(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B) -> dict:
     """The success check of a refining method's pose before its refinement: the same trial
     judged for R-NDF alone (same localisations), paired with the refined outcome."""
     out = judge_relation(scene, task, setup, T_B).to_dict()
-    return {k: out[k] for k in ("success", *CRITERIA, "fell_away", "penetration_m")}
+    return {k: out[k] for k in ("success", "spec_success", *CRITERIA, "fell_away", "penetration_m",
+                                "placed_child_pose", "final_child_pose", "placement")}
 
 
 # place(T_B, parent_points, child_points, views) -> (placed T_B, info): the final step after a
@@ -201,6 +206,14 @@ def spec_success_rate(records: Sequence[Mapping]) -> float | None:
     return float(np.mean([bool(r.get("contact") and r.get("upright") and r.get("fell_away")) for r in judged]))
 
 
+def held_success_rate(records: Sequence[Mapping]) -> float | None:
+    """Success without the placement criterion (contact, upright, the overlap limit and the flip
+    test: held by the parent, anywhere): shows what `in_place` changes. None where not recorded."""
+    if not records or any("in_place" not in r and "error" not in r for r in records):
+        return None
+    return float(np.mean([all(bool(r.get(c)) for c in HELD_CRITERIA) for r in records]))
+
+
 def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, parents, children,
               seed: int, index: int, recorder=None, place: Placer | None = None) -> dict:
     """One trial; any failure (bad cloud, failed inference) is recorded, never raised.
@@ -214,12 +227,13 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
     physics of the success check and the outcome are recorded."""
     rng = rng_for(seed, "evaluate", task.name, mode, index)
     t0 = time.perf_counter()
-    record: dict = {"trial": index, "success": False}
+    record: dict = {"record_version": RECORD_VERSION, "trial": index, "seed": int(seed), "success": False}
     child_points, T_B = np.zeros((0, 3)), None
     try:
         setup = trial_setup(scene, mode, parents, children, rng)
         record.update(parent=setup.parent.name, child=setup.child.name,
-                      parent_pose=setup.parent_pose.tolist(), child_pose=setup.child_pose.tolist())
+                      parent_pose=setup.parent_pose.tolist(), child_pose=setup.child_pose.tolist(),
+                      parent_judged_pose=setup.parent_judged.tolist())
         parent_points, child_points, views = observe_views(scene, setup)
         if recorder is not None:
             recorder.clouds(parent_points, child_points)
@@ -249,9 +263,7 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
                 recorder.prediction(T_B)
             trace = getattr(recorder, "sim_trace", None)
         result = judge_relation(scene, task, setup, T_B, trace, getattr(recorder, "trace_every", 10))
-        out = result.to_dict()
-        out.pop("final_child_pose")
-        record.update(out)
+        record.update(result.to_dict())
         if "T_B_before_refinement" in info:
             unrefined = info["T_B_before_refinement"]
             record["before_refinement"] = {**_judge_unrefined(scene, task, setup, unrefined),
@@ -343,6 +355,7 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
     return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired, **energy_curve(records),
             **registration_summary(records), **placement_summary(records),
             "success_rate": rate("success"), **_if_known("spec_success_rate", spec_success_rate(records)),
+            **_if_known("held_success_rate", held_success_rate(records)),
             "rates": {c: rate(c) for c in CRITERIA},
             "failures": {c: int(sum(not r.get(c) for r in records)) for c in CRITERIA},
             "errors": int(sum("error" in r for r in records)),
@@ -374,11 +387,12 @@ def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children,
 
 
 def markdown_table(metrics: Sequence[dict]) -> str:
-    rows = ["| task | pose | method | success | contact | upright | no penetration | trials | s / trial |",
-            "|---|---|---|---|---|---|---|---|---|"]
+    rows = ["| task | pose | method | success | contact | upright | no penetration | in place | trials | s / trial |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for m in metrics:
         r = m["rates"]
         rows.append(f"| {m['task']} | {m['pose']} | {m['method']} | {100 * m['success_rate']:.0f}% | "
                     f"{100 * r['contact']:.0f}% | {100 * r['upright']:.0f}% | "
-                    f"{100 * r['no_penetration']:.0f}% | {m['n_trials']} | {m['seconds_per_trial']:.2f} |")
+                    f"{100 * r['no_penetration']:.0f}% | {100 * r.get('in_place', 1.0):.0f}% | {m['n_trials']} | "
+                    f"{m['seconds_per_trial']:.2f} |")
     return "\n".join(rows)

@@ -132,7 +132,7 @@ def train(cfg: DictConfig) -> dict:
     if part_weight > 0:
         extra["part_frames"] = part_frames
     train_set = NDFShards(data_dir, "train", tc.n_points, tc.n_query, seed=int(cfg.seed), **extra)
-    val_set = NDFShards(data_dir, "test", tc.n_points, tc.n_query, seed=int(cfg.seed) + 1, **extra)
+    val_set = NDFShards(data_dir, "val", tc.n_points, tc.n_query, seed=int(cfg.seed) + 1, **extra)
     train_loader = DataLoader(train_set, batch_size=tc.batch_size, shuffle=True, drop_last=True,
                               generator=torch.Generator().manual_seed(int(cfg.seed)))
     val_loader = DataLoader(val_set, batch_size=tc.batch_size)

@@ -10,22 +10,13 @@ from rndf.errors import ConfigError
 from rndf.io import atomic_dir, ensure_dir, rng_for, sha256_tree, write_json
 from rndf.objects.generators import generate
 from rndf.objects.instance import write_shape
+from rndf.objects.splits import SPLITS, split_of
 
 
 def check_category(category: str) -> str:
     if category not in CATEGORIES:
         raise ConfigError(f"unknown category '{category}'; choose one of {', '.join(CATEGORIES)}")
     return category
-
-
-def split_counts(n: int | None, n_train: int, n_test: int, test_fraction: float = 0.2) -> tuple[int, int]:
-    """Train/test sizes: the profile's, or a total `n` split by `test_fraction` (>= 1 test if n >= 2)."""
-    if n is None:
-        return int(n_train), int(n_test)
-    if n < 1:
-        raise ConfigError(f"n={n}: ask for at least one instance")
-    n_te = 0 if n < 2 else max(1, round(n * test_fraction))
-    return n - n_te, n_te
 
 
 def write_manifest(cat_dir: Path, category: str, source: dict, names: dict[str, list[str]]) -> dict:
@@ -35,18 +26,20 @@ def write_manifest(cat_dir: Path, category: str, source: dict, names: dict[str, 
     return manifest
 
 
-def make_procedural(category: str, ranges: Mapping, out_dir: str | Path, n_train: int, n_test: int,
+def make_procedural(category: str, ranges: Mapping, out_dir: str | Path, counts: Mapping[str, int],
                     seed: int, visual_segments: int = 48, collision_segments: int = 16) -> dict:
-    """Generate `n_train + n_test` instances into `out_dir/<category>/`, replacing it as a whole.
+    """Generate `counts` (split -> number: train, val, test) instances into `out_dir/<category>/`,
+    replacing it as a whole: the first are train, then val, then test.
 
-    Instance i depends only on (seed, category, i): growing a split keeps earlier instances.
+    Instance i depends only on (seed, category, i): growing the last split keeps earlier instances.
     """
     check_category(category)
     ensure_dir(out_dir)
-    names: dict[str, list[str]] = {"train": [], "test": []}
+    counts = {s: int(counts.get(s, 0)) for s in SPLITS}
+    names: dict[str, list[str]] = {s: [] for s in SPLITS}
     with atomic_dir(Path(out_dir) / category) as tmp:
-        for i in range(n_train + n_test):
-            split = "train" if i < n_train else "test"
+        for i in range(sum(counts.values())):
+            split = split_of(i, counts)
             name = f"{category}_{i:04d}"
             shape = generate(category, ranges, rng_for(seed, category, i), visual_segments,
                              collision_segments)

@@ -18,8 +18,9 @@ import trimesh
 
 from rndf.errors import ConfigError, MeshError
 from rndf.io import atomic_dir, ensure_dir, rng_for, sha256_file
-from rndf.objects.dataset import check_category, split_counts, write_manifest
+from rndf.objects.dataset import check_category, write_manifest
 from rndf.objects.instance import write_instance
+from rndf.objects.splits import SPLITS, split_counts, split_of
 from rndf.sdf import signed_distance, solidify
 
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
@@ -115,8 +116,26 @@ def heuristic_frames(category: str, mesh: trimesh.Trimesh, path: Path) -> dict:
                     "(its semantic frames, in the mesh's own coordinates)")
 
 
+def _body_radius(scene, axis_xy: np.ndarray, direction: np.ndarray, z: np.ndarray, reach: float) -> np.ndarray:
+    """The cup's outer radius at each height in `z`, away from the handle: rays cast inwards at the
+    axis from `reach` away, in 10-degree steps more than 45 degrees from the handle's direction;
+    where the first hits the surface, median over the directions (0 where none hits)."""
+    import open3d as o3d
+
+    ang = np.deg2rad(np.arange(50, 311, 10)) + np.arctan2(direction[1], direction[0])
+    dirs = np.stack([np.cos(ang), np.sin(ang)], 1)
+    Z, D = np.meshgrid(z, np.arange(len(ang)), indexing="ij")
+    origins = np.concatenate([axis_xy + reach * dirs[D.ravel()], Z.ravel()[:, None]], 1)
+    rays = np.concatenate([origins, np.concatenate([-dirs[D.ravel()], np.zeros((D.size, 1))], 1)], 1)
+    t = scene.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))["t_hit"].numpy().reshape(Z.shape)
+    r = np.where(np.isfinite(t), reach - t, np.nan)
+    out = np.nanmedian(np.where(np.isnan(r).all(1, keepdims=True), 0.0, r), axis=1)
+    return np.nan_to_num(out)
+
+
 def _mug_handle_frame(mesh: trimesh.Trimesh, axis_xy: np.ndarray, path: Path) -> dict:
-    """Centre of the handle's hole: the most open point enclosed by the handle, in its plane."""
+    """Centre of the handle's hole: the most open point outside the cup's body that the mesh
+    encloses in the handle's plane (a closed or lidded cup's inside, also enclosed, is not the hole)."""
     v = mesh.vertices
     rad = np.linalg.norm(v[:, :2] - axis_xy, axis=1)
     k = np.argmax(rad)
@@ -137,7 +156,9 @@ def _mug_handle_frame(mesh: trimesh.Trimesh, axis_xy: np.ndarray, path: Path) ->
     for d in (direction, -direction, np.array([0, 0, 1.0]), np.array([0, 0, -1.0])):
         rays = np.concatenate([pts, np.broadcast_to(d, pts.shape)], 1).astype(np.float32)
         enclosed &= np.isfinite(scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy())
-    score = np.where(enclosed & (sd > 0), sd, -np.inf)
+    body = _body_radius(scene, axis_xy, direction[:2], z, reach=2 * rad[k])
+    outside_body = S.ravel() > body[np.tile(np.arange(len(z)), len(s))]   # S, Z are (s, z)-indexed
+    score = np.where(enclosed & (sd > 0) & outside_body, sd, -np.inf)
     if not np.isfinite(score).any():
         raise MeshError(f"{path}: no handle hole found; give its frame in {path.stem}.frames.json")
     return _frame(pts[np.argmax(score)], normal)
@@ -179,18 +200,19 @@ def import_mesh(path: Path, category: str, up_axis: str, mesh_scale: float | Non
 def import_directory(category: str, source_dir: str | Path, out_dir: str | Path, up_axis: str = "z",
                      mesh_scale: float | None = None, height_range: Sequence[float] = (0.1, 0.1),
                      test_fraction: float = 0.2, seed: int = 0, max_instances: int | None = None,
+                     val_fraction: float = 0.1,
                      coacd_cfg: dict | None = None, shell: float = 0.003) -> dict:
     """Import every mesh under `source_dir` into `out_dir/<category>/` (replacing it as a whole)."""
     check_category(category)
     files = find_meshes(source_dir)
     if max_instances is not None:
         files = files[:max_instances]
-    n_train, _ = split_counts(len(files), 0, 0, test_fraction)
+    counts = split_counts(len(files), 0, 0, 0, val_fraction, test_fraction)
     ensure_dir(out_dir)
-    names: dict[str, list[str]] = {"train": [], "test": []}
+    names: dict[str, list[str]] = {s: [] for s in SPLITS}
     with atomic_dir(Path(out_dir) / category) as tmp:
         for i, path in enumerate(files):
-            split = "train" if i < n_train else "test"
+            split = split_of(i, counts)
             height = float(rng_for(seed, category, path.name).uniform(*height_range))
             mesh, parts, frames, info = import_mesh(path, category, up_axis, mesh_scale, height,
                                                     coacd_cfg, shell)

@@ -53,8 +53,13 @@ class ObjectInstance:
 
 
 def list_instances(category_dir: str | Path, split: str | None = None) -> list[ObjectInstance]:
-    """Instances under a category directory, sorted by name, optionally one split only."""
+    """Instances under a category directory, sorted by name, optionally one split only (the test
+    split only inside `rndf.objects.splits.reading_test_split`)."""
+    from rndf.objects.splits import check_split, guard_split_read
+
     category_dir = Path(category_dir)
+    if split is not None:
+        guard_split_read(check_split(split), f"instances of {category_dir}")
     if not category_dir.is_dir():
         raise MeshError(f"object directory {category_dir} does not exist; run make_objects first")
     out = []

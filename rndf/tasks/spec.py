@@ -17,6 +17,9 @@ class SuccessSpec:
     upright_deg: float | None = None  # child's z axis within this of world up after settling
     contact_margin: float = 0.002    # metres: "in contact" tolerance after settling
     lift: float = 0.3                # flip test: gap between the fallen child and the raised parent
+    # where the settled child must be (rndf.tasks.placement): peg_through_handle, within_rim, inside;
+    # None: anywhere the parent holds it (the supplementary's criteria and the overlap limit alone)
+    placement: str | None = None
 
 
 @dataclass(frozen=True)

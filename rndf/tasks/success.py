@@ -8,7 +8,13 @@ pose and physics runs for a fixed number of steps. Success needs every criterion
 - upright (bowl, bottle): the child's z axis within `upright_deg` of world up after settling;
 - no_penetration: at the released pose the two collision shapes overlap by at most
   `max_penetration`, and with the parent turned upside down in the air and the child put back at
-  the same relative pose, the child falls away (an interlocked, sunk child stays attached).
+  the same relative pose, the child falls away (an interlocked, sunk child stays attached);
+- in_place: the settled child is where the task puts it (`success.placement`,
+  `rndf.tasks.placement`): the peg through the mug's handle, the bowl on the mug's rim, the bottle
+  inside the container; true where the task names no placement.
+
+The supplementary's own rule (A5) is contact, upright and the child falling away with the parent
+turned over (`spec_success` in the record); success here asks for all four criteria.
 """
 
 from __future__ import annotations
@@ -17,12 +23,16 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from rndf.errors import RndfError
 from rndf.geometry import make_pose
 from rndf.objects.instance import ObjectInstance
 from rndf.sim.scene import Scene
-from rndf.tasks.spec import SuccessSpec
+from rndf.tasks.placement import check_placement
+from rndf.tasks.spec import RelationSpec, SuccessSpec
 
-CRITERIA = ("contact", "upright", "no_penetration")
+CRITERIA = ("contact", "upright", "no_penetration", "in_place")
+# the rule before the placement criterion: what the committed runs without `in_place` were judged by
+HELD_CRITERIA = ("contact", "upright", "no_penetration")
 
 
 @dataclass
@@ -30,19 +40,27 @@ class SuccessResult:
     contact: bool
     upright: bool
     no_penetration: bool
+    in_place: bool
     upright_angle_deg: float
     penetration_m: float
     fell_away: bool
     touches_parent: bool
     touches_table: bool
-    final_child_pose: list
+    placed_child_pose: list      # where the child was released (world)
+    final_child_pose: list       # where it settled
+    placement: dict              # what the placement check measured
 
     @property
     def success(self) -> bool:
         return all(getattr(self, c) for c in CRITERIA)
 
+    @property
+    def spec_success(self) -> bool:
+        """The supplementary's criteria alone (contact, upright, falls away with the parent turned over)."""
+        return bool(self.contact and self.upright and self.fell_away)
+
     def to_dict(self) -> dict:
-        return {**asdict(self), "success": self.success}
+        return {**asdict(self), "success": self.success, "spec_success": self.spec_success}
 
 
 def flipped(pose: np.ndarray, centre_local: np.ndarray, lift: float) -> np.ndarray:
@@ -70,12 +88,15 @@ def _run(scene: Scene, n: int, phase: str, pb: int, cb: int, trace, every: int) 
 
 def check_success(scene: Scene, parent: ObjectInstance, child: ObjectInstance, parent_pose: np.ndarray,
                   child_pose: np.ndarray, spec: SuccessSpec, max_penetration: float = 0.005,
-                  trace=None, trace_every: int = 10) -> SuccessResult:
+                  trace=None, trace_every: int = 10, relation: RelationSpec | None = None) -> SuccessResult:
     """Run the check in `scene` (bodies are added and removed again); poses are 4x4 world poses.
+    `relation` (the task's frames) is needed where `spec.placement` names a placement check.
 
     `trace(phase, step, dt, parent_pose, child_pose)`, when given, sees the bodies during the
     settle (phase "settle") and the upside-down check ("upside_down") every `trace_every` steps;
     it does not change the physics."""
+    if spec.placement is not None and relation is None:
+        raise RndfError(f"success.placement={spec.placement} needs the task's relation frames (relation=)")
     pb = scene.add_object(parent, parent_pose, fixed=True)
     cb = scene.add_object(child, child_pose, fixed=False)
     try:
@@ -104,8 +125,12 @@ def check_success(scene: Scene, parent: ObjectInstance, child: ObjectInstance, p
     finally:
         scene.remove(cb)
         scene.remove(pb)
+    placed = (check_placement(spec.placement, relation, parent, child, parent_pose, final)
+              if spec.placement is not None else None)
     return SuccessResult(contact=bool(touches_parent and not touches_table), upright=bool(upright),
                          no_penetration=bool(fell_away and depth <= max_penetration),
+                         in_place=True if placed is None else placed.in_place,
                          upright_angle_deg=angle, penetration_m=float(depth), fell_away=bool(fell_away),
                          touches_parent=bool(touches_parent), touches_table=bool(touches_table),
-                         final_child_pose=final.tolist())
+                         placed_child_pose=np.asarray(child_pose, float).tolist(), final_child_pose=final.tolist(),
+                         placement={} if placed is None else placed.detail)

@@ -12,7 +12,7 @@ from rndf.objects.instance import list_instances
 from rndf.objects.meshio import load_mesh
 from rndf.sdf import signed_distance
 
-SIZES = {"n_samples": 6, "n_test_samples": 2, "shard_size": 3, "n_points": 400, "n_query": 300,
+SIZES = {"n_samples": 6, "n_val_samples": 2, "shard_size": 3, "n_points": 400, "n_query": 300,
          "image_width": 320, "image_height": 240}
 
 
@@ -40,15 +40,15 @@ def _make(objects_dir, sdf_dir, out, scene_cfg, rand_cfg, seed=0, n_workers=1, c
 
 def test_samples_are_consistent_with_their_meshes(tmp_path, objects_dir, sdf_dir, scene_cfg, rand_cfg):
     manifest = _make(objects_dir, sdf_dir, tmp_path, scene_cfg, rand_cfg)
-    assert manifest["counts"] == {"train": 6, "test": 2}
+    assert manifest["counts"] == {"train": 6, "val": 2}
     assert [s["file"] for s in manifest["shards"]] == ["train_0000.npz", "train_0001.npz",
-                                                       "test_0000.npz"]
-    by_split = {s: {i.name: i for i in list_instances(objects_dir / "mug", s)} for s in ("train", "test")}
+                                                       "val_0000.npz"]
+    by_split = {s: {i.name: i for i in list_instances(objects_dir / "mug", s)} for s in ("train", "val")}
     for shard in manifest["shards"]:
         data = load_npz(tmp_path / "mug" / shard["file"])
         assert data["points"].shape == (shard["n"], 400, 3) and data["query"].shape == (shard["n"], 300, 3)
         for k, name in enumerate(shard["instances"]):
-            inst = by_split[shard["split"]][name]   # test shards use test instances only
+            inst = by_split[shard["split"]][name]   # val shards use val instances only
             mesh = load_mesh(inst.visual_path)
             pose, scale = data["pose"][k].astype(float), data["scale"][k].astype(float)
             to_local = lambda x: (x - pose[:3, 3]) @ pose[:3, :3]  # noqa: E731

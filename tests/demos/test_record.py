@@ -38,7 +38,7 @@ def test_demos_round_trip_and_pass_the_success_check(bowl_demos, objects_dir, sc
             local = (d.child_final_cloud - d.child_final[:3, 3]) @ d.child_final[:3, :3]
             assert (local > lo - 0.01).all() and (local < hi + 0.01).all()
             res = check_success(scene, by_name[d.parent_id], by_name[d.child_id], d.parent_final,
-                                d.child_final, task.success)
+                                d.child_final, task.success, relation=task.relation)
             assert res.success and d.success["success"]
 
 

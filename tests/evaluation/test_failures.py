@@ -10,9 +10,9 @@ from rndf.errors import RndfError
 from rndf.evaluation.failures import failure_mode, failure_modes, main, read_trials
 
 
-def _trial(i, success, contact=True, upright=True, no_penetration=True, p=0.005, c=0.005, **extra):
-    return {"trial": i, "success": success, "contact": contact, "upright": upright,
-            "no_penetration": no_penetration, "parent_frame_err_m": p, "child_frame_err_m": c, **extra}
+def _trial(i, success, contact=True, upright=True, no_penetration=True, in_place=True, p=0.005, c=0.005, **extra):
+    return {"trial": i, "success": success, "contact": contact, "upright": upright, "no_penetration": no_penetration,
+            "in_place": in_place, "parent_frame_err_m": p, "child_frame_err_m": c, **extra}
 
 
 RECORDS = [
@@ -22,15 +22,17 @@ RECORDS = [
     _trial(3, False, contact=False, upright=False, p=0.03),
     {"trial": 4, "success": False, "contact": False, "upright": False, "no_penetration": False,
      "error": "RndfError: empty cloud"},
+    _trial(5, False, in_place=False),                               # held, but not where the task puts it
 ]
 
 
 def test_each_failure_has_one_mode_in_the_checks_order():
-    assert [failure_mode(r) for r in RECORDS] == [None, "no_penetration", "upright", "contact", "error"]
+    assert [failure_mode(r) for r in RECORDS] == [None, "no_penetration", "upright", "contact", "error", "in_place"]
     m = failure_modes(RECORDS, near=0.015)
-    assert m["successes"] == 1 and m["failures"] == {"error": 1, "no_penetration": 1, "contact": 1, "upright": 1}
-    assert m["localised_failures"] == 1     # only trial 1 had both frames within 1.5 cm
-    assert failure_modes(RECORDS, near=0.06)["localised_failures"] == 3
+    assert m["successes"] == 1 and m["failures"] == {"error": 1, "no_penetration": 1, "contact": 1, "upright": 1,
+                                                     "in_place": 1}
+    assert m["localised_failures"] == 2     # only trials 1 and 5 had both frames within 1.5 cm
+    assert failure_modes(RECORDS, near=0.06)["localised_failures"] == 4
     assert "before_refinement" not in m
 
 
@@ -54,10 +56,10 @@ def test_reads_a_finished_run_or_the_partial_log_of_one_going(tmp_path, capsys):
     (done / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in RECORDS))
     (going / "trials.partial.jsonl").write_text(json.dumps({"resume_key": "k"}) + "\n"
                                                 + json.dumps(RECORDS[0]) + "\n" + '{"trial": 1, "su')
-    assert len(read_trials(done)) == 5 and [r["trial"] for r in read_trials(going)] == [0]
+    assert len(read_trials(done)) == 6 and [r["trial"] for r in read_trials(going)] == [0]
     main([str(done), str(going)])
     table = capsys.readouterr().out
-    assert f"| {done} | 5 | 20% | 1 / 1 / 1 / 1 | 1 | - |" in table and f"| {going} | 1 | 100% |" in table
+    assert f"| {done} | 6 | 17% | 1 / 1 / 1 / 1 / 1 | 2 | - |" in table and f"| {going} | 1 | 100% |" in table
     with pytest.raises(RndfError, match="no trials.jsonl"):
         read_trials(tmp_path / "none")
     with pytest.raises(SystemExit, match="failures: error"):

@@ -20,7 +20,7 @@ CKPT = Path(__file__).resolve().parents[2] / "models" / "ndf_mug.ckpt"
 def unseen_mugs(tmp_path_factory, ranges):
     # another seed than the training data's: instances the checkpoint has never seen
     root = tmp_path_factory.mktemp("unseen")
-    make_procedural("mug", ranges["mug"], root, 0, 4, seed=1234)
+    make_procedural("mug", ranges["mug"], root, {"val": 4}, seed=1234)
     return list_instances(root / "mug")
 
 

@@ -389,3 +389,39 @@ def test_local_registration_refines_the_reused_localisations(tmp_path, objects_d
     out = tmp_path / "x"
     evaluate(cfg(out, f"eval.predictions_from={old}", "eval.local_registration.enabled=true"))
     assert all("predates them" in r["error"] for r in trials(out))
+
+
+def test_every_trial_is_rejudged_from_its_record_alone(tmp_path, objects_dir):
+    """The record holds the instances, the judged parent pose and the released and settled child
+    poses: the check runs again on them and gives each criterion and the settled pose again; a
+    record rewritten to another outcome is caught; a record without the released pose (version 1)
+    is rebuilt from its seed."""
+    import json
+
+    from pipelines.evaluate import evaluate
+    from rndf.evaluation.rejudge import main as rejudge_main, rejudge_run
+
+    out = tmp_path / "run"
+    m = evaluate(compose_config("evaluate", ["task=mug_on_rack", f"objects_dir={objects_dir}", "eval.method=oracle",
+                                             "eval.pose=arbitrary", f"eval.out_dir={out}", "eval.n_trials=3",
+                                             "eval.seed=4"]))
+    assert m["success_rate"] == 1.0 and m["held_success_rate"] == 1.0 and m["rates"]["in_place"] == 1.0
+    records = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    for r in records:
+        assert r["record_version"] == 2 and r["seed"] == 4 and r["placement"]["handle_encloses_peg"]
+        assert {"parent_judged_pose", "placed_child_pose", "final_child_pose", "spec_success"} <= set(r)
+    res = rejudge_run(out)
+    assert res["summary"]["reproduced"] == 3 and res["summary"]["success_rate"] == 1.0
+    assert res["summary"]["held_rate"] == res["summary"]["spec_rate"] == 1.0
+
+    tampered, old = tmp_path / "tampered", tmp_path / "v1"
+    for d, change in ((tampered, lambda r: {**r, "final_child_pose": (np.asarray(r["final_child_pose"]) + 0.01).tolist()}),
+                      (old, lambda r: {k: v for k, v in r.items() if k not in (
+                          "record_version", "placed_child_pose", "final_child_pose", "parent_judged_pose")})):
+        d.mkdir()
+        (d / "metrics.json").write_text((out / "metrics.json").read_text())
+        (d / "trials.jsonl").write_text("".join(json.dumps(change(r)) + "\n" for r in records))
+    assert rejudge_run(tampered)["summary"]["reproduced"] == 0
+    assert rejudge_run(old)["summary"]["reproduced"] == 3
+    rejudge_main([str(out), "--out", str(tmp_path / "r.json")])
+    assert json.loads((tmp_path / "r.json").read_text())[0]["summary"]["n_trials"] == 3

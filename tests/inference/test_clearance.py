@@ -46,11 +46,11 @@ def _into_parent(spec, placed) -> np.ndarray:
 def test_sunk_child_is_pushed_out_and_passes(task, depth, objects_dir, scene):
     spec, parent, child, pp, cp, placed, parent_pts, child_pts, views = _observed(task, objects_dir, scene)
     sunk = make_pose(None, depth * _into_parent(spec, placed)) @ placed
-    assert not check_success(scene, parent, child, pp, sunk, spec.success).success
+    assert not check_success(scene, parent, child, pp, sunk, spec.success, relation=spec.relation).success
     res = resolve_overlap(sunk @ np.linalg.inv(cp), parent_pts, child_pts, views)
     assert res.overlap_m > 0.005 and res.cleared
     assert 0.004 < np.linalg.norm(res.push) <= 0.015
-    result = check_success(scene, parent, child, pp, res.T_B @ cp, spec.success)
+    result = check_success(scene, parent, child, pp, res.T_B @ cp, spec.success, relation=spec.relation)
     assert result.success, result.to_dict()
 
 
@@ -66,10 +66,10 @@ def test_bottle_pushed_into_a_wall_comes_out(objects_dir, scene):
     scene.remove(cb)
     scene.remove(pb)
     into = make_pose(None, shift * pp[:3, 0]) @ placed
-    assert not check_success(scene, parent, child, pp, into, spec.success).no_penetration
+    assert not check_success(scene, parent, child, pp, into, spec.success, relation=spec.relation).no_penetration
     res = resolve_overlap(into @ np.linalg.inv(cp), parent_pts, child_pts, views)
     assert res.cleared and np.linalg.norm(res.push) > 0.004
-    assert check_success(scene, parent, child, pp, res.T_B @ cp, spec.success).success
+    assert check_success(scene, parent, child, pp, res.T_B @ cp, spec.success, relation=spec.relation).success
 
 
 @pytest.mark.parametrize("task", TASKS)
@@ -77,7 +77,7 @@ def test_good_placement_is_left_nearly_where_it_is(task, objects_dir, scene):
     spec, parent, child, pp, cp, placed, parent_pts, child_pts, views = _observed(task, objects_dir, scene)
     res = resolve_overlap(placed @ np.linalg.inv(cp), parent_pts, child_pts, views)
     assert np.linalg.norm(res.push) <= 0.006
-    assert check_success(scene, parent, child, pp, res.T_B @ cp, spec.success).success
+    assert check_success(scene, parent, child, pp, res.T_B @ cp, spec.success, relation=spec.relation).success
 
 
 @pytest.mark.parametrize("task", ["mug_on_rack", "bowl_on_mug"])

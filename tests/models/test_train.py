@@ -13,7 +13,7 @@ from rndf.models import load_ndf
 from rndf.models.train import train
 from tests.conftest import compose_config
 
-SIZES = {"n_samples": 8, "n_test_samples": 4, "shard_size": 4, "n_points": 300, "n_query": 300,
+SIZES = {"n_samples": 8, "n_val_samples": 4, "shard_size": 4, "n_points": 300, "n_query": 300,
          "image_width": 160, "image_height": 120}
 
 

@@ -64,7 +64,7 @@ def test_y_up_centimetre_mug_is_normalised_and_keeps_its_handle(tmp_path, ranges
     trimesh.Trimesh((v @ z_to_y.T) * 100, f).export(src / "mug.obj")
     manifest = import_directory("mug", src, tmp_path / "out", up_axis="y",
                                 height_range=(0.1, 0.1), coacd_cfg=FAST_COACD)
-    assert manifest["counts"] == {"train": 1, "test": 0}
+    assert manifest["counts"] == {"train": 1, "val": 0, "test": 0}
     (inst,) = list_instances(tmp_path / "out" / "mug")
     assert inst.meta["params"]["repaired"] is False
     mesh = load_mesh(inst.visual_path)
@@ -130,3 +130,25 @@ def test_rack_needs_its_frames_given(tmp_path):
     (inst,) = list_instances(tmp_path / "out" / "rack")
     origin, _ = inst.frame("peg_tip")
     assert np.allclose(origin, [0.15, 0, 0.3]), "frames follow the mesh onto z = 0"
+
+
+def test_a_lidded_mugs_handle_frame_is_in_the_handle_not_the_cup(tmp_path, ranges):
+    """A closed cup (a lid, or an open rim the importer solidified) encloses its inside as the handle
+    encloses its hole: the frame must still land in the hole, outside the cup's body."""
+    from manifold3d import Manifold
+
+    shape = generate("mug", ranges["mug"], np.random.default_rng(5))
+    p = shape.params
+    lid = Manifold.cylinder(0.004, p["radius_top"], p["radius_top"], 48).translate((0.0, 0.0, p["height"] - 0.004))
+    v, f = manifold_arrays(shape.visual + lid)
+    src = tmp_path / "src"
+    src.mkdir()
+    trimesh.Trimesh(v, f).export(src / "travel_mug.obj")
+    coarse = {"threshold": 0.2, "max_convex_hull": 4, "resolution": 200, "mcts_iterations": 10}   # frames only
+    import_directory("mug", src, tmp_path / "out", mesh_scale=1.0, coacd_cfg=coarse, test_fraction=0.0)
+    (inst,) = list_instances(tmp_path / "out" / "mug")
+    shift = -(v[:, :2].min(0) + v[:, :2].max(0)) / 2
+    expected = shape.frames["handle"].origin + np.append(shift, 0)
+    origin, axis = inst.frame("handle")
+    assert np.linalg.norm(origin - expected) < 0.01, (origin, expected)
+    assert abs(abs(axis[1]) - 1) < 1e-6

@@ -183,7 +183,7 @@ def test_eval_ndf_records_the_gate_it_ran_as_values(tmp_path, ranges):
     from rndf.models import NDF, NDFConfig, save_ndf
     from rndf.objects.dataset import make_procedural
 
-    make_procedural("mug", ranges["mug"], tmp_path / "objects", 0, 2, seed=0)
+    make_procedural("mug", ranges["mug"], tmp_path / "objects", {"val": 2}, seed=0)
     torch.manual_seed(0)
     cfg = NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8)
     save_ndf(tmp_path / "ndf_mug.ckpt", NDF(cfg, "mug"), {"model": cfg.to_dict()}, "abc", {"git_rev": "x"})

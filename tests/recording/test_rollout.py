@@ -65,9 +65,10 @@ def test_tracing_the_success_check_does_not_change_its_physics(objects_dir, scen
         setup = trial_setup(scene, "upright", racks, mugs, np.random.default_rng(3))
         rel = oracle_relation(scene, setup.parent, setup.child, task.relation, np.random.default_rng(0))
         child = setup.parent_judged @ rel
-        plain = check_success(scene, setup.parent, setup.child, setup.parent_judged, child, task.success)
+        plain = check_success(scene, setup.parent, setup.child, setup.parent_judged, child, task.success,
+                              relation=task.relation)
         traced = check_success(scene, setup.parent, setup.child, setup.parent_judged, child, task.success,
-                               trace=lambda *a: seen.append(a), trace_every=7)
+                               trace=lambda *a: seen.append(a), trace_every=7, relation=task.relation)
     assert plain.to_dict() == traced.to_dict()
     assert {a[0] for a in seen} == {"settle", "upside_down"}
     assert max(a[1] for a in seen if a[0] == "settle") == task.success.settle_steps

@@ -34,7 +34,7 @@ def _into_parent(spec, child_pose) -> np.ndarray:
 @pytest.mark.parametrize("task", TASKS)
 def test_oracle_relation_passes(task, objects_dir, scene):
     spec, parent, child, pp, cp = _setup(task, objects_dir, scene)
-    result = check_success(scene, parent, child, pp, cp, spec.success)
+    result = check_success(scene, parent, child, pp, cp, spec.success, relation=spec.relation)
     assert result.success, result.to_dict()
 
 
@@ -44,7 +44,7 @@ def test_child_moved_away_fails_contact(task, objects_dir, scene):
     lo, hi = (np.asarray(b) for b in parent.meta["bounds"])
     # clear of the parent's footprint by 5 cm, sideways
     shift = make_pose(None, (0.0, float(np.max(hi[:2] - lo[:2])) + 0.05, 0.0))
-    result = check_success(scene, parent, child, pp, shift @ cp, spec.success)
+    result = check_success(scene, parent, child, pp, shift @ cp, spec.success, relation=spec.relation)
     assert not result.contact and not result.success
 
 
@@ -52,7 +52,7 @@ def test_child_moved_away_fails_contact(task, objects_dir, scene):
 def test_child_sunk_into_parent_fails_interpenetration(task, objects_dir, scene):
     spec, parent, child, pp, cp = _setup(task, objects_dir, scene)
     sunk = make_pose(None, 0.015 * _into_parent(spec, cp)) @ cp
-    result = check_success(scene, parent, child, pp, sunk, spec.success)
+    result = check_success(scene, parent, child, pp, sunk, spec.success, relation=spec.relation)
     assert not result.no_penetration and not result.success
     assert result.penetration_m > 0.005
 
@@ -64,7 +64,7 @@ def test_upside_down_child_fails_orientation(task, objects_dir, scene):
     centre = cp[:3, :3] @ ((lo + hi) / 2) + cp[:3, 3]
     flip = make_pose(None, centre + [0, 0, 0.15]) @ make_pose(np.diag([1.0, -1.0, -1.0])) \
         @ make_pose(None, -centre)
-    result = check_success(scene, parent, child, pp, flip @ cp, spec.success)
+    result = check_success(scene, parent, child, pp, flip @ cp, spec.success, relation=spec.relation)
     assert not result.upright and not result.success
     assert result.upright_angle_deg > 60
 

@@ -1,0 +1,172 @@
+"""Judge an evaluation's trials again from their records alone, and compare the success rules.
+
+    python -m rndf.evaluation.rejudge metrics/evaluate/mug_on_rack/rndf_default_upright [DIR ...] \
+        [--objects-dir data/objects] [--out F.json]
+
+A record (version 2, `rndf.evaluation.relational.RECORD_VERSION`) holds the instance names, the
+judged parent pose and the released child pose: the check runs again on exactly those (and on the
+unrefined pose of a refining method), without rebuilding the trial from its seed, and each
+criterion, the settled pose and the outcome are compared with the record. Records of version 1
+(no released pose) are rebuilt from (seed, task, pose mode, index) on the instances of the split
+that their names belong to, and must match the recorded pair and poses.
+
+Prints per run, as a JSON line: how many trials reproduced every criterion, and the success rate
+by three rules on the same trials: `held` (contact, upright, overlap limit and flip test: the
+check without the placement criterion), `spec` (the supplementary's criteria: contact, upright,
+falls away with the parent turned over) and `success` (all criteria, placement included), with the
+trials whose outcome the placement criterion changed. Nothing in the run directory is changed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from rndf.errors import RndfError
+from rndf.evaluation.failures import read_trials
+from rndf.objects.instance import ObjectInstance, list_instances
+from rndf.objects.splits import reading_test_split
+from rndf.tasks import load_task
+from rndf.tasks.success import CRITERIA, HELD_CRITERIA
+
+RULES = ("held", "spec", "success")
+
+
+def rules(outcome: dict) -> dict[str, bool]:
+    """The three rules' verdicts on one judged outcome (a record judged before `in_place` existed
+    keeps its own success, which was the held rule then)."""
+    success = all(bool(outcome.get(c)) for c in CRITERIA) if "in_place" in outcome else bool(outcome.get("success"))
+    return {"held": all(bool(outcome.get(c)) for c in HELD_CRITERIA),
+            "spec": bool(outcome.get("contact") and outcome.get("upright") and outcome.get("fell_away")),
+            "success": success}
+
+
+class _Instances:
+    def __init__(self, objects_dir: Path):
+        self.dir, self.cache = objects_dir, {}
+
+    def __call__(self, category: str, name: str) -> ObjectInstance:
+        if (category, name) not in self.cache:
+            path = self.dir / category / f"{name}.json"
+            if not path.is_file():
+                raise RndfError(f"rejudge: instance {name} is not under {self.dir / category}; pass the run's "
+                                "--objects-dir")
+            self.cache[category, name] = ObjectInstance.load(path)
+        return self.cache[category, name]
+
+
+def _setup_v1(scene, task, mode: str, record: dict, instance: _Instances, seed: int):
+    """A version-1 record's trial rebuilt from its seed, on the split its instances belong to."""
+    from rndf.evaluation.relational import setup_matches, trial_setup
+    from rndf.io import rng_for
+
+    parent = instance(task.parent, record["parent"])
+    split = parent.meta["split"]
+    parents = list_instances(instance.dir / task.parent, split)
+    children = list_instances(instance.dir / task.child, split)
+    setup = trial_setup(scene, mode, parents, children, rng_for(seed, "evaluate", task.name, mode, record["trial"]))
+    if not setup_matches(setup, record):
+        raise RndfError(f"rejudge: trial {record['trial']} is not the pair or poses that seed {seed} gives on the "
+                        f"{split} split of {instance.dir}; pass the run's --objects-dir and --seed")
+    return setup.parent, setup.child, setup.parent_judged
+
+
+def _released(record: dict, parent_pose, T_B, parent_judged) -> np.ndarray:
+    predicted = np.asarray(T_B, float) @ np.asarray(record["child_pose"], float)
+    return np.asarray(parent_judged, float) @ np.linalg.inv(np.asarray(parent_pose, float)) @ predicted
+
+
+def rejudge_run(run_dir: str | Path, objects_dir: str | Path | None = None, seed: int | None = None) -> dict:
+    from omegaconf import OmegaConf
+
+    from rndf.sim import Scene
+    from rndf.tasks.success import check_success
+
+    run_dir = Path(run_dir)
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    task, mode = load_task(metrics["task"]), metrics["pose"]
+    objects_dir = Path(objects_dir or metrics.get("objects_dir") or "data/objects")
+    seed = int(metrics.get("seed", 123) if seed is None else seed)
+    instance = _Instances(objects_dir)
+    scene_cfg = OmegaConf.to_container(OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "scene"
+                                                      / "reference.yaml"), resolve=True)
+    trials = []
+    with reading_test_split("rndf.evaluation.rejudge"), Scene(scene_cfg) as scene:
+        for r in read_trials(run_dir):
+            if "T_B" not in r:
+                trials.append({"trial": r["trial"], "error": r.get("error"), "reproduced": "error" in r,
+                               "recorded": rules(r), "now": rules({})})
+                continue
+            if r.get("record_version", 1) >= 2:
+                parent, child = instance(task.parent, r["parent"]), instance(task.child, r["child"])
+                parent_judged = r["parent_judged_pose"]
+            else:
+                parent, child, parent_judged = _setup_v1(scene, task, mode, r, instance, seed)
+            row = {"trial": r["trial"]}
+            for key, T_B, recorded in (("", r["T_B"], r),
+                                       ("before_refinement", r.get("info", {}).get("T_B_before_refinement"),
+                                        r.get("before_refinement"))):
+                if T_B is None or recorded is None:
+                    continue
+                released = (np.asarray(recorded["placed_child_pose"], float) if "placed_child_pose" in recorded
+                            else _released(r, r["parent_pose"], T_B, parent_judged))
+                now = check_success(scene, parent, child, np.asarray(parent_judged, float), released, task.success,
+                                    relation=task.relation).to_dict()
+                # a record judged before in_place existed: its criteria must come again, its success
+                # is the held rule's (the placement criterion may now fail it: that is the comparison)
+                keys = ("success", *CRITERIA) if "in_place" in recorded else HELD_CRITERIA
+                same = all(bool(now[c]) == bool(recorded[c]) for c in keys)
+                if "final_child_pose" in recorded:
+                    same &= bool(np.allclose(now["final_child_pose"], recorded["final_child_pose"], atol=1e-6))
+                out = {"reproduced": bool(same), "recorded": rules(recorded), "now": rules(now),
+                       "in_place": now["in_place"], "placement": now["placement"]}
+                if key:
+                    row[key] = out
+                else:
+                    row.update(out)
+            trials.append(row)
+    return {"summary": summarise_rules(run_dir, metrics, trials), "trials": trials}
+
+
+def summarise_rules(run_dir: Path, metrics: dict, trials: list[dict]) -> dict:
+    def rate(rows, rule):
+        return float(np.mean([row["now"][rule] for row in rows])) if rows else 0.0
+
+    changed = [t["trial"] for t in trials if t["now"]["held"] and not t["now"]["success"]]
+    out = {"run": str(run_dir), "task": metrics["task"], "pose": metrics["pose"], "method": metrics.get("method"),
+           "n_trials": len(trials), "reproduced": int(sum(t["reproduced"] for t in trials)),
+           **{f"{rule}_rate": rate(trials, rule) for rule in RULES},
+           "recorded_success_rate": float(np.mean([t["recorded"]["success"] for t in trials])) if trials else 0.0,
+           "placement_failed": changed}
+    before = [t["before_refinement"] for t in trials if "before_refinement" in t]
+    if before:
+        out["before_refinement"] = {"n_trials": len(before), "reproduced": int(sum(b["reproduced"] for b in before)),
+                                    **{f"{rule}_rate": rate(before, rule) for rule in RULES}}
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+", type=Path, help="evaluation run directories (metrics.json, trials.jsonl)")
+    ap.add_argument("--objects-dir", type=Path, default=None,
+                    help="where the run's instances are (default: the run's own, else data/objects)")
+    ap.add_argument("--seed", type=int, default=None, help="version-1 records: the run's eval.seed (default: its own)")
+    ap.add_argument("--out", type=Path, default=None, help="write every run's per-trial outcomes here (JSON)")
+    args = ap.parse_args(argv)
+    try:
+        results = [rejudge_run(d, args.objects_dir, args.seed) for d in args.runs]
+    except RndfError as exc:
+        raise SystemExit(f"rejudge: {exc}") from None
+    for res in results:
+        print(json.dumps(res["summary"]))
+    if args.out:
+        from rndf.io import write_json
+
+        write_json(args.out, results)
+
+
+if __name__ == "__main__":
+    main()
