@@ -47,6 +47,7 @@ eval:
                        max_shift: 0.03, max_rotation_deg: 45.0, roles: [parent, child]}
   predictions_from: null  # an rndf / rndf_ebm run dir of the same setting: its localisations are taken, not redone
   threads: 2
+  workers: 1              # judge the trials in this many processes (threads // workers torch threads each; same records)
   resume: true            # a killed run (or a longer one) takes the trials in out_dir/trials.partial.jsonl of the same setting
   record: false           # per-trial recordings under out_dir/recordings/ (trial_NNNN.rrd / .mcap)
   record_formats: [rrd, mcap]   # Rerun optimisation trace, MCAP rollout (Foxglove schemas)

@@ -254,10 +254,16 @@ def evaluate(cfg: DictConfig) -> dict:
 
     from rndf.evaluation.relational import markdown_table, run_trials, summarise
     from rndf.tasks.success import CRITERIA
+    from rndf.errors import RndfError
     from rndf.io import atomic_path, ensure_dir, write_json
     from rndf.objects.splits import reading_test_split
     from rndf.tasks.spec import TaskSpec
 
+    workers = int(cfg.eval.workers)
+    if workers < 1:
+        raise RndfError(f"eval.workers={workers}: at least 1 process")
+    if workers > 1 and cfg.eval.record:
+        raise RndfError("eval.workers > 1 does not record trials (eval.record=true): record with eval.workers=1")
     torch.set_num_threads(int(cfg.eval.threads))
     task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
     with reading_test_split("pipelines.evaluate"):   # the evaluation is the test split's one reader
@@ -275,7 +281,7 @@ def evaluate(cfg: DictConfig) -> dict:
     source = None if cfg.eval.record else prov["source_sha256"]
     done = judged_trials(out, key, source) if cfg.eval.get("resume", True) else {}
     n_trials = int(cfg.eval.n_trials)
-    with open_partial(partial, key, done) as log:
+    with open_partial(partial, key, done) as log, _trial_pool(cfg, workers) as map_trials:
         def on_trial(rec: dict) -> None:
             log.write(json.dumps(rec, sort_keys=True) + "\n")
             log.flush()
@@ -285,7 +291,7 @@ def evaluate(cfg: DictConfig) -> dict:
 
         records = run_trials(task, cfg.eval.pose, predict, parents, children, scene_cfg, n_trials,
                              int(cfg.eval.seed), on_trial=on_trial, recorder_for=recorder_for, done=done,
-                             place=placer(cfg))
+                             place=placer(cfg), map_trials=map_trials)
     metrics = summarise(records, task.name, cfg.eval.pose, cfg.eval.method)
     metrics.update(seed=int(cfg.eval.seed), split=str(cfg.eval.split), objects_dir=str(cfg.objects_dir),
                    resumed_trials=sum(r["trial"] in done for r in records), resume_key=key)
@@ -302,11 +308,58 @@ def evaluate(cfg: DictConfig) -> dict:
     return {**metrics, "table": table}
 
 
+@contextmanager
+def _trial_pool(cfg: DictConfig, workers: int):
+    """`eval.workers` > 1: a map over trial indices that judges them in that many processes (spawned,
+    each with its own PyBullet client, predictor and eval.threads // workers torch threads), yielding
+    the records in index order; None (judge in this process) for one worker. A trial's outcome
+    depends only on (seed, task, pose mode, index), so the records are those of one process."""
+    if workers == 1:
+        yield None
+        return
+    import multiprocessing as mp
+
+    resolved = OmegaConf.to_container(cfg, resolve=True)
+    resolved.pop("hydra", None)
+    threads = max(1, int(cfg.eval.threads) // workers)
+    with mp.get_context("spawn").Pool(workers, _worker_init, (resolved, threads)) as pool:
+        yield lambda indices: pool.imap(_worker_trial, indices)
+
+
+_WORKER: dict = {}
+
+
+def _worker_init(resolved: dict, threads: int) -> None:
+    import torch
+
+    from rndf.objects.splits import reading_test_split
+    from rndf.sim import Scene
+    from rndf.tasks.spec import TaskSpec
+
+    torch.set_num_threads(threads)
+    cfg = OmegaConf.create(resolved)
+    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    with reading_test_split("pipelines.evaluate"):
+        parents, children = _instances(cfg, "parent"), _instances(cfg, "child")
+    scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
+    predict = predictor(cfg, task) or _oracle_predictor(task, scene_cfg)
+    _WORKER.update(cfg=cfg, task=task, parents=parents, children=children, predict=predict, place=placer(cfg),
+                   scene=Scene(scene_cfg))
+
+
+def _worker_trial(index: int) -> dict:
+    from rndf.evaluation.relational import run_trial
+
+    w = _WORKER
+    return run_trial(w["scene"], w["task"], w["cfg"].eval.pose, w["predict"], w["parents"], w["children"],
+                     int(w["cfg"].eval.seed), index, None, w["place"])
+
+
 # Each judged trial is appended to PARTIAL as it ends, so a killed run resumes; a finished run's
 # metrics.json keeps its resume key, so running the same setting again (or a longer run) reuses its trials.
 from rndf.evaluation.trial_log import PARTIAL  # noqa: E402
 # Settings that do not change any trial's outcome: a run differing only in these may resume.
-_NOT_IN_RESUME_KEY = ("n_trials", "threads", "out_dir", "resume", "record", "record_formats", "record_every",
+_NOT_IN_RESUME_KEY = ("n_trials", "threads", "workers", "out_dir", "resume", "record", "record_formats", "record_every",
                       "record_sim_every")
 # profile keys that only say how DVC trains the NDFs (the checkpoints are inputs, hashed in the key);
 # dropped rather than kept so that the keys of runs from before they existed stay the same

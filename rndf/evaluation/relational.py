@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 import traceback
 from dataclasses import dataclass
-from typing import Callable, Mapping, Sequence
+from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -366,24 +366,32 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
 def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children, scene_cfg: Mapping,
                n_trials: int, seed: int, on_trial: Callable[[dict], None] | None = None,
                recorder_for: Callable[[int], object] | None = None,
-               done: Mapping[int, dict] | None = None, place: Placer | None = None) -> list[dict]:
+               done: Mapping[int, dict] | None = None, place: Placer | None = None,
+               map_trials: Callable[[list[int]], Iterable[dict]] | None = None) -> list[dict]:
     """Trials 0..n_trials-1; those in `done` (index -> record, from an interrupted run of the same
     setting) are taken as they are: a trial's randomness depends only on (seed, task, mode, index).
-    `place`: see `run_trial`."""
+    `place`: see `run_trial`. `map_trials(indices)`, when given, judges the trials elsewhere (other
+    processes, `pipelines.evaluate`'s `eval.workers`) and yields their records in that order;
+    `predict`, `recorder_for` and `place` are then unused."""
     if mode not in POSE_MODES:
         raise RndfError(f"eval.pose must be one of {', '.join(POSE_MODES)}, not '{mode}'")
-    records, done = [], done or {}
-    with Scene(scene_cfg) as scene:
-        for i in range(n_trials):
-            if i in done:
-                records.append(done[i])
-                continue
-            recorder = recorder_for(i) if recorder_for is not None else None
-            rec = run_trial(scene, task, mode, predict, parents, children, seed, i, recorder, place)
-            records.append(rec)
+    done = done or {}
+    todo = [i for i in range(n_trials) if i not in done]
+    fresh: dict[int, dict] = {}
+
+    def judged(records: Iterable[dict]) -> None:
+        for rec in records:
+            fresh[int(rec["trial"])] = rec
             if on_trial is not None:
                 on_trial(rec)
-    return records
+
+    if map_trials is not None:
+        judged(map_trials(todo))
+    else:
+        with Scene(scene_cfg) as scene:
+            judged(run_trial(scene, task, mode, predict, parents, children, seed, i,
+                             recorder_for(i) if recorder_for is not None else None, place) for i in todo)
+    return [done[i] if i in done else fresh[i] for i in range(n_trials)]
 
 
 def markdown_table(metrics: Sequence[dict]) -> str:

@@ -425,3 +425,25 @@ def test_every_trial_is_rejudged_from_its_record_alone(tmp_path, objects_dir):
     assert rejudge_run(old)["summary"]["reproduced"] == 3
     rejudge_main([str(out), "--out", str(tmp_path / "r.json")])
     assert json.loads((tmp_path / "r.json").read_text())[0]["summary"]["n_trials"] == 3
+
+
+def test_trials_judged_in_two_processes_are_those_of_one(tmp_path, objects_dir):
+    """eval.workers=2: each process has its own PyBullet client and predictor; the records (all
+    but the seconds) and the metrics are those of one process, in trial order."""
+    import json
+
+    from pipelines.evaluate import evaluate
+
+    def run(out, *extra):
+        m = evaluate(compose_config("evaluate", ["task=mug_on_rack", f"objects_dir={objects_dir}",
+                                                 "eval.method=oracle", "eval.pose=both_arbitrary", f"eval.out_dir={out}",
+                                                 "eval.n_trials=4", "eval.seed=9", *extra]))
+        recs = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+        return m, [{k: v for k, v in r.items() if "seconds" not in k} for r in recs]
+
+    m1, one = run(tmp_path / "one", "eval.workers=1", "eval.threads=1")
+    m2, two = run(tmp_path / "two", "eval.workers=2", "eval.threads=2")
+    assert [r["trial"] for r in two] == [0, 1, 2, 3] and one == two
+    assert m1["success_rate"] == m2["success_rate"] and m1["resume_key"] == m2["resume_key"]
+    with pytest.raises(RndfError, match="eval.workers=0"):
+        run(tmp_path / "none", "eval.workers=0")
