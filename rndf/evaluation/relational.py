@@ -206,6 +206,16 @@ def spec_success_rate(records: Sequence[Mapping]) -> float | None:
     return float(np.mean([bool(r.get("contact") and r.get("upright") and r.get("fell_away")) for r in judged]))
 
 
+def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> list[float]:
+    """The Wilson score interval of a success rate (scipy's binomtest); [0, 1] without trials."""
+    if n == 0:
+        return [0.0, 1.0]
+    from scipy.stats import binomtest
+
+    ci = binomtest(int(successes), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return [float(ci.low), float(ci.high)]
+
+
 def held_success_rate(records: Sequence[Mapping]) -> float | None:
     """Success without the placement criterion (contact, upright, the overlap limit and the flip
     test: held by the parent, anywhere): shows what `in_place` changes. None where not recorded."""
@@ -354,7 +364,9 @@ def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dic
                                         "lost": int(sum(b and not a for a, b in zip(now, then)))}}
     return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired, **energy_curve(records),
             **registration_summary(records), **placement_summary(records),
-            "success_rate": rate("success"), **_if_known("spec_success_rate", spec_success_rate(records)),
+            "success_rate": rate("success"),
+            "success_ci95": wilson_interval(sum(bool(r.get("success")) for r in records), n),
+            **_if_known("spec_success_rate", spec_success_rate(records)),
             **_if_known("held_success_rate", held_success_rate(records)),
             "rates": {c: rate(c) for c in CRITERIA},
             "failures": {c: int(sum(not r.get(c) for r in records)) for c in CRITERIA},

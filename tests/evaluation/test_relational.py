@@ -298,6 +298,7 @@ def test_the_specs_success_rate_leaves_out_only_the_overlap_limit():
     assert spec_success_rate(records) == 0.4
     m = summarise(records, "t", "upright", "rndf")
     assert m["success_rate"] == 0.2 and m["spec_success_rate"] == 0.4
+    assert m["success_ci95"] == pytest.approx([0.0362, 0.6245], abs=1e-4)     # Wilson, 1 of 5
     older = {k: v for k, v in ok.items() if k != "fell_away"}      # recorded before fell_away was kept
     assert spec_success_rate([ok, older]) is None and "spec_success_rate" not in summarise([older], "t", "upright", "rndf")
 
