@@ -1,106 +1,114 @@
-"""Seconds per relational trial and the cost of recording it, side by side in one run.
+"""Seconds per stage of an R-NDF trial, side by side for several settings on the same trials.
 
-    python benchmarks/relation_speed.py [--task mug_on_rack] [--model default] [--trials 3]
+    python benchmarks/relation_speed.py --tasks mug_on_rack bowl_on_mug bottle_in_container \
+        --trials 20 --split test --threads 2 \
+        --setting defaults: --setting fast:eval.localize.n_query=128,eval.localize.n_iters=60
 
-Uses freshly initialised NDFs of the chosen size (speed does not depend on the weights), targets
-built from the task's demos (data/demos/<task>, `dvc repro demos`), and the evaluation harness on
-upright test trials, with the evaluation's localisation settings (`eval.localize` in
-conf/evaluate.yaml): once without recording, once without recording and with every init run to
-the end (no `prune_after`), once recording as `eval.record=true` does (a Rerun trace every 5th
-iteration and an MCAP rollout every 10th physics step). Prints seconds per trial, inference
-seconds, and the file sizes.
+Each `--setting NAME:key=value,...` is a list of `pipelines.evaluate` overrides (Hydra syntax; an
+empty list is the config's defaults). Every setting runs the same trials (same seed, split and
+pose) through `pipelines.evaluate.evaluate` in this process, one after another, so the seconds are
+comparable within one run and never across runs or machines. Per task it prints the median seconds
+of each stage (each localisation, the registration, the refinement, the clearance step, the
+physics check, the whole inference, the whole trial), each setting's ratio to the first, and the
+success of each setting with the trials whose outcome differs from the first's. The records are
+kept under `--out/<task>/<setting>/`. Choices are made on `--split val` (the default); `--split
+test` is for reporting a choice once.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-import torch
-from omegaconf import OmegaConf
 
-from _release_on_train import config_on_split
-from rndf.demos import read_demos
-from rndf.evaluation.relational import run_trials
-from rndf.inference.relation import LocalizeSettings, build_targets, infer_relation
-from rndf.models import NDF, NDFConfig
-from rndf.objects.instance import list_instances
-from rndf.recording import RolloutWriter, TrialRecorder, TrialRecording
-from rndf.tasks import load_task
+from hydra import compose, initialize_config_dir
 
 ROOT = Path(__file__).resolve().parents[1]
+STAGES = (("parent localisation", lambda r: r["info"].get("parent_localise_seconds")),
+          ("child localisation", lambda r: r["info"].get("child_localise_seconds")),
+          ("registration", lambda r: r["info"].get("registration", {}).get("seconds")),
+          ("refinement", lambda r: r["info"].get("refine_seconds")),
+          ("clearance", lambda r: r["info"].get("placement", {}).get("seconds")),
+          ("physics check", lambda r: r.get("judge_seconds")),
+          ("inference (all of the above but physics)", lambda r: r.get("inference_seconds")),
+          ("trial", lambda r: r.get("seconds")))
+
+
+def parse_setting(spec: str) -> tuple[str, list[str]]:
+    name, sep, rest = spec.partition(":")
+    if not sep or not name:
+        raise SystemExit(f"relation_speed: --setting {spec!r}: expected NAME:key=value,... (NAME: for the defaults)")
+    overrides = [kv for kv in rest.split(",") if kv]
+    bad = [kv for kv in overrides if "=" not in kv]
+    if bad:
+        raise SystemExit(f"relation_speed: --setting {name}: {', '.join(bad)} is not key=value")
+    return name, overrides
+
+
+def run(task: str, name: str, overrides: list[str], args) -> list[dict]:
+    from pipelines.evaluate import evaluate
+
+    out = args.out / task / name
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
+        cfg = compose("evaluate", overrides=[f"task={task}", "eval.method=rndf", f"eval.pose={args.pose}",
+                                             f"eval.split={args.split}", f"eval.n_trials={args.trials}",
+                                             f"eval.seed={args.seed}", f"eval.threads={args.threads}",
+                                             f"eval.out_dir={out}", "eval.resume=false", *overrides])
+    t0 = time.perf_counter()
+    evaluate(cfg)
+    wall = time.perf_counter() - t0
+    records = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    print(f"{task} / {name}: {len(records)} trials in {wall:.0f} s", flush=True)
+    return records
+
+
+def median(records: list[dict], get) -> float | None:
+    v = [x for r in records if "info" in r and (x := get(r)) is not None]
+    return float(np.median(v)) if v else None
+
+
+def table(task: str, runs: dict[str, list[dict]]) -> str:
+    names = list(runs)
+    first = names[0]
+    head = "| stage (median s) | " + " | ".join(names) + " | " + " | ".join(f"{n} / {first}" for n in names[1:]) + " |"
+    rows = [f"### {task}", "", head, "|---" * (1 + 2 * len(names) - 1) + "|"]
+    for label, get in STAGES:
+        vals = [median(runs[n], get) for n in names]
+        if all(v is None for v in vals):
+            continue
+        fmt = ["-" if v is None else f"{v:.3f}" for v in vals]
+        ratio = ["-" if v is None or not vals[0] else f"{v / vals[0]:.2f}x" for v in vals[1:]]
+        rows.append(f"| {label} | " + " | ".join(fmt) + " | " + " | ".join(ratio) + " |")
+    base = {r["trial"]: bool(r.get("success")) for r in runs[first]}
+    rows.append("")
+    for n in names:
+        ok = [bool(r.get("success")) for r in runs[n]]
+        differ = sorted(r["trial"] for r in runs[n] if bool(r.get("success")) != base.get(r["trial"]))
+        rows.append(f"- {n}: success {100 * np.mean(ok):.0f} % ({sum(ok)} / {len(ok)})"
+                    + ("" if n == first else f"; trials whose outcome differs from {first}: {differ or 'none'}"))
+    return "\n".join(rows)
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--task", default="mug_on_rack")
-    ap.add_argument("--model", default="default")
-    ap.add_argument("--trials", type=int, default=3)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tasks", nargs="+", default=["mug_on_rack", "bowl_on_mug", "bottle_in_container"])
+    ap.add_argument("--pose", default="upright")
+    ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--split", default="val", help="val to choose; test to report a choice once")
+    ap.add_argument("--seed", type=int, default=123)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--out", type=Path, default=Path("/tmp/rndf_relation_speed"))
-    ap.add_argument("--release", action="store_true",
-                    help="use the committed models/ndf_<category>.ckpt and models/targets_<task>.pt")
+    ap.add_argument("--setting", action="append", default=None,
+                    help="NAME:key=value,... (repeatable; the first is the baseline); default: the defaults")
+    ap.add_argument("--out", type=Path, default=Path("outputs/relation_speed"))
     args = ap.parse_args()
-    torch.set_num_threads(args.threads)
-    task = load_task(args.task)
-    model = NDFConfig.from_dict(OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "model" / f"{args.model}.yaml")))
-    # the evaluation's own settings (inits, iterations, points, surface term, pruning)
-    settings = LocalizeSettings(**OmegaConf.to_container(config_on_split(task.name, "val")[0].eval.localize))
-    if args.release:
-        from rndf.inference.relation import Relation
-
-        rel = Relation.load(task.name, ROOT / "models", settings)
-        parent, child, targets = rel.parent_ndf, rel.child_ndf, rel.targets
-        args.model = "release checkpoints"
-    else:
-        torch.manual_seed(0)
-        parent, child = NDF(model, task.parent).eval(), NDF(model, task.child).eval()
-        targets = build_targets(task.name, parent, child, read_demos(ROOT / "data" / "demos" / task.name)[:2],
-                                rounds=0, settings=settings)
-    scene = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "scene" / "reference.yaml"))
-    objects = ROOT / "data" / "objects"
-    parents, children = list_instances(objects / task.parent, "val"), list_instances(objects / task.child, "val")
-
-    def predictor(s: LocalizeSettings):
-        def predict(p, c, seed, recorder=None):
-            return infer_relation(parent, child, targets, p, c, s, seed, recorder).T_B, {}
-        predict.accepts_recorder = True
-        return predict
-
-    rows = []
-    def recording(i):
-        return TrialRecording(TrialRecorder(args.out / f"trial_{i}.rrd", every=5),
-                              RolloutWriter(args.out / f"trial_{i}.mcap", {"trial": i}, {}, every=10))
-
-    pruned = settings.prune_after is not None
-    runs = [("not recorded", settings, None),
-            *([("not recorded, every init to the end", replace(settings, prune_after=None, prune_keep=None), None)]
-              if pruned else []),
-            ("recorded (.rrd + .mcap)", settings, recording)]
-    for label, s, factory in runs:
-        t0 = time.perf_counter()
-        recs = run_trials(task, "upright", predictor(s), parents, children, scene, args.trials, seed=0,
-                          recorder_for=factory)
-        wall = (time.perf_counter() - t0) / args.trials
-        inf = float(np.mean([r["inference_seconds"] for r in recs]))
-        sizes = {}
-        for r in recs:
-            for path in r.get("recordings", []):
-                sizes.setdefault(Path(path).suffix, []).append(Path(path).stat().st_size / 2**20)
-        rows.append((label, wall, inf, {k: float(np.mean(v)) for k, v in sizes.items()}))
-    prune = f", best {settings.prune_keep} on after {settings.prune_after}" if pruned else ""
-    print(f"{args.task}, model={args.model}, {settings.n_inits} inits x {settings.n_iters} iterations{prune}, "
-          f"{len(targets.query)} queries, {args.trials} upright trials, {args.threads} threads\n")
-    print("| | s / trial | inference s / trial | .rrd MiB / trial | .mcap MiB / trial |")
-    print("|---|---|---|---|---|")
-    for label, wall, inf, size in rows:
-        print(f"| {label} | {wall:.2f} | {inf:.2f} | {size.get('.rrd', 0):.2f} | {size.get('.mcap', 0):.2f} |")
-    print(f"\nrecording costs {100 * (rows[-1][1] / rows[0][1] - 1):+.1f}% wall time per trial")
-    if pruned:
-        print(f"pruning: {rows[0][1] / rows[1][1]:.2f}x the wall time per trial of every init to the end")
+    settings = [parse_setting(s) for s in (args.setting or ["defaults:"])]
+    print(f"{args.trials} {args.pose} trials on the {args.split} split, seed {args.seed}, {args.threads} threads\n")
+    for task in args.tasks:
+        runs = {name: run(task, name, overrides, args) for name, overrides in settings}
+        print("\n" + table(task, runs) + "\n", flush=True)
 
 
 if __name__ == "__main__":

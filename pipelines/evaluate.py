@@ -142,6 +142,8 @@ def predictor(cfg: DictConfig, task):
                 res = infer_relation(parent_ndf, child_ndf, targets, parent_points, child_points, settings, seed,
                                      recorder)
                 return res.T_B, {"parent_loss": res.parent_frame.loss, "child_loss": res.child_frame.loss,
+                                 "parent_localise_seconds": res.parent_frame.seconds,
+                                 "child_localise_seconds": res.child_frame.seconds,
                                  "parent_query_origin": res.parent_frame.pose[:3, 3].tolist(),
                                  "child_query_origin": res.child_frame.pose[:3, 3].tolist(),
                                  "parent_query_pose": res.parent_frame.pose.tolist(),

@@ -272,8 +272,9 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
             if hasattr(recorder, "prediction"):
                 recorder.prediction(T_B)
             trace = getattr(recorder, "sim_trace", None)
+        t2 = time.perf_counter()
         result = judge_relation(scene, task, setup, T_B, trace, getattr(recorder, "trace_every", 10))
-        record.update(result.to_dict())
+        record.update(result.to_dict(), judge_seconds=time.perf_counter() - t2)
         if "T_B_before_refinement" in info:
             unrefined = info["T_B_before_refinement"]
             record["before_refinement"] = {**_judge_unrefined(scene, task, setup, unrefined),

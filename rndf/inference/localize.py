@@ -53,6 +53,7 @@ class LocalizationResult:
     init_poses: np.ndarray         # (n_inits, 4, 4)
     best_init: int
     loss_curve: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (iters, n_inits)
+    seconds: float = 0.0           # wall time of the localisation (encoding included)
 
 
 def _as_tensor(x, name: str, dtype: torch.dtype) -> torch.Tensor:
@@ -102,6 +103,9 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     amplify: measured in docs/figures.md, "Init pruning"); the result changes when a dropped
     init would have won.
     """
+    import time
+
+    t_start = time.perf_counter()
     dtype = next(ndf.parameters()).dtype
     q = _as_tensor(query, "query set", dtype)
     pts, objective = _match_term(MatchTerm(ndf, points, target), q, dtype)
@@ -162,7 +166,8 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     poses = np.tile(np.eye(4), (n_inits, 1, 1))
     poses[:, :3, :3] = so3_exp(held_w).double().numpy()
     poses[:, :3, 3] = held_t.double().numpy()
-    return LocalizationResult(poses[best], float(final[best]), final, poses, best, np.stack(curve))
+    return LocalizationResult(poses[best], float(final[best]), final, poses, best, np.stack(curve),
+                              time.perf_counter() - t_start)
 
 
 def _keep_inits(opt: torch.optim.Adam, w: torch.Tensor, t: torch.Tensor, keep: np.ndarray, lr: float):
