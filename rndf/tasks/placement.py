@@ -100,16 +100,18 @@ def peg_through_handle(rel: RelationSpec, parent: ObjectInstance, child: ObjectI
     a, _ = _world_frame(parent, rel.parent_base_frame, parent_pose)
     b, _ = _world_frame(parent, rel.parent_frame, parent_pose)
     o, n = _world_frame(child, rel.child_frame, child_pose)
+    s = float(np.clip((o - a).dot(b - a) / (b - a).dot(b - a), 0.0, 1.0))
+    near = {"handle_to_peg_m": float(np.linalg.norm(a + s * (b - a) - o))}   # handle origin to the peg segment
     denom = float(n.dot(b - a))
     t = float(n.dot(o - a)) / denom if abs(denom) > 1e-9 else np.inf
     if not 0.0 <= t <= 1.0:
-        return Placement(False, {"peg_crosses_handle_plane": False})
+        return Placement(False, {"peg_crosses_handle_plane": False, **near})
     q = a + t * (b - a)
     scene = _raycaster(child, child_pose)
     reach = _hits(scene, q, _plane_directions(n))
     enclosed = bool(np.all(reach <= _size(child)))
     outside = not _inside(scene, q)
-    return Placement(enclosed and outside, {"peg_crosses_handle_plane": True, "peg_along": t,
+    return Placement(enclosed and outside, {"peg_crosses_handle_plane": True, "peg_along": t, **near,
                                             "peg_to_handle_origin_m": float(np.linalg.norm(q - o)),
                                             "handle_encloses_peg": enclosed, "peg_outside_child": outside})
 
