@@ -28,7 +28,7 @@ eval:
   # surface_weight: the query points' distances to the cloud (chosen on train instances: benchmarks/surface_weight_sweep.py)
   # prune_after / prune_keep: after that many iterations only the best prune_keep inits go on (0.67-0.71x the
   # localisation time; same poses on 24 of 24 train localisations and 18 of 20 test trials: docs/figures.md, "Init pruning")
-  localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000, n_query: null, reach: null, surface_weight: 0.3, surface_clip: 0.1,
+  localize: {n_inits: 10, n_iters: 150, lr: 0.01, lr_final: null, n_points: 1000, n_query: null, reach: null, surface_weight: 0.3, surface_clip: 0.1,
              prune_after: 50, prune_keep: 5}
   # ransac: open3d (Open3D's, parallel: not reproducible, isl-org/Open3D#7475; the committed figures) or
   # seeded (rndf.baselines.patch_match.seeded_ransac: the same trial and seed give the same coarse pose)

@@ -81,8 +81,8 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
                    init_translations: np.ndarray | None = None,
                    callback: Callable[[int, torch.Tensor, torch.Tensor], None] | None = None,
                    also: Sequence[MatchTerm | SurfaceTerm] = (), max_offset: float | None = None,
-                   prune_after: int | None = None, prune_keep: int | None = None
-                   ) -> LocalizationResult:
+                   prune_after: int | None = None, prune_keep: int | None = None,
+                   lr_final: float | None = None) -> LocalizationResult:
     """Localise the canonical (zero-mean) `query` (M, 3) on the cloud `points` (N, 3).
 
     `target` (M, D) are the descriptors the posed query set should have. `init_rotations`
@@ -102,6 +102,9 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     followed unpruned, up to the float rounding of a smaller batch (which 150 iterations can
     amplify: measured in docs/figures.md, "Init pruning"); the result changes when a dropped
     init would have won.
+    `lr_final`: the step size falls from `lr` to `lr_final` along a half cosine over the
+    iterations (torch's LambdaLR; None: `lr` throughout): large early steps turn a far init
+    round in few iterations, small late ones settle it.
     """
     import time
 
@@ -132,6 +135,13 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
                 t.copy_(c + d * (max_offset / d.norm(dim=-1, keepdim=True).clamp_min(max_offset)))
     leash()
     opt = torch.optim.Adam([w, t], lr=lr)
+
+    def lr_factor(it: int) -> float:
+        if lr_final is None:
+            return 1.0
+        f = lr_final / lr
+        return f + (1.0 - f) * 0.5 * (1.0 + np.cos(np.pi * min(it, n_iters) / max(n_iters, 1)))
+    sched = torch.optim.lr_scheduler.LambdaLR(opt, lr_factor)
     curve = []
     alive = np.arange(n_inits)                                   # inits still optimised
     final = np.full(n_inits, np.nan)
@@ -157,9 +167,11 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
             opt.zero_grad()
             losses.sum().backward()
             opt.step()
+            sched.step()
             if prune_after is not None and it == prune_after and prune_keep is not None and prune_keep < len(alive):
                 keep = np.sort(np.argsort(final[alive], kind="stable")[:max(1, prune_keep)])
                 w, t, opt = _keep_inits(opt, w, t, keep, lr)
+                sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda k, done=it + 1: lr_factor(done + k))
                 alive = alive[keep]
             leash()
     best = int(np.argmin(final))

@@ -31,6 +31,7 @@ class LocalizeSettings:
     n_inits: int = 10
     n_iters: int = 150
     lr: float = 1e-2
+    lr_final: float | None = None  # the step size falls to this along a half cosine (None: lr throughout)
     n_points: int = 1000           # clouds are subsampled to this many points
     n_query: int | None = None     # localise with this many of the query points (None: all)
     reach: float | None = None     # keep the query origin within reach x the cloud's radius of its centroid
@@ -155,11 +156,11 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
         res = localize_frame(ndf, points, query[keep], target[keep],
                              n_inits=s.n_inits, n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)),
                              callback=callback, also=also, max_offset=max_offset,
-                             prune_after=s.prune_after, prune_keep=s.prune_keep)
+                             prune_after=s.prune_after, prune_keep=s.prune_keep, lr_final=s.lr_final)
         return _shift_query_origin(res, offset)
     return localize_frame(ndf, points, query, target, n_inits=s.n_inits,
                           n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)), callback=callback,
-                          also=also, max_offset=max_offset, prune_after=s.prune_after, prune_keep=s.prune_keep)
+                          also=also, max_offset=max_offset, prune_after=s.prune_after, prune_keep=s.prune_keep, lr_final=s.lr_final)
 
 
 def _shift_query_origin(res: LocalizationResult, offset: np.ndarray) -> LocalizationResult:

@@ -170,3 +170,23 @@ def test_pruned_inits_follow_their_unpruned_trajectories_exactly():
     assert np.allclose(pruned.loss_curve[11:, dropped], pruned.loss_curve[10, dropped])
     assert pruned.best_init in kept and pruned.loss == pytest.approx(full.loss_curve[-1, kept].min(), rel=1e-5)
     assert seen and all(s == (6, 60, 3) for s in seen)      # a recorder still sees every init
+
+
+def test_a_cosine_step_size_ends_at_lr_final_and_is_constant_without_it():
+    offset = np.array([0.03, 0.0, 0.05])
+    ndf, cloud, query, target = _untrained_field_and_target(60, offset)
+    steps = {}
+    for name, lr_final in (("constant", None), ("same", 1e-2), ("cosine", 1e-3)):
+        seen = []
+
+        def record(it, X, losses, seen=seen):
+            seen.append(X[:, 0].clone())      # the first query point of every init, per iteration
+        res = localize_frame(ndf, cloud, query, target, n_inits=4, n_iters=40, lr=1e-2, seed=3,
+                             lr_final=lr_final, callback=record, prune_after=20, prune_keep=2)
+        steps[name] = (res, torch.stack(seen))
+    a, b = steps["constant"][0], steps["same"][0]
+    assert np.array_equal(a.init_poses, b.init_poses), "lr_final = lr is the constant step size"
+    moves = lambda X: (X[1:] - X[:-1]).norm(dim=-1).max(dim=-1).values  # noqa: E731 - largest move per iteration
+    cos, const = moves(steps["cosine"][1]), moves(steps["constant"][1])
+    assert torch.allclose(cos[:2], const[:2], rtol=0.05)          # the same steps at the start
+    assert cos[-5:].max() < 0.35 * const[-5:].max()                 # ten times smaller at the end
