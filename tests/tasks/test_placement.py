@@ -98,3 +98,28 @@ def test_a_placement_check_needs_the_relation_and_a_known_name(objects_dir, scen
         check_success(scene, rack, mug, pose, pose, HANG.success)
     with pytest.raises(RndfError, match="success.placement 'on_peg' is not one of"):
         check_placement("on_peg", HANG.relation, rack, mug, pose, pose)
+
+
+@pytest.mark.slow      # ~1 min: CoACD at the importer's default settings on a repaired mesh
+def test_an_artist_made_mug_hangs_by_its_imported_handle_frame(tmp_path, objects_dir, scene):
+    """pybullet_data's mug (an open, single-sided artist mesh the importer solidifies): its handle
+    frame from the importer's heuristic puts the oracle's hang through the hole on every rack, and
+    the placement criterion, from that frame and the mesh, passes it."""
+    import shutil
+
+    import pybullet_data
+
+    from rndf.objects.importer import DEFAULT_COACD, import_directory
+
+    src = tmp_path / "src"
+    src.mkdir()
+    shutil.copy(f"{pybullet_data.getDataPath()}/objects/mug.obj", src / "mug.obj")
+    import_directory("mug", src, tmp_path / "out", mesh_scale=1.0, coacd_cfg=DEFAULT_COACD, test_fraction=0.0)
+    (mug,) = list_instances(tmp_path / "out" / "mug")
+    assert mug.meta["params"]["repaired"]
+    for k, rack in enumerate(list_instances(objects_dir / "rack")):
+        rng = np.random.default_rng(k)
+        pp = make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)), (0.5, 0.0, scene.table_top))
+        cp = pp @ oracle_relation(scene, rack, mug, HANG.relation, rng)
+        result = check_success(scene, rack, mug, pp, cp, HANG.success, relation=HANG.relation)
+        assert result.success and result.placement["handle_to_peg_m"] < 0.01, (rack.name, result.placement)
