@@ -63,8 +63,16 @@ def make_mug(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sha
     theta = np.linspace(-end, end, 13)
     centre_line = np.stack([x_c + a_x * np.cos(theta), np.zeros_like(theta), z_c + a_z * np.sin(theta)], 1)
     handle = tube_along_curve(centre_line, r_h)
-
-    visual = union([_revolve(body_profile, visual_segments), *handle]) - _revolve(cavity, visual_segments)
+    body, hollow = _revolve(body_profile, visual_segments), _revolve(cavity, visual_segments)
+    visual = union([body, *handle]) - hollow
+    if drop_slivers(visual).genus() < 1:
+        # a wall that narrows downwards (bottom_ratio < 1) can leave the lower end's flat face
+        # short of the wall, so the handle is a hook, not a loop: carry each end on to the middle
+        # of the wall at its own height (mugs whose handle already closes are left as they were)
+        ends = [np.array([r_out(z) - t / 2, 0.0, z]) for z in (centre_line[0, 2], centre_line[-1, 2])]
+        centre_line = np.vstack([ends[0], centre_line, ends[1]])
+        handle = tube_along_curve(centre_line, r_h)
+        visual = union([body, *handle]) - hollow
     k = radial_match(visual_segments, collision_segments)
     wall_cell = [(r_out(tb) - t, tb), (r_out(tb), tb), (r_top, h), (r_top - t, h)]
     parts = [frustum(0.0, tb, k * r_bot, k * r_out(tb), collision_segments),

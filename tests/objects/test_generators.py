@@ -118,3 +118,31 @@ def test_missing_range_is_a_clear_error(ranges):
     bad = {k: v for k, v in ranges["mug"].items() if k != "wall"}
     with pytest.raises(ConfigError, match="'wall' missing"):
         generate("mug", bad, np.random.default_rng(0))
+
+
+GENUS = {"mug": 1, "bowl": 0, "bottle": 0, "rack": 0, "container": 0}
+
+
+def _dataset_instances(category, ranges, seeds, n):
+    from rndf.io import rng_for
+
+    for seed in seeds:
+        for i in range(n):
+            yield seed, i, generate(category, ranges[category], rng_for(seed, category, i), 48, 16)
+
+
+def test_every_mug_handle_closes_a_loop(ranges):
+    """A wall that narrows downwards once left the handle's lower end short of it: a hook, genus 0
+    (seed 0: instances 18, 53, 72, 81 and 83 of 100). Each handle now closes its loop."""
+    for seed, i, shape in _dataset_instances("mug", ranges, (0, 1), 100):
+        assert shape.visual.genus() == 1 and len(shape.visual.decompose()) == 1, (seed, i)
+
+
+@pytest.mark.slow      # ~2 min: 500 instances per category over 5 seeds, as the data stages draw them
+@pytest.mark.parametrize("category", CATEGORIES)
+def test_500_instances_per_category_are_one_watertight_body_of_the_right_genus(category, ranges):
+    for seed, i, shape in _dataset_instances(category, ranges, range(5), 100):
+        v, f = manifold_arrays(shape.visual)
+        mesh = trimesh.Trimesh(v, f, process=False)
+        assert mesh.is_watertight and len(mesh.split(only_watertight=False)) == 1, (category, seed, i)
+        assert shape.visual.genus() == GENUS[category], (category, seed, i, shape.visual.genus())
