@@ -19,7 +19,7 @@ from rndf.errors import ConfigError, RndfError
 
 SPLITS = ("train", "val", "test")
 
-_TEST_READER: ContextVar[str | None] = ContextVar("test_split_reader", default=None)
+_TEST_READER: ContextVar[str | None] = ContextVar("holder_of_test_split", default=None)
 
 
 def check_split(split: str) -> str:
@@ -38,7 +38,7 @@ def reading_test_split(reader: str):
         _TEST_READER.reset(token)
 
 
-def test_split_reader() -> str | None:
+def holder_of_test_split() -> str | None:
     """Who holds `reading_test_split()` now (None: nobody may read the test split)."""
     return _TEST_READER.get()
 

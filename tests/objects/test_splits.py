@@ -9,7 +9,7 @@ import pytest
 
 from rndf.errors import ConfigError, RndfError
 from rndf.objects.instance import list_instances
-from rndf.objects.splits import SPLITS, reading_test_split, split_counts, split_of, test_split_reader
+from rndf.objects.splits import SPLITS, holder_of_test_split, reading_test_split, split_counts, split_of
 
 REPO = Path(__file__).resolve().parents[2]
 # the evaluation and the re-judging of its records: the only code that may hold reading_test_split
@@ -39,9 +39,9 @@ def test_the_test_split_is_read_only_inside_the_evaluation(objects_dir):
     with pytest.raises(RndfError, match="test split is read only by the evaluation.*split=val"):
         list_instances(mugs, "test")
     with reading_test_split("a test"):
-        assert test_split_reader() == "a test"
+        assert holder_of_test_split() == "a test"
         assert [i.name for i in list_instances(mugs, "test")] == ["mug_0003"]
-    assert test_split_reader() is None
+    assert holder_of_test_split() is None
     with pytest.raises(RndfError, match="test split is read only"):
         list_instances(mugs, "test")
     with pytest.raises(ConfigError, match="not one of train, val, test"):
