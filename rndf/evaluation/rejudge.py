@@ -8,7 +8,8 @@ judged parent pose and the released child pose: the check runs again on exactly 
 unrefined pose of a refining method), without rebuilding the trial from its seed, and each
 criterion, the settled pose and the outcome are compared with the record. Records of version 1
 (no released pose) are rebuilt from (seed, task, pose mode, index) on the instances of the split
-that their names belong to, and must match the recorded pair and poses.
+that their names belong to, and must match the recorded pair and poses. The check runs in the
+reference scene (`conf/scene/reference.yaml`), the one every committed evaluation used.
 
 Prints per run, as a JSON line: how many trials reproduced every criterion, and the success rate
 by three rules on the same trials: `held` (contact, upright, overlap limit and flip test: the
