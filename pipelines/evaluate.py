@@ -283,7 +283,7 @@ def evaluate(cfg: DictConfig) -> dict:
     source = None if cfg.eval.record else prov["source_sha256"]
     done = judged_trials(out, key, source) if cfg.eval.get("resume", True) else {}
     n_trials = int(cfg.eval.n_trials)
-    with open_partial(partial, key, done) as log, _trial_pool(cfg, workers) as map_trials:
+    with open_partial(partial, key, done) as log, _trial_pool(cfg, workers, parents, children) as map_trials:
         def on_trial(rec: dict) -> None:
             log.write(json.dumps(rec, sort_keys=True) + "\n")
             log.flush()
@@ -311,11 +311,12 @@ def evaluate(cfg: DictConfig) -> dict:
 
 
 @contextmanager
-def _trial_pool(cfg: DictConfig, workers: int):
+def _trial_pool(cfg: DictConfig, workers: int, parents, children):
     """`eval.workers` > 1: a map over trial indices that judges them in that many processes (spawned,
-    each with its own PyBullet client, predictor and eval.threads // workers torch threads), yielding
-    the records in index order; None (judge in this process) for one worker. A trial's outcome
-    depends only on (seed, task, pose mode, index), so the records are those of one process."""
+    each with its own PyBullet client, predictor and eval.threads // workers torch threads, on the
+    instances this process loaded or imported), yielding the records in index order; None (judge in
+    this process) for one worker. A trial's outcome depends only on (seed, task, pose mode, index),
+    so the records are those of one process."""
     if workers == 1:
         yield None
         return
@@ -324,25 +325,22 @@ def _trial_pool(cfg: DictConfig, workers: int):
     resolved = OmegaConf.to_container(cfg, resolve=True)
     resolved.pop("hydra", None)
     threads = max(1, int(cfg.eval.threads) // workers)
-    with mp.get_context("spawn").Pool(workers, _worker_init, (resolved, threads)) as pool:
+    with mp.get_context("spawn").Pool(workers, _worker_init, (resolved, threads, parents, children)) as pool:
         yield lambda indices: pool.imap(_worker_trial, indices)
 
 
 _WORKER: dict = {}
 
 
-def _worker_init(resolved: dict, threads: int) -> None:
+def _worker_init(resolved: dict, threads: int, parents, children) -> None:
     import torch
 
-    from rndf.objects.splits import reading_test_split
     from rndf.sim import Scene
     from rndf.tasks.spec import TaskSpec
 
     torch.set_num_threads(threads)
     cfg = OmegaConf.create(resolved)
     task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
-    with reading_test_split("pipelines.evaluate"):
-        parents, children = _instances(cfg, "parent"), _instances(cfg, "child")
     scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
     predict = predictor(cfg, task) or _oracle_predictor(task, scene_cfg)
     _WORKER.update(cfg=cfg, task=task, parents=parents, children=children, predict=predict, place=placer(cfg),
