@@ -448,3 +448,21 @@ def test_trials_judged_in_two_processes_are_those_of_one(tmp_path, objects_dir):
     assert m1["success_rate"] == m2["success_rate"] and m1["resume_key"] == m2["resume_key"]
     with pytest.raises(RndfError, match="eval.workers=0"):
         run(tmp_path / "none", "eval.workers=0")
+
+
+def test_trials_judged_elsewhere_join_the_resumed_ones_in_trial_order():
+    """run_trials with `map_trials`: the resumed trials are kept, only the others are handed out,
+    and the records come back in trial order, each reported once."""
+    task = load_task("bowl_on_mug")
+    asked, seen = [], []
+
+    def elsewhere(indices):
+        asked.extend(indices)
+        return ({"trial": i, "success": True, "from": "worker"} for i in indices)
+
+    done = {1: {"trial": 1, "success": False, "from": "log"}, 3: {"trial": 3, "success": True, "from": "log"}}
+    recs = run_trials(task, "upright", None, [], [], {}, 5, seed=0, on_trial=seen.append, done=done,
+                      map_trials=elsewhere)
+    assert asked == [0, 2, 4] and [r["trial"] for r in seen] == [0, 2, 4]
+    assert [(r["trial"], r["from"]) for r in recs] == [(0, "worker"), (1, "log"), (2, "worker"), (3, "log"),
+                                                       (4, "worker")]
