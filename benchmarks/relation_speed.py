@@ -18,6 +18,7 @@ test` is for reporting a choice once.
 from __future__ import annotations
 
 import argparse
+import re
 import json
 import time
 from pathlib import Path
@@ -41,7 +42,8 @@ def parse_setting(spec: str) -> tuple[str, list[str]]:
     name, sep, rest = spec.partition(":")
     if not sep or not name:
         raise SystemExit(f"relation_speed: --setting {spec!r}: expected NAME:key=value,... (NAME: for the defaults)")
-    overrides = [kv for kv in rest.split(",") if kv]
+    # commas inside brackets belong to a list value (eval.localize.prune_after=[10,30])
+    overrides = [kv for kv in re.split(r",(?![^\[]*\])", rest) if kv]
     bad = [kv for kv in overrides if "=" not in kv]
     if bad:
         raise SystemExit(f"relation_speed: --setting {name}: {', '.join(bad)} is not key=value")

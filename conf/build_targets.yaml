@@ -16,7 +16,7 @@ n_demos: null            # use the first n demos (ablation: 1); null = all
 alignment: ${oc.select:task.targets.alignment,rounds}   # rounds (spec A6) | keypoints (each demo's own x_AB, averaged; rounds=0)
 align_on: parent         # parent (spec A6: X localised on each demo's parent) | both (parent and child at once)
 clouds_from: start       # start (observed apart, moved to the placed poses: as at test time) | final (as observed placed)
-distances_only: false    # true: add the query distances to targets at out_path built before they existed (no re-alignment)
+attach_only: false       # true: add the query distances and frames to targets at out_path built before they existed (no re-alignment)
 localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000}
 threads: 2
 record: false            # Rerun .rrd of the alignment (demos, query set per round, losses)

@@ -29,7 +29,7 @@ eval:
   # prune_after / prune_keep: after that many iterations only the best prune_keep inits go on (0.67-0.71x the
   # localisation time; same poses on 24 of 24 train localisations and 18 of 20 test trials: docs/figures.md, "Init pruning")
   localize: {n_inits: 10, n_iters: 150, lr: 0.01, lr_final: null, n_points: 1000, n_query: null, reach: null, surface_weight: 0.3, surface_clip: 0.1,
-             prune_after: 50, prune_keep: 5}
+             prune_after: 50, prune_keep: 5, frame_inits: 0}
   # ransac: open3d (Open3D's, parallel: not reproducible, isl-org/Open3D#7475; the committed figures) or
   # seeded (rndf.baselines.patch_match.seeded_ransac: the same trial and seed give the same coarse pose)
   patch_match: {voxel: 0.005, ransac_iters: 20000, ransac: open3d}
@@ -42,11 +42,12 @@ eval:
   # (on where the task's config says `local_registration: true`: bowl_on_mug, mug_on_rack)
   # (rndf/inference/local_registration.py; patches: pipelines.build_patches; settings: docs/figures.md "Local registration")
   local_registration: {enabled: "${oc.select:task.local_registration,false}", patches: "models/patches_${task.name}.pt", distances: [0.03, 0.015],
-                       iterations: 30, voxel: 0.003, dof: translation, estimation: point_to_point, choose: best, min_fitness: 0.5,
+                       iterations: 30, tolerance: 1.0e-5, voxel: 0.003, dof: translation, estimation: point_to_point, choose: best, min_fitness: 0.5,
                        score_distance: 0.005,
                        max_shift: 0.03, max_rotation_deg: 45.0, roles: [parent, child]}
   predictions_from: null  # an rndf / rndf_ebm run dir of the same setting: its localisations are taken, not redone
   threads: 2
+  device: auto            # the localisation's torch device: auto (a CUDA GPU when there is one, else cpu), cpu, cuda[:N]
   workers: 1              # judge the trials in this many processes (threads // workers torch threads each; same records)
   resume: true            # a killed run (or a longer one) takes the trials in out_dir/trials.partial.jsonl of the same setting
   record: false           # per-trial recordings under out_dir/recordings/ (trial_NNNN.rrd / .mcap)

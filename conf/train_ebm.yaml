@@ -10,6 +10,7 @@ child_checkpoint: models/ndf_${task.child.category}.ckpt
 out_path: models/ebm_${task.name}.ckpt
 run_dir: outputs/train_ebm/${task.name}     # CSV logs
 threads: 2
+device: auto             # auto (a CUDA GPU when there is one, else cpu), cpu, cuda[:N]
 # a task's own run length (its ebm_training: block), x profile.train_ebm.max_steps and max_minutes
 steps_scale: ${oc.select:task.ebm_training.steps_scale,1.0}
 minutes_scale: ${oc.select:task.ebm_training.minutes_scale,1.0}

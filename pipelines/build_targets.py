@@ -38,8 +38,8 @@ def build(cfg: DictConfig):
     demos = read_demos(cfg.demos_dir, task=task.name)
     if cfg.n_demos is not None:
         demos = demos[:int(cfg.n_demos)]
-    if cfg.distances_only:
-        return _attach_distances(cfg, task, demos)
+    if cfg.attach_only:
+        return _attach(cfg, task, demos, parent, child)
     keypoints = None
     if cfg.alignment == "keypoints":
         keypoints = [demo_keypoint(d, task) for d in demos]
@@ -100,14 +100,20 @@ def built_by(cfg: DictConfig) -> bool:
             and meta.get("inputs") == {p: sha256_file(p) for p in inputs})
 
 
-def _attach_distances(cfg: DictConfig, task, demos):
-    """distances_only=true: existing targets (built before the query distances) get them."""
-    from rndf.inference.relation import RelationTargets, attach_query_distances
+def _attach(cfg: DictConfig, task, demos, parent, child):
+    """attach_only=true: existing targets get the query distances and frames they lack (built
+    before those existed), without re-running the alignment; descriptors stay as they are."""
+    from rndf.inference.relation import RelationTargets, attach_query_distances, attach_query_frames
     from rndf.provenance import git_revision
 
     targets = RelationTargets.load(cfg.out_path, task=task.name)
-    attach_query_distances(targets, demos, int(cfg.localize.n_points))
-    targets.meta["query_distances_attached"] = git_revision()
+    n_points = int(cfg.localize.n_points)
+    if targets.distance_parent is None or targets.distance_child is None:
+        attach_query_distances(targets, demos, n_points)
+        targets.meta["query_distances_attached"] = git_revision()
+    if targets.frame_query_parent is None and targets.frame_query_child is None:
+        attach_query_frames(targets, demos, parent, child, n_points)
+        targets.meta["query_frames_attached"] = git_revision()
     targets.save(cfg.out_path)
     return targets
 
@@ -118,10 +124,11 @@ def main(cfg: DictConfig) -> None:
 
     t0 = time.perf_counter()
     targets = build(cfg)
-    if cfg.distances_only:
-        print(f"build_targets: {targets.task}: query distances attached (median parent "
+    if cfg.attach_only:
+        frames = [len(f) if f is not None else 0 for f in (targets.frame_query_parent, targets.frame_query_child)]
+        print(f"build_targets: {targets.task}: query distances (median parent "
               f"{np.median(targets.distance_parent):.4f} m, child {np.median(targets.distance_child):.4f} m) "
-              f"-> {cfg.out_path}")
+              f"and query frames ({frames[0]} parent, {frames[1]} child) -> {cfg.out_path}")
         return
     last = targets.meta["alignment_losses"][-1] if targets.meta["alignment_losses"] else []
     print(f"build_targets: {targets.task}: {targets.meta['n_demos']} demos, {targets.meta['rounds']} rounds "

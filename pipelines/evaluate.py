@@ -124,8 +124,11 @@ def predictor(cfg: DictConfig, task):
         from rndf.inference.relation import LocalizeSettings, RelationTargets, infer_relation
         from rndf.models import load_ndf
 
-        parent_ndf = load_ndf(cfg.eval.parent_checkpoint, category=task.parent)
-        child_ndf = load_ndf(cfg.eval.child_checkpoint, category=task.child)
+        from rndf.devices import resolve_device
+
+        device = resolve_device(cfg.eval.get("device", "cpu"), "eval.device")     # where the localisation runs
+        parent_ndf = load_ndf(cfg.eval.parent_checkpoint, category=task.parent, device=device)
+        child_ndf = load_ndf(cfg.eval.child_checkpoint, category=task.child, device=device)
         targets = RelationTargets.load(cfg.eval.targets, task=task.name)
         targets.check_models(parent_ndf, child_ndf)
         settings = LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize))
@@ -134,7 +137,11 @@ def predictor(cfg: DictConfig, task):
         if method == "rndf_ebm":
             from rndf.inference.refine import EnergyRefiner, RefineSettings
 
-            refiner = EnergyRefiner(cfg.eval.ebm, task.name, parent_ndf, child_ndf,
+            # the energy descent runs on the CPU, with its own copies of the NDFs
+            on_cpu = ((parent_ndf, child_ndf) if device.type == "cpu" else
+                      (load_ndf(cfg.eval.parent_checkpoint, category=task.parent),
+                       load_ndf(cfg.eval.child_checkpoint, category=task.child)))
+            refiner = EnergyRefiner(cfg.eval.ebm, task.name, *on_cpu,
                                     RefineSettings(**OmegaConf.to_container(cfg.eval.refine, resolve=True)))
 
         def localise(parent_points, child_points, seed, recorder, index, setup):
@@ -358,8 +365,9 @@ def _worker_trial(index: int) -> dict:
 # Each judged trial is appended to PARTIAL as it ends, so a killed run resumes; a finished run's
 # metrics.json keeps its resume key, so running the same setting again (or a longer run) reuses its trials.
 from rndf.evaluation.trial_log import PARTIAL  # noqa: E402
-# Settings that do not change any trial's outcome: a run differing only in these may resume.
-_NOT_IN_RESUME_KEY = ("n_trials", "threads", "workers", "out_dir", "resume", "record", "record_formats", "record_every",
+# Settings that do not change any trial's outcome (threads and device: up to float rounding): a run
+# differing only in these may resume.
+_NOT_IN_RESUME_KEY = ("n_trials", "threads", "workers", "device", "out_dir", "resume", "record", "record_formats", "record_every",
                       "record_sim_every")
 # profile keys that only say how DVC trains the NDFs (the checkpoints are inputs, hashed in the key);
 # dropped rather than kept so that the keys of runs from before they existed stay the same

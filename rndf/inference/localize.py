@@ -56,8 +56,8 @@ class LocalizationResult:
     seconds: float = 0.0           # wall time of the localisation (encoding included)
 
 
-def _as_tensor(x, name: str, dtype: torch.dtype) -> torch.Tensor:
-    t = torch.as_tensor(np.asarray(x), dtype=dtype)
+def _as_tensor(x, name: str, dtype: torch.dtype, device: torch.device | str = "cpu") -> torch.Tensor:
+    t = torch.as_tensor(np.asarray(x), dtype=dtype, device=device)
     if t.ndim != 2:
         raise RndfError(f"{name}: expected a 2-D array, got shape {tuple(t.shape)}")
     return t
@@ -81,8 +81,9 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
                    init_translations: np.ndarray | None = None,
                    callback: Callable[[int, torch.Tensor, torch.Tensor], None] | None = None,
                    also: Sequence[MatchTerm | SurfaceTerm] = (), max_offset: float | None = None,
-                   prune_after: int | None = None, prune_keep: int | None = None,
-                   lr_final: float | None = None) -> LocalizationResult:
+                   prune_after: int | Sequence[int] | None = None,
+                   prune_keep: int | Sequence[int] | None = None,
+                   lr_final: float | None = None, frame_inits: np.ndarray | None = None) -> LocalizationResult:
     """Localise the canonical (zero-mean) `query` (M, 3) on the cloud `points` (N, 3).
 
     `target` (M, D) are the descriptors the posed query set should have. `init_rotations`
@@ -101,16 +102,22 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     frozen). Adam works per coordinate, so a kept init follows the trajectory it would have
     followed unpruned, up to the float rounding of a smaller batch (which 150 iterations can
     amplify: measured in docs/figures.md, "Init pruning"); the result changes when a dropped
-    init would have won.
+    init would have won. Lists of equal length prune in stages (successive halving): after
+    `prune_after[i]` iterations the best `prune_keep[i]` go on.
     `lr_final`: the step size falls from `lr` to `lr_final` along a half cosine over the
     iterations (torch's LambdaLR; None: `lr` throughout): large early steps turn a far init
     round in few iterations, small late ones settle it.
+    `frame_inits` (k, 4, 4): poses of the (zero-mean) query set in the object frame the NDF's
+    frame head predicts (`predicted_frame`), e.g. where the demonstrations had it; the first k
+    initial poses are those poses on this cloud's predicted frame (after any
+    `init_rotations`/`init_translations`, which they replace).
     """
     import time
 
     t_start = time.perf_counter()
-    dtype = next(ndf.parameters()).dtype
-    q = _as_tensor(query, "query set", dtype)
+    prune_at = prune_schedule(prune_after, prune_keep)
+    dtype, device = next(ndf.parameters()).dtype, next(ndf.parameters()).device   # the NDF's device: CPU or a GPU
+    q = _as_tensor(query, "query set", dtype, device)
     pts, objective = _match_term(MatchTerm(ndf, points, target), q, dtype)
     terms = [(1.0, objective)] + [(float(m.weight), _term(m, q, dtype)) for m in also]
     q = q - q.mean(0)
@@ -119,14 +126,18 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     if init_rotations is not None:
         k = min(len(init_rotations), n_inits)
         rots[:k] = np.asarray(init_rotations)[:k]
-    centroid = pts[0].mean(0).detach().numpy()
+    centroid = pts[0].mean(0).detach().cpu().numpy()
     trans = centroid + rng.uniform(-translation_range, translation_range, size=(n_inits, 3))
     if init_translations is not None:
         k = min(len(init_translations), n_inits)
         trans[:k] = np.asarray(init_translations)[:k]
-    w = torch.tensor(Rotation.from_matrix(rots).as_rotvec(), dtype=dtype, requires_grad=True)
-    t = torch.tensor(trans, dtype=dtype, requires_grad=True)
-    c = torch.as_tensor(centroid, dtype=dtype)
+    if frame_inits is not None and len(frame_inits):
+        k = min(len(frame_inits), n_inits)
+        posed = predicted_frame(ndf, objective.encoded) @ np.asarray(frame_inits, float)[:k]
+        rots[:k], trans[:k] = posed[:, :3, :3], posed[:, :3, 3]
+    w = torch.tensor(Rotation.from_matrix(rots).as_rotvec(), dtype=dtype, device=device, requires_grad=True)
+    t = torch.tensor(trans, dtype=dtype, device=device, requires_grad=True)
+    c = torch.as_tensor(centroid, dtype=dtype, device=device)
 
     def leash() -> None:
         if max_offset is not None:
@@ -154,38 +165,56 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
             X = q @ so3_exp(w).transpose(1, 2) + t[:, None, :]
             # each term = (ndf.descriptors_from(enc, X) - target).abs().mean(dim=(1, 2))
             losses = sum(weight * term(X) for weight, term in terms)
-            final[alive] = losses.detach().numpy()
+            final[alive] = losses.detach().cpu().numpy()
             held_w[alive], held_t[alive] = w.detach(), t.detach()
             curve.append(final.copy())
             if callback is not None:
                 if held_X is None:
                     held_X = X.detach().clone()
                 held_X[alive] = X.detach()
-                callback(it, held_X.clone(), torch.as_tensor(final.copy()))
+                callback(it, held_X.to("cpu", copy=True), torch.as_tensor(final.copy()))
             if it == n_iters:
                 break
             opt.zero_grad()
             losses.sum().backward()
             opt.step()
             sched.step()
-            if prune_after is not None and it == prune_after and prune_keep is not None and prune_keep < len(alive):
-                keep = np.sort(np.argsort(final[alive], kind="stable")[:max(1, prune_keep)])
+            if it in prune_at and prune_at[it] < len(alive):
+                keep = np.sort(np.argsort(final[alive], kind="stable")[:prune_at[it]])
                 w, t, opt = _keep_inits(opt, w, t, keep, lr)
                 sched = torch.optim.lr_scheduler.LambdaLR(opt, lambda k, done=it + 1: lr_factor(done + k))
                 alive = alive[keep]
             leash()
     best = int(np.argmin(final))
     poses = np.tile(np.eye(4), (n_inits, 1, 1))
-    poses[:, :3, :3] = so3_exp(held_w).double().numpy()
-    poses[:, :3, 3] = held_t.double().numpy()
+    poses[:, :3, :3] = so3_exp(held_w).double().cpu().numpy()
+    poses[:, :3, 3] = held_t.double().cpu().numpy()
     return LocalizationResult(poses[best], float(final[best]), final, poses, best, np.stack(curve),
                               time.perf_counter() - t_start)
+
+
+def prune_schedule(prune_after: int | Sequence[int] | None,
+                   prune_keep: int | Sequence[int] | None) -> dict[int, int]:
+    """{iteration: inits kept after it} from `localize_frame`'s prune_after / prune_keep (both
+    scalars or both lists of one length; None in either: no pruning)."""
+    if prune_after is None or prune_keep is None:
+        return {}
+    after = [prune_after] if np.isscalar(prune_after) else list(prune_after)
+    keep = [prune_keep] if np.isscalar(prune_keep) else list(prune_keep)
+    if len(after) != len(keep):
+        raise RndfError(f"localize: prune_after {after} and prune_keep {keep} must have one length "
+                        "(one kept count per pruning iteration)")
+    if any(int(a) < 0 for a in after) or len(set(int(a) for a in after)) != len(after):
+        raise RndfError(f"localize: prune_after {after} must be distinct iterations >= 0")
+    if any(int(k) < 1 for k in keep):
+        raise RndfError(f"localize: prune_keep {keep} must keep at least one init at each pruning")
+    return {int(a): int(k) for a, k in zip(after, keep)}
 
 
 def _keep_inits(opt: torch.optim.Adam, w: torch.Tensor, t: torch.Tensor, keep: np.ndarray, lr: float):
     """The rows `keep` of the pose parameters, with their Adam moments: a new optimiser that
     continues exactly as the old one would have for those rows."""
-    idx = torch.as_tensor(keep)
+    idx = torch.as_tensor(keep, device=w.device)
     new = [p.detach()[idx].clone().requires_grad_(True) for p in (w, t)]
     opt2 = torch.optim.Adam(new, lr=lr)
     for old, p in zip((w, t), new):
@@ -197,9 +226,9 @@ def _keep_inits(opt: torch.optim.Adam, w: torch.Tensor, t: torch.Tensor, keep: n
 def _term(m: MatchTerm | SurfaceTerm, query: torch.Tensor, dtype: torch.dtype):
     if isinstance(m, MatchTerm):
         return _match_term(m, query, dtype)[1]
-    pts = _as_tensor(m.points, "point cloud", dtype)
+    pts = _as_tensor(m.points, "point cloud", dtype, query.device)
     check_cloud(pts[None], "surface term: point cloud", min_points=1)
-    tgt = torch.as_tensor(np.asarray(m.target), dtype=dtype).reshape(-1)
+    tgt = torch.as_tensor(np.asarray(m.target), dtype=dtype, device=query.device).reshape(-1)
     if tgt.shape != (query.shape[0],):
         raise RndfError(f"surface term: {tgt.shape[0]} target distances for {query.shape[0]} query points")
     return SurfaceDistanceMatch(pts[None], tgt, m.clip)
@@ -207,9 +236,10 @@ def _term(m: MatchTerm | SurfaceTerm, query: torch.Tensor, dtype: torch.dtype):
 
 def _match_term(m: MatchTerm, query: torch.Tensor, dtype: torch.dtype):
     """(the cloud tensor (1, N, 3), its fused objective) for one matching term, checked."""
-    pts = _as_tensor(m.points, "point cloud", dtype)[None]
+    device = next(m.ndf.parameters()).device
+    pts = _as_tensor(m.points, "point cloud", dtype, device)[None]
     check_cloud(pts)
-    tgt = _as_tensor(m.target, "target descriptors", dtype)
+    tgt = _as_tensor(m.target, "target descriptors", dtype, device)
     if tgt.shape != (query.shape[0], m.ndf.descriptor_dim):
         raise RndfError(f"target descriptors have shape {tuple(tgt.shape)}; expected "
                         f"({query.shape[0]}, {m.ndf.descriptor_dim}) for the {m.ndf.category} NDF and "
@@ -217,6 +247,27 @@ def _match_term(m: MatchTerm, query: torch.Tensor, dtype: torch.dtype):
     with torch.no_grad():
         enc = m.ndf.encode(pts.to(next(m.ndf.parameters()).dtype))
     return pts, DescriptorMatch(m.ndf, enc, tgt)
+
+
+def predicted_frame(ndf: NDF, enc) -> np.ndarray:
+    """4x4 world pose of the object frame the NDF's frame head predicts on an encoded cloud
+    (`NDF.object_frame`: up axis, heading axis, centre offset): z the up axis, x the heading made
+    orthogonal to it, origin the predicted centre. Equivariant like the latent, so a pose given
+    in this frame on one instance transfers to another in any pose."""
+    if ndf.frame_head is None:
+        raise RndfError(f"frame inits need an NDF with a frame head; the {ndf.category} NDF has none "
+                        "(model.frame_head=false): set eval.localize.frame_inits=0")
+    with torch.no_grad():
+        f = ndf.object_frame(enc)[0].double().cpu().numpy()       # (3, 3): up, heading, centre offset
+    up = f[:, 0] / max(np.linalg.norm(f[:, 0]), 1e-12)
+    heading = f[:, 1] - (f[:, 1] @ up) * up
+    if np.linalg.norm(heading) < 1e-9:                            # no heading (never in practice): any orthogonal
+        heading = np.cross(up, np.eye(3)[np.argmin(np.abs(up))])
+    heading /= np.linalg.norm(heading)
+    pose = np.eye(4)
+    pose[:3, :3] = np.stack([heading, np.cross(up, heading), up], axis=1)
+    pose[:3, 3] = enc.centre[0, 0].double().cpu().numpy() + float(enc.unit.flatten()[0]) * f[:, 2]
+    return pose
 
 
 def procrustes_init(ndf: NDF, reference_points, reference_frame: np.ndarray, points,
@@ -230,15 +281,15 @@ def procrustes_init(ndf: NDF, reference_points, reference_frame: np.ndarray, poi
     estimate maps it onto `points`, and n - 1 more inits are perturbed by up to `spread_deg`.
     Returns (rotations (n, 3, 3), translations (n, 3)).
     """
-    dtype = next(ndf.parameters()).dtype
+    dtype, device = next(ndf.parameters()).dtype, next(ndf.parameters()).device
     with torch.no_grad():
-        ref = ndf.encode(torch.as_tensor(np.asarray(reference_points), dtype=dtype)[None])
-        obs = ndf.encode(torch.as_tensor(np.asarray(points), dtype=dtype)[None])
-    za, zb = ref.latent[0].double().numpy(), obs.latent[0].double().numpy()
+        ref = ndf.encode(torch.as_tensor(np.asarray(reference_points), dtype=dtype, device=device)[None])
+        obs = ndf.encode(torch.as_tensor(np.asarray(points), dtype=dtype, device=device)[None])
+    za, zb = ref.latent[0].double().cpu().numpy(), obs.latent[0].double().cpu().numpy()
     u, _, vt = np.linalg.svd(zb @ za.T)
     d = np.sign(np.linalg.det(u @ vt))
     R = u @ np.diag([1.0, 1.0, d]) @ vt
-    ca, cb = ref.centre[0, 0].double().numpy(), obs.centre[0, 0].double().numpy()
+    ca, cb = ref.centre[0, 0].double().cpu().numpy(), obs.centre[0, 0].double().cpu().numpy()
     ua, ub = float(ref.unit.flatten()[0]), float(obs.unit.flatten()[0])
     rot = R @ reference_frame[:3, :3]
     trans = cb + (ub / ua) * (R @ (reference_frame[:3, 3] - ca))

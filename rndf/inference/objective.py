@@ -87,6 +87,7 @@ class DescriptorMatch:
             self.w_q2 = W[:, L].detach() if r else None                # (H,)
             self.c0 = self.inv @ W[:, L + r:].T + bias                 # (H,)
         self.trunk = dec.trunk
+        self.encoded = enc
         self.centre, self.unit = enc.centre[:1], enc.unit[:1]
         H = W.shape[0]
         # the weighted heads that end the descriptor, in its order: (weight, head(last, q), width)
@@ -139,14 +140,14 @@ class SurfaceDistanceMatch:
         from scipy.spatial import cKDTree
 
         self.points = points[0].detach()                               # (N, 3)
-        self.tree = cKDTree(self.points.double().numpy())
+        self.tree = cKDTree(self.points.double().cpu().numpy())
         self.clip = float(clip)
         self.target = target.to(points.dtype).clamp_max(self.clip)      # (M,)
 
     def __call__(self, X: torch.Tensor) -> torch.Tensor:
         # the nearest point is found outside autograd (a k-d tree, not a K x M x N distance
         # matrix); the distance to it carries the gradient, as the minimum's would
-        _, idx = self.tree.query(X.detach().reshape(-1, 3).double().numpy())
-        nearest = self.points[torch.as_tensor(idx)].reshape(X.shape)
+        _, idx = self.tree.query(X.detach().reshape(-1, 3).double().cpu().numpy())
+        nearest = self.points[torch.as_tensor(idx, device=X.device)].reshape(X.shape)
         d = (X - nearest).norm(dim=-1)                                   # (K, M)
         return (d.clamp_max(self.clip) - self.target).abs().mean(dim=-1)

@@ -22,8 +22,10 @@ from rndf.inference.localize import LocalizationResult, MatchTerm, SurfaceTerm, 
 from rndf.models.ndf import NDF
 
 TARGETS_FORMAT = "rndf-targets/1"
-EVAL_SURFACE_WEIGHT = 0.3      # conf/evaluate.yaml eval.localize.surface_weight: `Relation`'s default
-EVAL_PRUNE = (50, 5)           # conf/evaluate.yaml eval.localize.prune_after, prune_keep: `Relation`'s default
+OPTIONAL_ARRAYS = ("distance_parent", "distance_child", "frame_query_parent", "frame_query_child")
+# conf/evaluate.yaml's eval.localize (tests/inference/test_relation.py holds them equal): `Relation`'s default
+EVAL_LOCALIZE = dict(n_inits=10, n_iters=150, lr=0.01, lr_final=None, n_points=1000, n_query=None, reach=None,
+                     surface_weight=0.3, surface_clip=0.1, prune_after=50, prune_keep=5, frame_inits=0)
 
 
 @dataclass
@@ -37,8 +39,9 @@ class LocalizeSettings:
     reach: float | None = None     # keep the query origin within reach x the cloud's radius of its centroid
     surface_weight: float = 0.0    # weight of the query points' distances to the cloud (targets' distance_*)
     surface_clip: float = 0.1      # metres: distances are clipped here
-    prune_after: int | None = None  # after this many iterations only the prune_keep best inits go on
-    prune_keep: int | None = None
+    prune_after: int | list[int] | None = None  # after this many iterations only the prune_keep best inits go on (lists: in stages)
+    prune_keep: int | list[int] | None = None
+    frame_inits: int = 0           # this many inits from the demos' query poses on the predicted object frame
     seed: int = 0
 
 
@@ -55,6 +58,11 @@ class RelationTargets:
     # cloud at the aligned poses, averaged over demos (None in targets built before they existed)
     distance_parent: np.ndarray | None = None
     distance_child: np.ndarray | None = None
+    # (n_demos, 4, 4): the query set's pose on each demo in the object frame the parent's / child's
+    # NDF predicts there (`localize.predicted_frame`): initial poses on a new cloud (None: targets
+    # built before them, or NDFs without a frame head)
+    frame_query_parent: np.ndarray | None = None
+    frame_query_child: np.ndarray | None = None
 
     def save(self, path: str | Path) -> None:
         payload = {"format": TARGETS_FORMAT, "task": self.task, "parent_category": self.parent_category,
@@ -63,7 +71,7 @@ class RelationTargets:
                    "target_parent": torch.as_tensor(self.target_parent, dtype=torch.float32),
                    "target_child": torch.as_tensor(self.target_child, dtype=torch.float32),
                    "meta": self.meta}
-        for key in ("distance_parent", "distance_child"):
+        for key in OPTIONAL_ARRAYS:
             if getattr(self, key) is not None:
                 payload[key] = torch.as_tensor(getattr(self, key), dtype=torch.float32)
         from rndf.models.checkpoint import save_payload
@@ -76,7 +84,7 @@ class RelationTargets:
 
         p = read_task_payload(path, TARGETS_FORMAT, "targets",
                               "build them (python -m pipelines.build_targets task=<task>)", task)
-        distances = {k: p[k].double().numpy() for k in ("distance_parent", "distance_child") if k in p}
+        distances = {k: p[k].double().numpy() for k in OPTIONAL_ARRAYS if k in p}
         return cls(p["task"], p["parent_category"], p["child_category"], p["query"].double().numpy(),
                    p["target_parent"].double().numpy(), p["target_child"].double().numpy(), p["meta"],
                    **distances)
@@ -120,18 +128,20 @@ def cloud_distances(points: np.ndarray, query_world: np.ndarray) -> np.ndarray:
 
 
 def descriptors_at(ndf: NDF, points: np.ndarray, query_world: np.ndarray) -> np.ndarray:
-    dtype = next(ndf.parameters()).dtype
+    dtype, device = next(ndf.parameters()).dtype, next(ndf.parameters()).device
     with torch.no_grad():
-        d = ndf.descriptors(torch.as_tensor(points, dtype=dtype)[None],
-                            torch.as_tensor(query_world, dtype=dtype)[None])[0]
-    return d.double().numpy()
+        d = ndf.descriptors(torch.as_tensor(points, dtype=dtype, device=device)[None],
+                            torch.as_tensor(query_world, dtype=dtype, device=device)[None])[0]
+    return d.double().cpu().numpy()
 
 
 def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray,
              s: LocalizeSettings, seed: int, callback=None, also: Sequence[MatchTerm] = (),
-             distance: np.ndarray | None = None) -> LocalizationResult:
+             distance: np.ndarray | None = None, frames: np.ndarray | None = None) -> LocalizationResult:
     """`localize_frame` with the settings `s` on a subsampled cloud. `distance` (M,): the query
-    points' target distances to the cloud, used when `s.surface_weight` > 0."""
+    points' target distances to the cloud, used when `s.surface_weight` > 0. `frames` (k, 4, 4):
+    the query set's poses in the predicted object frame (`RelationTargets.frame_query_*`), the
+    first `s.frame_inits` of them initial poses."""
     rng = np.random.default_rng(seed)
     also = [MatchTerm(m.ndf, _subsample(m.points, s.n_points, rng), m.target, m.weight) for m in also]
     points = _subsample(points, s.n_points, rng)
@@ -140,6 +150,12 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
             raise RndfError("localize.surface_weight > 0 needs the targets' query distances; these targets "
                             "predate them: rebuild them (python -m pipelines.build_targets task=<task>)")
         also = [*also, SurfaceTerm(points, distance, s.surface_weight, s.surface_clip)]
+    frame_inits = None
+    if s.frame_inits > 0:
+        if frames is None:
+            raise RndfError("localize.frame_inits > 0 needs the targets' query frames; these targets predate "
+                            "them: add them (python -m pipelines.build_targets task=<task> attach_only=true)")
+        frame_inits = np.asarray(frames, float)[:s.frame_inits]
     max_offset = None
     if s.reach is not None:
         # the cloud's radius about its centroid, robust to a few stray points of the segmentation
@@ -153,14 +169,18 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
         offset = query[keep].mean(0)
         also = [MatchTerm(m.ndf, m.points, np.asarray(m.target)[keep], m.weight) if isinstance(m, MatchTerm)
                 else SurfaceTerm(m.points, np.asarray(m.target)[keep], m.weight, m.clip) for m in also]
+        if frame_inits is not None:
+            frame_inits = frame_inits @ make_pose(None, offset)     # the subset's own (centred) frame
         res = localize_frame(ndf, points, query[keep], target[keep],
                              n_inits=s.n_inits, n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)),
                              callback=callback, also=also, max_offset=max_offset,
-                             prune_after=s.prune_after, prune_keep=s.prune_keep, lr_final=s.lr_final)
+                             prune_after=s.prune_after, prune_keep=s.prune_keep, lr_final=s.lr_final,
+                             frame_inits=frame_inits)
         return _shift_query_origin(res, offset)
     return localize_frame(ndf, points, query, target, n_inits=s.n_inits,
                           n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)), callback=callback,
-                          also=also, max_offset=max_offset, prune_after=s.prune_after, prune_keep=s.prune_keep, lr_final=s.lr_final)
+                          also=also, max_offset=max_offset, prune_after=s.prune_after, prune_keep=s.prune_keep,
+                          lr_final=s.lr_final, frame_inits=frame_inits)
 
 
 def _shift_query_origin(res: LocalizationResult, offset: np.ndarray) -> LocalizationResult:
@@ -190,12 +210,29 @@ def _query_distances(query: np.ndarray, clouds, poses: dict) -> tuple[np.ndarray
                  for j in (0, 1))
 
 
-def attach_query_distances(targets: RelationTargets, demos: Sequence, n_points: int) -> RelationTargets:
-    """Give targets built before `distance_parent` / `distance_child` existed their distances,
-    without re-running the alignment: the query set and the subsampled demo clouds are drawn
-    again from the seed in `targets.meta` (checked against the stored query set), and placed
-    at the demo query poses the alignment found. `n_points` is the build's
-    `localize.n_points`. The result equals what a fresh `build_targets` computes."""
+def _query_frames(parent_ndf: NDF, child_ndf: NDF, clouds, poses: dict
+                  ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(frame_query_parent, frame_query_child): each demo's query pose (in demo order) in the
+    object frame each NDF predicts on that demo's cloud; None for an NDF without a frame head."""
+    from rndf.inference.localize import predicted_frame
+
+    out = []
+    for j, ndf in enumerate((parent_ndf, child_ndf)):
+        if ndf.frame_head is None:
+            out.append(None)
+            continue
+        dtype, device = next(ndf.parameters()).dtype, next(ndf.parameters()).device
+        frames = []
+        for k, pose in sorted(poses.items()):
+            with torch.no_grad():
+                enc = ndf.encode(torch.as_tensor(clouds[k][j], dtype=dtype, device=device)[None])
+            frames.append(np.linalg.inv(predicted_frame(ndf, enc)) @ pose)
+        out.append(np.stack(frames))
+    return out[0], out[1]
+
+
+def _redrawn(targets: RelationTargets, demos: Sequence, n_points: int):
+    """(query, clouds, poses) of `build_targets` again, from the seed in `targets.meta`."""
     m = targets.meta
     if len(demos) != m["n_demos"]:
         raise RndfError(f"targets of {targets.task} were built from {m['n_demos']} demos, not {len(demos)}")
@@ -205,7 +242,27 @@ def attach_query_distances(targets: RelationTargets, demos: Sequence, n_points: 
         raise RndfError(f"targets of {targets.task}: the query set drawn from their seed differs from the "
                         "stored one; rebuild them (python -m pipelines.build_targets)")
     poses = {int(k): np.asarray(v, float) for k, v in m["demo_query_poses"].items()}
+    return query, clouds, poses
+
+
+def attach_query_distances(targets: RelationTargets, demos: Sequence, n_points: int) -> RelationTargets:
+    """Give targets built before `distance_parent` / `distance_child` existed their distances,
+    without re-running the alignment: the query set and the subsampled demo clouds are drawn
+    again from the seed in `targets.meta` (checked against the stored query set), and placed
+    at the demo query poses the alignment found. `n_points` is the build's
+    `localize.n_points`. The result equals what a fresh `build_targets` computes."""
+    query, clouds, poses = _redrawn(targets, demos, n_points)
     targets.distance_parent, targets.distance_child = _query_distances(query, clouds, poses)
+    return targets
+
+
+def attach_query_frames(targets: RelationTargets, demos: Sequence, parent_ndf: NDF, child_ndf: NDF,
+                        n_points: int) -> RelationTargets:
+    """Give targets built before `frame_query_parent` / `frame_query_child` existed their
+    frames, as `attach_query_distances` does the distances (the same as a fresh build)."""
+    targets.check_models(parent_ndf, child_ndf)
+    _, clouds, poses = _redrawn(targets, demos, n_points)
+    targets.frame_query_parent, targets.frame_query_child = _query_frames(parent_ndf, child_ndf, clouds, poses)
     return targets
 
 
@@ -275,13 +332,14 @@ def build_targets(task: str, parent_ndf: NDF, child_ndf: NDF, demos: Sequence, n
         z_a, z_b = np.mean(za_all, axis=0), np.mean(zb_all, axis=0)
         losses.append(round_losses)
     d_a, d_b = _query_distances(query, clouds, poses)
+    f_a, f_b = _query_frames(parent_ndf, child_ndf, clouds, poses)
     meta = {"n_demos": len(demos), "rounds": rounds, "query_std": query_std, "seed": seed,
             "alignment": "keypoints" if keypoints is not None else ("rounds" if rounds else "labelled demo"),
             "align_on": align_on, "clouds_from": clouds_from,
             "demo_query_poses": {str(k): v.tolist() for k, v in sorted(poses.items())},
             "alignment_losses": losses,
             "demos": [f"{d.task}/{d.index}:{d.parent_id}+{d.child_id}" for d in demos]}
-    return RelationTargets(task, parent_ndf.category, child_ndf.category, query, z_a, z_b, meta, d_a, d_b)
+    return RelationTargets(task, parent_ndf.category, child_ndf.category, query, z_a, z_b, meta, d_a, d_b, f_a, f_b)
 
 
 @dataclass
@@ -305,14 +363,28 @@ def infer_relation(parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets, pa
     targets.check_models(parent_ndf, child_ndf)
     cb = (lambda role: recorder.localization_callback(role, s.n_iters)) if recorder else (lambda role: None)
     on_parent = localize(parent_ndf, np.asarray(parent_points), targets.query, targets.target_parent, s,
-                         seed=2 * seed, callback=cb("parent"), distance=targets.distance_parent)
+                         seed=2 * seed, callback=cb("parent"), distance=targets.distance_parent,
+                         frames=targets.frame_query_parent)
     on_child = localize(child_ndf, np.asarray(child_points), targets.query, targets.target_child, s,
-                        seed=2 * seed + 1, callback=cb("child"), distance=targets.distance_child)
+                        seed=2 * seed + 1, callback=cb("child"), distance=targets.distance_child,
+                        frames=targets.frame_query_child)
     if recorder is not None:
         recorder.localized("parent", on_parent, targets.query)
         recorder.localized("child", on_child, targets.query)
     T_B = on_parent.pose @ np.linalg.inv(on_child.pose)
     return RelationResult(T_B, on_parent, on_child, time.perf_counter() - t0)
+
+
+def evaluation_settings(targets: RelationTargets) -> LocalizeSettings:
+    """The localisation `pipelines.evaluate` runs at its defaults (`EVAL_LOCALIZE`), less what
+    `targets` cannot give: no surface term without their query distances, random inits alone
+    without their query frames (targets built before those existed)."""
+    s = LocalizeSettings(**EVAL_LOCALIZE)
+    if targets.distance_parent is None or targets.distance_child is None:
+        s.surface_weight = 0.0
+    if targets.frame_query_parent is None or targets.frame_query_child is None:
+        s.frame_inits = 0
+    return s
 
 
 class Relation:
@@ -334,10 +406,7 @@ class Relation:
         self.patches, self.registration = patches, registration
         self.last_registration: dict | None = None
         self.parent_ndf, self.child_ndf, self.targets = parent_ndf, child_ndf, targets
-        # as conf/evaluate.yaml evaluates, when the targets carry the query distances
-        has_distances = targets.distance_parent is not None and targets.distance_child is not None
-        self.settings = settings or LocalizeSettings(surface_weight=EVAL_SURFACE_WEIGHT if has_distances else 0.0,
-                                                     prune_after=EVAL_PRUNE[0], prune_keep=EVAL_PRUNE[1])
+        self.settings = settings or evaluation_settings(targets)
         self.last: RelationResult | None = None
 
     @classmethod

@@ -69,8 +69,9 @@ def read_checkpoint(path: str | Path) -> dict:
                         kind="NDF checkpoint")
 
 
-def load_ndf(path: str | Path, category: str | None = None, dtype: torch.dtype = torch.float32) -> NDF:
-    """An eval-mode NDF from a release checkpoint; `category` guards against the wrong file."""
+def load_ndf(path: str | Path, category: str | None = None, dtype: torch.dtype = torch.float32,
+             device: torch.device | str = "cpu") -> NDF:
+    """An eval-mode NDF from a release checkpoint on `device`; `category` guards against the wrong file."""
     payload = read_checkpoint(path)
     if category is not None and payload["category"] != category:
         raise RndfError(f"checkpoint {path} is an NDF for '{payload['category']}', not '{category}'")
@@ -82,7 +83,7 @@ def load_ndf(path: str | Path, category: str | None = None, dtype: torch.dtype =
     ndf.metadata = {k: payload[k] for k in ("config", "data_manifest_sha256", "provenance", "metrics")}
     # what the targets and energies built with this file recorded (RelationTargets.check_models)
     ndf.metadata.update(checkpoint_sha256=sha256_file(path), checkpoint_path=str(path))
-    return ndf.to(dtype).eval()
+    return ndf.to(device=device, dtype=dtype).eval()
 
 
 def fine_tuning_start(metadata: dict, root: str | Path | None = None, _index: dict | None = None) -> Path | None:

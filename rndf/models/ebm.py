@@ -113,7 +113,7 @@ def move(points: torch.Tensor, pivot: torch.Tensor, t: torch.Tensor, r: torch.Te
 def motion_matrix(pivot: torch.Tensor, t: torch.Tensor, r: torch.Tensor) -> torch.Tensor:
     """(B, 4, 4) world transform of `move`."""
     R = euler_matrix(r)
-    T = torch.eye(4, dtype=t.dtype).repeat(len(t), 1, 1)
+    T = torch.eye(4, dtype=t.dtype, device=t.device).repeat(len(t), 1, 1)
     T[:, :3, :3] = R
     T[:, :3, 3] = pivot[:, 0] - (R @ pivot[:, 0, :, None])[..., 0] + t
     return T
@@ -159,8 +159,8 @@ class Refiner:
         s_r = c.max_step_rotation if max_step_rotation is None else float(max_step_rotation)
         B = child_points.shape[0]
         pivot = child_points.mean(dim=1, keepdim=True).detach()
-        t = torch.zeros(B, 3, dtype=child_points.dtype, requires_grad=True)
-        r = torch.zeros(B, 3, dtype=child_points.dtype, requires_grad=True)
+        t = torch.zeros(B, 3, dtype=child_points.dtype, device=child_points.device, requires_grad=True)
+        r = torch.zeros(B, 3, dtype=child_points.dtype, device=child_points.device, requires_grad=True)
         energies, trail = [], []
         for k in range(steps + 1):
             pts = move(child_points, pivot, t, r)

@@ -206,11 +206,14 @@ def train_ebm(cfg: DictConfig) -> dict:
     module = EBMModule(parent, child, ebm_cfg, float(tc.lr), steps,
                        penetration_weight=float(cfg.loss.penetration_weight),
                        penetration_margin=float(cfg.loss.penetration_margin))
+    from rndf.devices import lightning_device
+
+    accelerator, devices = lightning_device(cfg.get("device", "cpu"), "device")
     trainer = L.Trainer(max_steps=steps, max_time={"minutes": max_minutes},
                         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
                         logger=CSVLogger(cfg.run_dir, name="logs"), enable_progress_bar=False,
                         enable_model_summary=False, enable_checkpointing=False,
-                        log_every_n_steps=int(tc.log_every), accelerator="cpu", devices=1,
+                        log_every_n_steps=int(tc.log_every), accelerator=accelerator, devices=devices,
                         deterministic=True, num_sanity_val_steps=0, inference_mode=False,
                         gradient_clip_val=float(tc.get("grad_clip", 0.0)) or None)
     trainer.fit(module, DataLoader(train_set, batch_size=batch, shuffle=False),

@@ -108,7 +108,7 @@ class NDFModule(L.LightningModule):
         terms = {}   # auxiliary errors, logged by the caller
         weight = float(self.loss_cfg.get("canonical_weight", 0.0))
         if weight > 0:
-            mask = torch.tensor(canonical_mask(self.loss_cfg["symmetry"]), dtype=pred_n.dtype)
+            mask = torch.tensor(canonical_mask(self.loss_cfg["symmetry"]), dtype=pred_n.dtype, device=pred_n.device)
             err = F.smooth_l1_loss(self.ndf.canonical_from(acts), batch[3], beta=0.05, reduction="none")
             terms["canonical_err"] = (err * mask).sum(-1).mean() / mask.sum()
             loss = loss + weight * terms["canonical_err"]

@@ -170,12 +170,15 @@ def train(cfg: DictConfig) -> dict:
                               every_n_train_steps=int(tc.checkpoint_every))
     # stop_at_step: where a phase of a recipe stopped short of its schedule (a time cap or a kill when it was
     # trained); the cosine schedule still spans max_steps
+    from rndf.devices import lightning_device
+
+    accelerator, devices = lightning_device(cfg.get("device", "cpu"), "device")
     trainer = L.Trainer(
         max_steps=planned_steps(cfg, cfg.category.name), max_time={"minutes": max_minutes},
         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
         limit_val_batches=int(tc.val_batches), logger=CSVLogger(run_dir, name="logs"),
         callbacks=[ckpt_cb, snapshots, _EpochSeeder()], enable_progress_bar=False, enable_model_summary=False,
-        log_every_n_steps=int(tc.log_every), accelerator="cpu", devices=1, deterministic=True,
+        log_every_n_steps=int(tc.log_every), accelerator=accelerator, devices=devices, deterministic=True,
         num_sanity_val_steps=0)
     last = run_dir / "checkpoints" / "last.ckpt"
     resume = str(last) if (cfg.resume and last.is_file()) else None

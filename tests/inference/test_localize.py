@@ -190,3 +190,77 @@ def test_a_cosine_step_size_ends_at_lr_final_and_is_constant_without_it():
     cos, const = moves(steps["cosine"][1]), moves(steps["constant"][1])
     assert torch.allclose(cos[:2], const[:2], rtol=0.05)          # the same steps at the start
     assert cos[-5:].max() < 0.35 * const[-5:].max()                 # ten times smaller at the end
+
+
+def test_pruning_in_stages_keeps_the_best_at_each_stage():
+    ndf, cloud, query, target = _untrained_field_and_target(60, np.array([0.03, 0.0, 0.05]))
+    alive = []
+
+    def record(it, X, losses):
+        alive.append(int(np.isfinite(losses.numpy()).sum()))
+    staged = localize_frame(ndf, cloud, query, target, n_inits=8, n_iters=30, lr=5e-3, seed=3,
+                            prune_after=[5, 15], prune_keep=[4, 2])
+    once = localize_frame(ndf, cloud, query, target, n_inits=8, n_iters=30, lr=5e-3, seed=3,
+                          prune_after=5, prune_keep=4)
+    frozen = lambda res, it: np.flatnonzero(res.loss_curve[-1] == res.loss_curve[it])  # noqa: E731
+    assert len(frozen(once, 5)) == 4                      # four stopped at iteration 5
+    assert set(frozen(once, 5)) <= set(frozen(staged, 5)) and len(frozen(staged, 15)) == 6
+    # up to the second pruning the staged run is the single-stage one
+    assert np.allclose(staged.loss_curve[:16], once.loss_curve[:16], rtol=1e-5, atol=1e-7)
+    survivors = np.setdiff1d(np.arange(8), frozen(staged, 15))
+    assert len(survivors) == 2 and set(survivors) == set(np.argsort(once.loss_curve[15])[:2])
+    for after, keep, match in (([5, 15], [4], "one length"), ([5, 5], [4, 2], "distinct"), ([5], [0], "at least one")):
+        with pytest.raises(RndfError, match=match):
+            localize_frame(ndf, cloud, query, target, n_iters=1, prune_after=after, prune_keep=keep)
+
+
+def _frame_field():
+    torch.manual_seed(0)
+    ndf = NDF(NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8,
+                        normalize_scale=True, normalize_latent=True, frame_head=True)).eval()
+    rng = np.random.default_rng(0)
+    cloud = rng.normal(size=(300, 3)) * [0.05, 0.03, 0.08]
+    query = rng.normal(size=(40, 3)) * 0.02
+    return ndf, cloud, query - query.mean(0)
+
+
+def test_the_predicted_frame_is_a_rigid_pose_that_moves_with_the_cloud():
+    from rndf.inference.localize import predicted_frame
+
+    ndf, cloud, _ = _frame_field()
+    G = np.eye(4)
+    G[:3, :3], G[:3, 3] = Rotation.random(random_state=4).as_matrix(), [0.4, -0.1, 0.7]
+    frames = []
+    for pts in (cloud, cloud @ G[:3, :3].T + G[:3, 3]):
+        frames.append(predicted_frame(ndf, ndf.encode(torch.tensor(pts[None], dtype=torch.float32))))
+    F, F_moved = frames
+    assert np.allclose(F[:3, :3].T @ F[:3, :3], np.eye(3), atol=1e-6) and np.linalg.det(F[:3, :3]) > 0
+    assert np.allclose(F_moved, G @ F, atol=2e-3)          # float32 encoder
+    bare = NDF(NDFConfig(encoder_width=16, latent_dim=32, decoder_width=32, n_blocks=2, knn=8), "mug")
+    with pytest.raises(RndfError, match="mug NDF has none"):
+        predicted_frame(bare, bare.encode(torch.tensor(cloud[None], dtype=torch.float32)))
+
+
+def test_frame_inits_start_the_query_set_where_the_frame_puts_it():
+    """On a moved cloud, a pose given in the predicted frame is the first init, for the whole
+    query set and for a subset of it (`n_query`), whose own origin is elsewhere."""
+    from rndf.inference.localize import predicted_frame
+    from rndf.inference.relation import LocalizeSettings, localize
+
+    ndf, cloud, query = _frame_field()
+    G = np.eye(4)
+    G[:3, :3], G[:3, 3] = Rotation.random(random_state=5).as_matrix(), [0.2, 0.3, -0.5]
+    moved = cloud @ G[:3, :3].T + G[:3, 3]
+    target = ndf.descriptors(torch.tensor(cloud[None], dtype=torch.float32),
+                             torch.tensor(query[None], dtype=torch.float32))[0].detach().numpy()
+    F = predicted_frame(ndf, ndf.encode(torch.tensor(moved[None], dtype=torch.float32)))
+    Q = np.eye(4)
+    Q[:3, :3], Q[:3, 3] = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_matrix(), [0.01, 0.02, -0.03]
+    res = localize_frame(ndf, moved, query, target, n_inits=3, n_iters=0, frame_inits=Q[None])
+    assert np.allclose(res.init_poses[0], F @ Q, atol=1e-5)
+    for n_query in (None, 15):
+        s = LocalizeSettings(n_inits=3, n_iters=0, n_points=300, n_query=n_query, frame_inits=1)
+        got = localize(ndf, moved, query, target, s, seed=0, frames=np.stack([Q, np.eye(4)]))
+        assert np.allclose(got.init_poses[0], F @ Q, atol=1e-5), n_query
+    with pytest.raises(RndfError, match="attach_only=true"):
+        localize(ndf, moved, query, target, s, seed=0, frames=None)

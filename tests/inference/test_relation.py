@@ -171,19 +171,23 @@ def test_attached_query_distances_equal_a_fresh_builds(setup):
         attach_query_distances(old, demos, FAST.n_points)
 
 
-def test_relation_defaults_to_the_evaluations_surface_weight_and_pruning(setup):
-    from rndf.inference.relation import EVAL_PRUNE, EVAL_SURFACE_WEIGHT, Relation
+def test_relation_defaults_to_the_evaluations_localisation(setup):
+    from omegaconf import OmegaConf
+
+    from rndf.inference.relation import EVAL_LOCALIZE, Relation
     from tests.conftest import compose_config
 
-    localize = compose_config("evaluate").eval.localize
-    assert localize.surface_weight == EVAL_SURFACE_WEIGHT > 0
-    assert (localize.prune_after, localize.prune_keep) == EVAL_PRUNE
-    task, demos, mug, bowl = setup
+    assert OmegaConf.to_container(compose_config("evaluate").eval.localize) == EVAL_LOCALIZE
+    task, demos, _, _ = setup
+    cfg = NDFConfig(**{**TINY.to_dict(), "frame_head": True})
+    mug, bowl = NDF(cfg, "mug").eval(), NDF(cfg, "bowl").eval()
     t = build_targets(task.name, mug, bowl, demos, n_query=20, rounds=0, settings=FAST)
-    assert Relation(mug, bowl, t).settings.surface_weight == EVAL_SURFACE_WEIGHT
-    assert (Relation(mug, bowl, t).settings.prune_after, Relation(mug, bowl, t).settings.prune_keep) == EVAL_PRUNE
+    assert Relation(mug, bowl, t).settings == LocalizeSettings(**EVAL_LOCALIZE)
+    t.frame_query_parent = t.frame_query_child = None     # targets from before the frames
+    assert Relation(mug, bowl, t).settings.frame_inits == 0
     t.distance_parent = t.distance_child = None         # targets from before the distances
     assert Relation(mug, bowl, t).settings.surface_weight == 0.0
+    assert Relation(mug, bowl, t).settings.n_query == EVAL_LOCALIZE["n_query"]
 
 
 def test_targets_refuse_a_checkpoint_other_than_the_one_they_were_built_with(setup, tmp_path):
@@ -203,3 +207,33 @@ def test_targets_refuse_a_checkpoint_other_than_the_one_they_were_built_with(set
     t.check_models(mug, bowl)   # modules not read from a file: nothing to compare
     with pytest.raises(RndfError, match="built with .*bowl.ckpt as the bowl NDF .*bowl_b.ckpt"):
         t.check_models(mug_f, other_f)
+
+
+def test_targets_carry_the_query_frames_and_attaching_them_equals_a_fresh_build(setup, tmp_path):
+    from dataclasses import replace
+
+    from rndf.inference.localize import predicted_frame
+    from rndf.inference.relation import attach_query_frames
+
+    task, demos, _, _ = setup
+    torch.manual_seed(1)
+    cfg = replace(TINY, frame_head=True)
+    mug, bowl = NDF(cfg, "mug").eval(), NDF(cfg, "bowl").eval()
+    t = build_targets(task.name, mug, bowl, demos, n_query=30, rounds=1, settings=FAST, clouds_from="start")
+    assert t.frame_query_parent.shape == (2, 4, 4) and t.frame_query_child.shape == (2, 4, 4)
+    t.save(tmp_path / "t.pt")
+    back = RelationTargets.load(tmp_path / "t.pt", task=task.name)
+    assert np.allclose(back.frame_query_child, t.frame_query_child, atol=1e-6)
+    old = replace(t, frame_query_parent=None, frame_query_child=None)
+    attach_query_frames(old, demos, mug, bowl, FAST.n_points)
+    assert np.array_equal(old.frame_query_parent, t.frame_query_parent)
+    assert np.array_equal(old.frame_query_child, t.frame_query_child)
+    # demo 1's query pose, seen from the frame the parent NDF predicts on its cloud
+    from rndf.inference.relation import _redrawn
+
+    _, clouds, poses = _redrawn(t, demos, FAST.n_points)
+    F = predicted_frame(mug, mug.encode(torch.tensor(clouds[1][0][None], dtype=torch.float32)))
+    assert np.allclose(F @ t.frame_query_parent[1], poses[1], atol=1e-6)
+    # NDFs without a frame head: no frames
+    plain = build_targets(task.name, *setup[2:], demos, n_query=30, rounds=0, settings=FAST)
+    assert plain.frame_query_parent is None and plain.frame_query_child is None
