@@ -18,7 +18,11 @@ test` is for reporting a choice once.
 from __future__ import annotations
 
 import argparse
+import os
+import platform
 import re
+import shlex
+import sys
 import json
 import time
 from pathlib import Path
@@ -105,12 +109,31 @@ def main() -> None:
     ap.add_argument("--setting", action="append", default=None,
                     help="NAME:key=value,... (repeatable; the first is the baseline); default: the defaults")
     ap.add_argument("--out", type=Path, default=Path("outputs/relation_speed"))
+    ap.add_argument("--metrics", type=Path, default=None,
+                    help="also write the medians, successes and per-trial outcomes to this JSON file")
     args = ap.parse_args()
     settings = [parse_setting(s) for s in (args.setting or ["defaults:"])]
     print(f"{args.trials} {args.pose} trials on the {args.split} split, seed {args.seed}, {args.threads} threads\n")
+    summary = {"command": "python benchmarks/relation_speed.py " + " ".join(shlex.quote(a) for a in sys.argv[1:]),
+               "machine": f"{platform.machine()} {platform.processor() or ''}".strip(), "cpus": os.cpu_count(),
+               "pose": args.pose, "split": args.split, "seed": args.seed, "threads": args.threads,
+               "trials": args.trials, "settings": dict(settings), "tasks": {}}
     for task in args.tasks:
         runs = {name: run(task, name, overrides, args) for name, overrides in settings}
         print("\n" + table(task, runs) + "\n", flush=True)
+        summary["tasks"][task] = {name: summarise(records) for name, records in runs.items()}
+        if args.metrics is not None:
+            from rndf.io import write_json
+
+            args.metrics.parent.mkdir(parents=True, exist_ok=True)
+            write_json(args.metrics, summary)
+
+
+def summarise(records: list[dict]) -> dict:
+    """One setting's medians per stage (seconds), success rate and outcome per trial."""
+    return {"median_seconds": {label: median(records, get) for label, get in STAGES},
+            "success_rate": float(np.mean([bool(r.get("success")) for r in records])),
+            "success_by_trial": {str(r["trial"]): bool(r.get("success")) for r in records}}
 
 
 if __name__ == "__main__":

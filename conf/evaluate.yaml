@@ -3,6 +3,7 @@
 defaults:
   - config
   - task: mug_on_rack
+  - eval/localize: frames   # frames (inits from the predicted object frame) | random (the paper's random inits)
   - _self_
   # the task's test-time refinement settings (conf/refine/<task>.yaml), merged into eval.refine
   - optional refine: ${task}
@@ -24,12 +25,7 @@ eval:
   # (conf/refine/<task>.yaml sets each task's own, chosen on its train trials: docs/figures.md, "Eleventh session")
   refine: {steps: 8, n_parent_points: 1000, gain_scale: 0.25, dof: rigid, max_step_translation: null, max_step_rotation: null}
   demos_dir: ${data_root}/demos/${task.name}
-  # n_query: a subset of X (speed); reach: keep the query origin within reach x cloud radius;
-  # surface_weight: the query points' distances to the cloud (chosen on train instances: benchmarks/surface_weight_sweep.py)
-  # prune_after / prune_keep: after that many iterations only the best prune_keep inits go on (0.67-0.71x the
-  # localisation time; same poses on 24 of 24 train localisations and 18 of 20 test trials: docs/figures.md, "Init pruning")
-  localize: {n_inits: 10, n_iters: 150, lr: 0.01, lr_final: null, n_points: 1000, n_query: null, reach: null, surface_weight: 0.3, surface_clip: 0.1,
-             prune_after: 50, prune_keep: 5, frame_inits: 0}
+  # localize: the group eval/localize (conf/eval/localize/): frames (the default) or random
   # ransac: open3d (Open3D's, parallel: not reproducible, isl-org/Open3D#7475; the committed figures) or
   # seeded (rndf.baselines.patch_match.seeded_ransac: the same trial and seed give the same coarse pose)
   patch_match: {voxel: 0.005, ransac_iters: 20000, ransac: open3d}
@@ -42,7 +38,7 @@ eval:
   # (on where the task's config says `local_registration: true`: bowl_on_mug, mug_on_rack)
   # (rndf/inference/local_registration.py; patches: pipelines.build_patches; settings: docs/figures.md "Local registration")
   local_registration: {enabled: "${oc.select:task.local_registration,false}", patches: "models/patches_${task.name}.pt", distances: [0.03, 0.015],
-                       iterations: 30, tolerance: 1.0e-5, voxel: 0.003, dof: translation, estimation: point_to_point, choose: best, min_fitness: 0.5,
+                       iterations: 30, tolerance: 1.0e-4, voxel: 0.003, dof: translation, estimation: point_to_point, choose: best, min_fitness: 0.5,
                        score_distance: 0.005,
                        max_shift: 0.03, max_rotation_deg: 45.0, roles: [parent, child]}
   predictions_from: null  # an rndf / rndf_ebm run dir of the same setting: its localisations are taken, not redone

@@ -40,7 +40,7 @@ class LocalRegistrationSettings:
     # between instances, or a patch of a wider rim latches onto one side of a narrower one
     distances: Sequence[float] = (0.03, 0.015)
     iterations: int = 30                          # ICP iterations per distance
-    tolerance: float = 1e-5                       # metres: a distance's iterations stop at a step shorter than this
+    tolerance: float = 1e-4                       # metres: a distance's iterations stop at a step shorter than this
     voxel: float = 0.003                          # test cloud and patches downsampled to this
     # translation: the localised orientation is kept (R-NDF's is good to a few degrees, its position
     # to 1-3 cm); rigid: Open3D's ICP, which tilts a bowl's patch along a differently curved bowl

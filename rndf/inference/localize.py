@@ -256,7 +256,7 @@ def predicted_frame(ndf: NDF, enc) -> np.ndarray:
     in this frame on one instance transfers to another in any pose."""
     if ndf.frame_head is None:
         raise RndfError(f"frame inits need an NDF with a frame head; the {ndf.category} NDF has none "
-                        "(model.frame_head=false): set eval.localize.frame_inits=0")
+                        "(model.frame_head=false): localise from random inits (eval/localize=random)")
     with torch.no_grad():
         f = ndf.object_frame(enc)[0].double().cpu().numpy()       # (3, 3): up, heading, centre offset
     up = f[:, 0] / max(np.linalg.norm(f[:, 0]), 1e-12)

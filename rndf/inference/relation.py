@@ -24,8 +24,11 @@ from rndf.models.ndf import NDF
 TARGETS_FORMAT = "rndf-targets/1"
 OPTIONAL_ARRAYS = ("distance_parent", "distance_child", "frame_query_parent", "frame_query_child")
 # conf/evaluate.yaml's eval.localize (tests/inference/test_relation.py holds them equal): `Relation`'s default
-EVAL_LOCALIZE = dict(n_inits=10, n_iters=150, lr=0.01, lr_final=None, n_points=1000, n_query=None, reach=None,
-                     surface_weight=0.3, surface_clip=0.1, prune_after=50, prune_keep=5, frame_inits=0)
+EVAL_LOCALIZE = dict(n_inits=1, n_iters=20, lr=0.01, lr_final=None, n_points=1000, n_query=128, reach=None,
+                     surface_weight=0.3, surface_clip=0.1, prune_after=None, prune_keep=None, frame_inits=1)
+# conf/eval/localize/random.yaml: for NDFs without a frame head
+RANDOM_LOCALIZE = dict(EVAL_LOCALIZE, n_inits=10, n_iters=150, n_query=None, prune_after=50, prune_keep=5,
+                       frame_inits=0)
 
 
 @dataclass
@@ -153,8 +156,9 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
     frame_inits = None
     if s.frame_inits > 0:
         if frames is None:
-            raise RndfError("localize.frame_inits > 0 needs the targets' query frames; these targets predate "
-                            "them: add them (python -m pipelines.build_targets task=<task> attach_only=true)")
+            raise RndfError("localize.frame_inits > 0 needs the targets' query frames and these targets have none: "
+                            "add them (python -m pipelines.build_targets task=<task> attach_only=true), or, for NDFs "
+                            "without a frame head, localise from random inits (eval/localize=random)")
         frame_inits = np.asarray(frames, float)[:s.frame_inits]
     max_offset = None
     if s.reach is not None:
@@ -377,13 +381,13 @@ def infer_relation(parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets, pa
 
 def evaluation_settings(targets: RelationTargets) -> LocalizeSettings:
     """The localisation `pipelines.evaluate` runs at its defaults (`EVAL_LOCALIZE`), less what
-    `targets` cannot give: no surface term without their query distances, random inits alone
-    without their query frames (targets built before those existed)."""
-    s = LocalizeSettings(**EVAL_LOCALIZE)
+    `targets` cannot give: no surface term without their query distances, and
+    without their query frames (NDFs without a frame head) the random-init schedule,
+    `RANDOM_LOCALIZE` (conf/eval/localize/random.yaml)."""
+    frames = targets.frame_query_parent is not None and targets.frame_query_child is not None
+    s = LocalizeSettings(**(EVAL_LOCALIZE if frames else RANDOM_LOCALIZE))
     if targets.distance_parent is None or targets.distance_child is None:
         s.surface_weight = 0.0
-    if targets.frame_query_parent is None or targets.frame_query_child is None:
-        s.frame_inits = 0
     return s
 
 

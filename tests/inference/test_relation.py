@@ -174,7 +174,7 @@ def test_attached_query_distances_equal_a_fresh_builds(setup):
 def test_relation_defaults_to_the_evaluations_localisation(setup):
     from omegaconf import OmegaConf
 
-    from rndf.inference.relation import EVAL_LOCALIZE, Relation
+    from rndf.inference.relation import EVAL_LOCALIZE, RANDOM_LOCALIZE, Relation
     from tests.conftest import compose_config
 
     assert OmegaConf.to_container(compose_config("evaluate").eval.localize) == EVAL_LOCALIZE
@@ -183,11 +183,12 @@ def test_relation_defaults_to_the_evaluations_localisation(setup):
     mug, bowl = NDF(cfg, "mug").eval(), NDF(cfg, "bowl").eval()
     t = build_targets(task.name, mug, bowl, demos, n_query=20, rounds=0, settings=FAST)
     assert Relation(mug, bowl, t).settings == LocalizeSettings(**EVAL_LOCALIZE)
-    t.frame_query_parent = t.frame_query_child = None     # targets from before the frames
-    assert Relation(mug, bowl, t).settings.frame_inits == 0
+    random = compose_config("evaluate", ["eval/localize=random"]).eval.localize
+    assert OmegaConf.to_container(random) == RANDOM_LOCALIZE
+    t.frame_query_parent = t.frame_query_child = None     # NDFs without a frame head: random inits
+    assert Relation(mug, bowl, t).settings == LocalizeSettings(**RANDOM_LOCALIZE)
     t.distance_parent = t.distance_child = None         # targets from before the distances
     assert Relation(mug, bowl, t).settings.surface_weight == 0.0
-    assert Relation(mug, bowl, t).settings.n_query == EVAL_LOCALIZE["n_query"]
 
 
 def test_targets_refuse_a_checkpoint_other_than_the_one_they_were_built_with(setup, tmp_path):

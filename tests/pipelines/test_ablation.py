@@ -42,7 +42,8 @@ def test_ablation_writes_one_row_per_variant_and_pose(tmp_path, objects_dir, sce
             "task=bowl_on_mug", "profile=quick", "poses=[upright]", "n_trials=2",
             "~variants.demos_aligned", "~variants.demos_aligned_ebm",
             # eval_overrides come last: the tiny localisation, and one trial instead of n_trials
-            f"eval_overrides=['eval.localize={fast}','eval.n_trials=1']"])
+            # (random inits: tiny NDFs have no frame head)
+            f"eval_overrides=['eval/localize=random','eval.localize={fast}','eval.n_trials=1']"])
         # the targets' own localisation settings, made tiny through their config
         from pipelines import ablation
 
