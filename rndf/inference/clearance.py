@@ -55,8 +55,11 @@ class _SignedDistance:
 
         self.tree, self.views, self.role, self.max_behind = cKDTree(cloud), views, role, max_behind
 
-    def __call__(self, points: np.ndarray) -> np.ndarray:
-        d = self.tree.query(points)[0]
+    def __call__(self, points: np.ndarray, bound: float = np.inf) -> np.ndarray:
+        """Signed distances; with `bound`, those beyond it are +-inf (the k-d tree stops looking
+        there, which is most of the cost: a search that only asks whether a point is within the
+        clearance gets the same answer)."""
+        d = self.tree.query(points, distance_upper_bound=bound)[0]
         return np.where(self.views.inside(points, self.role, self.max_behind), -d, d)
 
 
@@ -104,17 +107,19 @@ def resolve_overlap(T_B, parent_points, child_points, views, settings: Clearance
 
     tested = len(child_test) + len(parent_test)
 
-    def margins(ts: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    def margins(ts: np.ndarray, idx: np.ndarray, bound: float = 2 * s.clearance) -> np.ndarray:
         """(K,) how far tested point idx[k], with the child moved by ts[k], is inside the other object
-        (clearance - signed distance; <= 0 where clear). idx counts the child's points, then the parent's."""
+        (clearance - signed distance; <= 0 where clear). idx counts the child's points, then the parent's.
+        Distances beyond `bound` (> clearance) are not measured: those margins are +-inf, of the right
+        sign, so which translations clear is exact (`bound=inf` measures every one)."""
         out = np.empty(len(idx))
         on_child = idx < len(child_test)
         if on_child.any():
-            out[on_child] = s.clearance - to_parent(child_test[idx[on_child]] + ts[on_child])
+            out[on_child] = s.clearance - to_parent(child_test[idx[on_child]] + ts[on_child], bound)
         if (~on_child).any():
             # a parent point y is inside the moved child where R^T (y - t - p) is inside the observed one
             y = parent_test[idx[~on_child] - len(child_test)]
-            out[~on_child] = s.clearance - to_child((y - ts[~on_child] - p) @ R_inv.T)
+            out[~on_child] = s.clearance - to_child((y - ts[~on_child] - p) @ R_inv.T, bound)
         return out
 
     k = min(s.witnesses, tested)
@@ -140,7 +145,7 @@ def resolve_overlap(T_B, parent_points, child_points, views, settings: Clearance
                 witnesses[full[failed]] = np.argpartition(-m[failed], k - 1, axis=1)[:, :k]
         return ok, witnesses
 
-    overlap = float(max(0.0, margins(np.zeros((tested, 3)), np.arange(tested)).max())) if tested else 0.0
+    overlap = float(max(0.0, margins(np.zeros((tested, 3)), np.arange(tested), np.inf).max())) if tested else 0.0
     push = np.zeros(3)
     if overlap > 0:
         directions = fibonacci_sphere(s.n_directions)

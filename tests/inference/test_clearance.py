@@ -94,6 +94,23 @@ def test_witness_points_give_the_same_push_as_testing_every_point(task, objects_
         assert every.cleared == fast.cleared
 
 
+@pytest.mark.parametrize("task", ["mug_on_rack", "bowl_on_mug"])
+def test_bounded_distances_give_the_push_of_exact_ones(task, objects_dir, scene, monkeypatch):
+    """The search measures distances only up to twice the clearance; measuring all of them
+    (the bound ignored) gives the same push and overlap."""
+    from rndf.inference import clearance
+
+    spec, parent, child, pp, cp, placed, parent_pts, child_pts, views = _observed(task, objects_dir, scene)
+    into = _into_parent(spec, placed)
+    T_B = make_pose(None, 0.01 * into) @ placed @ np.linalg.inv(cp)
+    bounded = resolve_overlap(T_B, parent_pts, child_pts, views)
+    exact_call = clearance._SignedDistance.__call__
+    monkeypatch.setattr(clearance._SignedDistance, "__call__", lambda self, pts, bound=np.inf: exact_call(self, pts))
+    exact = resolve_overlap(T_B, parent_pts, child_pts, views)
+    assert exact.overlap_m > 0 and np.any(exact.push)
+    assert np.array_equal(exact.T_B, bounded.T_B) and exact.overlap_m == bounded.overlap_m
+
+
 def test_child_far_from_the_parent_is_not_moved(objects_dir, scene):
     *_, cp, placed, parent_pts, child_pts, views = _observed("bottle_in_container", objects_dir, scene)
     res = resolve_overlap(make_pose(None, (0.0, 0.0, 0.3)) @ placed @ np.linalg.inv(cp), parent_pts, child_pts, views)
