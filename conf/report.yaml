@@ -1,0 +1,3 @@
+# python -m pipelines.report [out_dir=docs]: docs/results.md from the committed metrics
+metrics_dir: metrics
+out_dir: docs
