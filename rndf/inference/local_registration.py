@@ -174,24 +174,39 @@ def _target(cloud: np.ndarray, pose: np.ndarray, patches: Sequence[np.ndarray], 
     return near, cKDTree(near)
 
 
-def _translation_icp(src: np.ndarray, target, s: LocalRegistrationSettings) -> np.ndarray:
-    """The translation minimising the squared distances to the nearest target points within each
-    correspondence distance in turn (the mean of the residuals, iterated)."""
+def _translation_icp(sources: Sequence[np.ndarray], target, s: LocalRegistrationSettings) -> list[np.ndarray]:
+    """Per source, the translation minimising the squared distances to the nearest target points
+    within each correspondence distance in turn (the mean of the residuals, iterated). All sources
+    move in one k-d tree query per iteration; each stops on its own (a step below `tolerance`, or
+    no point within the distance), as if registered alone."""
     points, tree = target
-    t = np.zeros(3)
+    sizes = [len(src) for src in sources]
+    owner = np.repeat(np.arange(len(sources)), sizes)
+    stacked = np.concatenate(sources) if sources else np.zeros((0, 3))
+    t = np.zeros((len(sources), 3))
     for dist in s.distances:
+        active = np.ones(len(sources), bool)
         for _ in range(int(s.iterations)):
-            d, idx = tree.query(src + t, distance_upper_bound=float(dist))
+            live = active[owner]
+            if not live.any():
+                break
+            who, moved = owner[live], stacked[live] + t[owner[live]]
+            d, idx = tree.query(moved, distance_upper_bound=float(dist))
             hit = np.isfinite(d)
-            if not hit.any():
-                break
-            step = (points[idx[hit]] - (src[hit] + t)).mean(0)
-            t += step
-            if np.linalg.norm(step) < s.tolerance:
-                break
-    D = np.eye(4)
-    D[:3, 3] = t
-    return D
+            count = np.bincount(who[hit], minlength=len(sources))
+            residual = points[idx[hit]] - moved[hit]
+            sums = np.stack([np.bincount(who[hit], residual[:, j], minlength=len(sources)) for j in range(3)], 1)
+            stepping = active & (count > 0)
+            step = sums[stepping] / count[stepping, None]
+            t[stepping] += step
+            active[~stepping] = False
+            active[np.flatnonzero(stepping)[np.linalg.norm(step, axis=1) < s.tolerance]] = False
+    out = []
+    for ti in t:
+        D = np.eye(4)
+        D[:3, 3] = ti
+        out.append(D)
+    return out
 
 
 def _rigid_icp(src: np.ndarray, target, s: LocalRegistrationSettings) -> np.ndarray:
@@ -213,11 +228,21 @@ def _rigid_icp(src: np.ndarray, target, s: LocalRegistrationSettings) -> np.ndar
     return D
 
 
-def _register(pose: np.ndarray, patch: np.ndarray, target, k: int, s: LocalRegistrationSettings) -> FrameRefinement:
-    """`patch` placed by `pose` registered onto `target`, coarse to fine; accepted within the limits."""
-    src = transform_points(pose, patch)
-    D = _translation_icp(src, target, s) if s.dof == "translation" else _rigid_icp(src, target, s)
-    d = target[1].query(transform_points(D, src))[0]
+def _register(pose: np.ndarray, patches: Sequence[np.ndarray], target, ks: Sequence[int],
+              s: LocalRegistrationSettings) -> list[FrameRefinement]:
+    """Each patch (demo `ks[i]`) placed by `pose` registered onto `target`, coarse to fine;
+    accepted within the limits."""
+    sources = [transform_points(pose, patch) for patch in patches]
+    if s.dof == "translation":
+        moves = _translation_icp(sources, target, s)
+    else:
+        moves = [_rigid_icp(src, target, s) for src in sources]
+    moved = [transform_points(D, src) for D, src in zip(moves, sources)]
+    distances = np.split(target[1].query(np.concatenate(moved))[0], np.cumsum([len(m) for m in moved])[:-1])
+    return [_judge(pose, D, d, k, s) for D, d, k in zip(moves, distances, ks)]
+
+
+def _judge(pose: np.ndarray, D: np.ndarray, d: np.ndarray, k: int, s: LocalRegistrationSettings) -> FrameRefinement:
     inlier = d <= s.distances[-1]
     fitness = float(inlier.mean())
     rmse = float(np.sqrt(np.mean(d[inlier] ** 2))) if inlier.any() else 0.0
@@ -260,7 +285,8 @@ def refine_frame(pose: np.ndarray, cloud: np.ndarray, patches: Sequence[np.ndarr
     target = _target(cloud, pose, patches, s)
     if target is None:
         return FrameRefinement(pose, False, None, 0.0, 0.0, 0.0, 0.0, 0.0, "no observed points near the frame")
-    fits = [_register(pose, p, target, k, s) for k, p in enumerate(patches) if len(p)]
+    ks = [k for k, p in enumerate(patches) if len(p)]
+    fits = _register(pose, [patches[k] for k in ks], target, ks, s)
     good = [f for f in fits if f.accepted]
     if not good:
         return FrameRefinement(pose, False, None, max(f.fitness for f in fits), 0.0, 0.0, 0.0, 0.0,
@@ -292,7 +318,8 @@ def refine_relation(parent_pose: np.ndarray, child_pose: np.ndarray, parent_poin
     targets = {r: _target(clouds[r], given[r], [patches.of(r)[k] for k in demos], s) for r in s.roles}
     if any(t is None for t in targets.values()):
         return T_B, given, {"accepted": False, "reason": "no observed points near a frame", "demos_fitted": 0}
-    fits = {k: {r: _register(given[r], patches.of(r)[k], targets[r], k, s) for r in s.roles} for k in demos}
+    by_role = {r: _register(given[r], [patches.of(r)[k] for k in demos], targets[r], demos, s) for r in s.roles}
+    fits = {k: {r: by_role[r][i] for r in s.roles} for i, k in enumerate(demos)}
     good = [k for k in demos if all(f.accepted for f in fits[k].values())]
     if not good:
         reasons = sorted({f.reason for k in demos for f in fits[k].values() if not f.accepted})

@@ -179,3 +179,40 @@ def test_build_patches_refuses_other_demos(mugs):
     targets, demos = _fake(mugs, names=["bowl_on_mug/0:mug_9+bowl_9", "bowl_on_mug/1:mug_1+bowl_1"])
     with pytest.raises(RndfError, match="same demo directory"):
         build_patches(targets, demos)
+
+
+def _translation_icp_alone(src, points, tree, s):
+    """One source registered on its own: the mean residual within each distance, iterated."""
+    t = np.zeros(3)
+    for dist in s.distances:
+        for _ in range(int(s.iterations)):
+            d, idx = tree.query(src + t, distance_upper_bound=float(dist))
+            hit = np.isfinite(d)
+            if not hit.any():
+                break
+            step = (points[idx[hit]] - (src[hit] + t)).mean(0)
+            t += step
+            if np.linalg.norm(step) < s.tolerance:
+                break
+    return t
+
+
+def test_sources_registered_together_move_as_if_alone():
+    """All demos' patches share one k-d tree query per step, yet each stops on its own: one that
+    converges at once, one far off, one out of reach of the target (never moves)."""
+    from scipy.spatial import cKDTree
+
+    from rndf.inference.local_registration import _translation_icp
+
+    rng = np.random.default_rng(0)
+    points = rng.normal(size=(400, 3)) * [0.04, 0.04, 0.01]
+    s = LocalRegistrationSettings()
+    sources = [points[:150] + [0.0005, 0.0, 0.0], points[100:300] + [0.012, -0.008, 0.004],
+               points[50:120] + [0.5, 0.0, 0.0], rng.normal(size=(90, 3)) * 0.03 + [0.01, 0.0, 0.0]]
+    tree = cKDTree(points)
+    together = _translation_icp(sources, (points, tree), s)
+    for src, D in zip(sources, together):
+        assert np.allclose(D[:3, :3], np.eye(3))
+        np.testing.assert_allclose(D[:3, 3], _translation_icp_alone(src, points, tree, s), atol=1e-12)
+    assert np.allclose(together[2][:3, 3], 0.0)
+    assert np.linalg.norm(together[1][:3, 3] + [0.012, -0.008, 0.004]) < 0.002
