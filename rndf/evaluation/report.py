@@ -5,15 +5,19 @@
 Sections: the evaluation matrix (`metrics/matrix/<task>/<pose>/<method>/metrics.json`: success
 with its 95 % Wilson interval, the rule without the placement criterion, the paper's rule), the
 same cells at the previous localisation defaults on the same trials
-(`metrics/speed/previous_defaults/`), and the seconds per stage of `benchmarks/relation_speed.py`
-runs (`metrics/speed/relation_speed_*.json`). The output depends only on those files, so a test
-can regenerate it and compare (docs/results.md is stale when they differ).
+(`metrics/speed/previous_defaults/`), the seconds per stage of `benchmarks/relation_speed.py`
+runs (`metrics/speed/relation_speed_*.json`), the ablation (`metrics/ablation/<task>/ablation.json`)
+and the NDFs' keypoint gate (`models/ndf_<category>.eval.json`). The output depends only on those
+files, so a test can regenerate it and compare (docs/results.md is stale when they differ); the
+plots it links are drawn by `rndf.evaluation.report_plots` from the same files.
 """
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
+
+from rndf.evaluation.relational import wilson_interval
 
 TASKS = ("mug_on_rack", "bowl_on_mug", "bottle_in_container")
 POSES = ("upright", "arbitrary", "both_arbitrary")
@@ -113,12 +117,83 @@ def speed_section(speed: Path) -> list[str]:
     return lines
 
 
-def results_markdown(metrics: Path) -> str:
-    """docs/results.md from the metrics under `metrics`."""
+def _interval(rate: float, n: int) -> str:
+    lo, hi = wilson_interval(round(rate * n), n)
+    return f"{100 * lo:.0f}-{100 * hi:.0f} %"
+
+
+def _object_manifests(run: dict | None) -> dict[str, str]:
+    inputs = ((run or {}).get("provenance") or {}).get("inputs", {})
+    return {k: v for k, v in inputs.items() if k.startswith("data/objects/")}
+
+
+def ablation_section(ablation: Path, matrix: Path) -> list[str]:
+    files = sorted(ablation.glob("*/ablation.json"))
+    if not files:
+        return []
+    lines = ["## Ablation (the paper's Fig. 5a)", "",
+             "One demo; ten demos with their query frames left where keypoint alignment puts them; ten "
+             "demos aligned in rounds (the release targets); the last with the EBM refinement after it. "
+             "`python -m pipelines.ablation task=<task>`. *Objects* says whether a run's object manifests "
+             "are those of the matrix's oracle cells (*current*) or an earlier object set (rerun it).", ""]
+    for path in files:
+        a = json.loads(path.read_text())
+        runs = path.parent / "runs"
+        current = [_object_manifests(_load(p)) for p in sorted(matrix.glob(f"{a['task']}/*/oracle/metrics.json"))]
+        lines += [f"### {a['task']}", "", "| variant | pose | success | 95 % interval | split | objects | trials | s / trial |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for variant, poses in a["variants"].items():
+            for pose, r in poses.items():
+                run = _load(runs / f"{variant}_{pose}" / "metrics.json") or {}
+                objects = "not recorded" if not _object_manifests(run) else \
+                    "current" if _object_manifests(run) in current else "earlier set"
+                lines.append(f"| {variant} | {pose} | {_pct(r['success_rate'])} | "
+                             f"{_interval(r['success_rate'], r['n_trials'])} | {run.get('split', 'not recorded')} | "
+                             f"{objects} | {r['n_trials']} | {r['seconds_per_trial']:.2f} |")
+        lines.append("")
+    return lines
+
+
+def gate_section(models: Path) -> list[str]:
+    files = sorted(models.glob("ndf_*.eval.json"))
+    if not files:
+        return []
+    lines = ["## NDF keypoint gate", "",
+             "Keypoint transfer between unseen validation instances: a query set at a semantic frame of "
+             "instance A (upright) is localised on instance B (random SO(3) pose, observed as a rendered "
+             "cloud); the error is the distance of the transferred frame from B's true frame. "
+             "`python -m pipelines.eval_ndf category=<c>`; reconstruction on held-out shapes beside it.", "",
+             "| category | frame | pairs | median | p90 | within 2.5 cm | IoU | SDF error near surface | checkpoint |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for path in files:
+        e = json.loads(path.read_text())
+        rec = e.get("reconstruction", {})
+        for f in e["frames"]:
+            lines.append(f"| {e['category']} | {f['frame']} | {f['n_pairs']} | {100 * f['median_m']:.2f} cm | "
+                         f"{100 * f['p90_m']:.2f} cm | {_pct(f['within_2.5cm'])} | "
+                         f"{rec.get('iou', float('nan')):.2f} | {1000 * rec.get('near_surface_abs_err_m', float('nan')):.1f} mm | "
+                         f"`{e['checkpoint_sha256'][:12]}` |")
+    return lines + [""]
+
+
+def plots_section(metrics: Path) -> list[str]:
+    from rndf.evaluation.report_plots import plot_sources
+
+    return ["## Plots", ""] + [f"![{name}](img/{name})" for name in plot_sources(metrics)] + [""]
+
+
+def results_markdown(metrics: Path, models: Path | None = None) -> str:
+    """docs/results.md from the metrics under `metrics` and the NDF evaluations under `models`
+    (default: `metrics`' sibling `models/`)."""
     metrics = Path(metrics)
+    models = metrics.parent / "models" if models is None else Path(models)
     lines = ["# Results", "",
-             "Generated by `python -m pipelines.report` from the files under `metrics/`; do not edit.", ""]
+             "Generated by `python -m pipelines.report` from the files under `metrics/` and the NDF "
+             "evaluations `models/ndf_<category>.eval.json`; do not edit.", ""]
     lines += matrix_section(metrics / "matrix")
     lines += previous_defaults_section(metrics / "matrix", metrics / "speed" / "previous_defaults")
     lines += speed_section(metrics / "speed")
+    lines += ablation_section(metrics / "ablation", metrics / "matrix")
+    lines += gate_section(models)
+    lines += plots_section(metrics)
     return "\n".join(lines).rstrip() + "\n"

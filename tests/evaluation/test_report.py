@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 from rndf.evaluation.report import results_markdown
+from rndf.evaluation.report_plots import stale_plots, write_plots
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -14,6 +15,8 @@ def test_the_committed_report_is_the_one_the_metrics_give():
     committed = (ROOT / "docs" / "results.md").read_text()
     assert committed == results_markdown(ROOT / "metrics"), \
         "docs/results.md is stale: regenerate it (python -m pipelines.report)"
+    assert stale_plots(ROOT / "metrics", ROOT / "docs" / "img") == [], \
+        "docs/img is stale: regenerate it (python -m pipelines.report)"
 
 
 def _cell(root: Path, task: str, pose: str, method: str, outcomes: list[bool], seconds: float = 1.0) -> None:
@@ -34,3 +37,30 @@ def test_the_report_tables_every_cell_and_the_trials_that_changed(tmp_path):
     assert "| upright | R-NDF | 75 % | 10-90 % | 100 % | 100 % | 4 | 2.00 |" in text
     assert "| upright | Patch Match | not run |" in text and "| both_arbitrary | oracle (true poses) | not run |" in text
     assert "| mug_on_rack | upright | 75 % | 75 % | 1 (fail -> pass), 2 (pass -> fail) | 20.0, 2.0 |" in text
+
+
+def test_plots_record_their_data_and_go_stale_when_it_changes(tmp_path):
+    _cell(tmp_path / "matrix", "mug_on_rack", "upright", "rndf", [True, False])
+    out = tmp_path / "img"
+    (out).mkdir()
+    (out / "matrix_old_task.png").write_bytes(b"")
+    names = sorted(p.name for p in write_plots(tmp_path, out))
+    assert names == ["matrix_bottle_in_container.png", "matrix_bowl_on_mug.png", "matrix_mug_on_rack.png"]
+    assert not (out / "matrix_old_task.png").exists() and stale_plots(tmp_path, out) == []
+    _cell(tmp_path / "matrix", "bowl_on_mug", "upright", "rndf", [True])
+    assert stale_plots(tmp_path, out) == ["matrix_bowl_on_mug.png"]
+
+
+def test_the_report_tables_the_ablation_and_the_keypoint_gate(tmp_path):
+    (tmp_path / "metrics" / "ablation" / "mug_on_rack").mkdir(parents=True)
+    (tmp_path / "metrics" / "ablation" / "mug_on_rack" / "ablation.json").write_text(json.dumps({
+        "task": "mug_on_rack", "variants": {"one_demo": {"upright": {
+            "success_rate": 0.5, "n_trials": 10, "seconds_per_trial": 3.0, "rates": {}, "failures": {}}}}}))
+    (tmp_path / "models").mkdir()
+    (tmp_path / "models" / "ndf_mug.eval.json").write_text(json.dumps({
+        "category": "mug", "checkpoint_sha256": "ab" * 32,
+        "reconstruction": {"iou": 0.43, "near_surface_abs_err_m": 0.0026},
+        "frames": [{"frame": "handle", "n_pairs": 50, "median_m": 0.0094, "p90_m": 0.0217, "within_2.5cm": 1.0}]}))
+    text = results_markdown(tmp_path / "metrics")
+    assert "| one_demo | upright | 50 % | 24-76 % | not recorded | not recorded | 10 | 3.00 |" in text
+    assert "| mug | handle | 50 | 0.94 cm | 2.17 cm | 100 % | 0.43 | 2.6 mm | `abababababab` |" in text
