@@ -11,6 +11,7 @@ out_path: models/ebm_${task.name}.ckpt
 run_dir: outputs/train_ebm/${task.name}     # CSV logs
 threads: 2
 device: auto             # auto (a CUDA GPU when there is one, else cpu), cpu, cuda[:N]
+progress_bar: true       # Lightning's progress bar (steps, loss); the learning rate is logged per step
 # a task's own run length (its ebm_training: block), x profile.train_ebm.max_steps and max_minutes
 steps_scale: ${oc.select:task.ebm_training.steps_scale,1.0}
 minutes_scale: ${oc.select:task.ebm_training.minutes_scale,1.0}

@@ -12,6 +12,7 @@ resume: true    # continue from run_dir/checkpoints/last.ckpt when it exists
 init_from: null # a release checkpoint to fine-tune from (same category and model); ignored on resume
 threads: 2
 device: auto             # auto (a CUDA GPU when there is one, else cpu), cpu, cuda[:N]
+progress_bar: true       # Lightning's progress bar (steps, loss); the learning rate is logged per step
 # single: one run of profile.train_ndf (the default profile); release: the phases of
 # release_phases.<category> in order (conf/release_phases.yaml; hours per category)
 recipe: single

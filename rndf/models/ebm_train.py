@@ -22,6 +22,7 @@ from pathlib import Path
 
 import lightning as L
 import torch
+from lightning.pytorch.callbacks import LearningRateMonitor
 from lightning.pytorch.loggers import CSVLogger
 from omegaconf import DictConfig, OmegaConf
 from torch.utils.data import DataLoader
@@ -211,7 +212,8 @@ def train_ebm(cfg: DictConfig) -> dict:
     accelerator, devices = lightning_device(cfg.get("device", "cpu"), "device")
     trainer = L.Trainer(max_steps=steps, max_time={"minutes": max_minutes},
                         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
-                        logger=CSVLogger(cfg.run_dir, name="logs"), enable_progress_bar=False,
+                        logger=CSVLogger(cfg.run_dir, name="logs"), enable_progress_bar=bool(cfg.progress_bar),
+                        callbacks=[LearningRateMonitor(logging_interval="step")],
                         enable_model_summary=False, enable_checkpointing=False,
                         log_every_n_steps=int(tc.log_every), accelerator=accelerator, devices=devices,
                         deterministic=True, num_sanity_val_steps=0, inference_mode=False,

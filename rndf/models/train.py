@@ -2,20 +2,21 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import time
 from pathlib import Path
 
 import lightning as L
 import torch
-from lightning.pytorch.callbacks import ModelCheckpoint, Timer
+from lightning.pytorch.callbacks import LearningRateMonitor, ModelCheckpoint, Timer
 from lightning.pytorch.loggers import CSVLogger
 from omegaconf import DictConfig, OmegaConf
 from torch.utils.data import DataLoader
 
 from rndf.data.ndf_dataset import NDFShards
 from rndf.errors import RndfError
-from rndf.io import sha256_file, write_json
+from rndf.io import dumps_json, sha256_file, write_json, write_text
 from rndf.models.checkpoint import read_checkpoint, save_ndf, training_totals
 from rndf.models.lit import NDFModule
 from rndf.provenance import git_revision
@@ -95,6 +96,36 @@ def planned_steps(cfg, category: str) -> int:
     stop_at_step when that comes first."""
     stop, planned = cfg["profile"]["train_ndf"].get("stop_at_step"), scheduled_steps(cfg, category)
     return planned if stop is None else min(int(stop), planned)
+
+
+def _flat(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        out.update(_flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
+    return out
+
+
+def _stamp_run(run_dir: Path, resolved: dict, category: str, manifest_sha: str, init_sha: str | None,
+               resume: str | None) -> None:
+    """Record what the run in `run_dir` trains (`run.json`); resuming a run of another config is an
+    error. The schedule's length and time cap may change on resume (a warm restart to a longer
+    cosine); a Lightning checkpoint without a record (a recipe's warm restart) resumes as it is."""
+    from rndf.models.phases import trained_with
+
+    stamp = run_dir / "run.json"
+    weights = trained_with(resolved, category, ignore=("max_steps", "stop_at_step"))
+    weights.pop("scale")   # the schedule's length, as max_steps
+    mine = {"trained_with": weights, "data_manifest_sha256": manifest_sha, "init_from_sha256": init_sha}
+    mine = json.loads(dumps_json(mine))
+    if resume and stamp.is_file():
+        theirs = json.loads(stamp.read_text())
+        if theirs != mine:
+            a, b = _flat(theirs), _flat(mine)
+            keys = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+            raise RndfError(f"run_dir {run_dir} holds a run of another config (differs in {', '.join(keys)}): "
+                            "give this run its own run_dir=... or start it afresh with resume=false")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    write_text(stamp, dumps_json(mine))
 
 
 def train(cfg: DictConfig) -> dict:
@@ -177,11 +208,13 @@ def train(cfg: DictConfig) -> dict:
         max_steps=planned_steps(cfg, cfg.category.name), max_time={"minutes": max_minutes},
         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
         limit_val_batches=int(tc.val_batches), logger=CSVLogger(run_dir, name="logs"),
-        callbacks=[ckpt_cb, snapshots, _EpochSeeder()], enable_progress_bar=False, enable_model_summary=False,
+        callbacks=[ckpt_cb, snapshots, _EpochSeeder(), LearningRateMonitor(logging_interval="step")],
+        enable_progress_bar=bool(cfg.progress_bar), enable_model_summary=False,
         log_every_n_steps=int(tc.log_every), accelerator=accelerator, devices=devices, deterministic=True,
         num_sanity_val_steps=0)
     last = run_dir / "checkpoints" / "last.ckpt"
     resume = str(last) if (cfg.resume and last.is_file()) else None
+    _stamp_run(run_dir, resolved, cfg.category.name, manifest_sha, init_sha.get("init_from_sha256"), resume)
     if init and resume is None:
         # a missing start file: read_checkpoint's clear error
         init_weights(module.ndf, start if start is not None else read_checkpoint(init), init, cfg.category.name)

@@ -8,6 +8,7 @@ import torch
 
 from rndf.data.ndf_samples import make_ndf_samples
 from rndf.data.sdf_samples import make_sdf_samples
+from rndf.errors import RndfError
 from rndf.io import sha256_file
 from rndf.models import load_ndf
 from rndf.models.train import train
@@ -201,11 +202,15 @@ def test_train_writes_a_small_auditable_release_and_resumes(tmp_path, ndf_data):
     rows = list(csv.DictReader(open(tmp_path / "run" / "logs" / "version_1" / "metrics.csv")))
     steps = [int(r["step"]) for r in rows if r.get("train/loss")]
     assert steps and min(steps) >= 10, f"the resumed run logged steps {steps}"
+    assert any(r.get("lr-Adam") for r in rows), "the learning rate is logged per step"
     latents = ndf.encode(torch.randn(2, 200, 3) * 0.05).latent
     assert (latents[0] - latents[1]).norm() > 0, "trained latents of different clouds differ"
     # a category's train_steps_scale lengthens its run (and its time cap) by that factor
     third = train(_cfg(tmp_path, ndf_data, 16, ["train_steps_scale.mug=1.5"]))
     assert third["steps"] == 24
+    # a run of another training config does not resume this one (a sweep's next job, say)
+    with pytest.raises(RndfError, match=r"holds a run of another config \(differs in trained_with.train_ndf.lr\)"):
+        train(_cfg(tmp_path, ndf_data, 30, ["profile.train_ndf.lr=0.01"]))
 
 
 def test_plane_cut_keeps_one_side_and_the_view_term_is_zero_only_for_equal_descriptors():
