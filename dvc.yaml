@@ -1,6 +1,9 @@
-# Data stages per category. Commands run with the project's virtual environment active
-# (`source .venv/bin/activate`). params.yaml is generated from conf/ (pipelines.export_params);
-# `dvc exp run -S profile=quick` recomposes it through DVC's Hydra integration.
+# The graph: per category objects -> sdf -> ndf_data -> train_ndf -> eval_ndf; per task (params
+# `tasks`, conf/config.yaml) demos -> build_targets -> build_patches -> train_ebm; the evaluation
+# matrix task x pose x method (params `evaluation`); the report last. Commands run with the
+# project's virtual environment active (`source .venv/bin/activate`). params.yaml is generated from
+# conf/ (pipelines.export_params); `dvc exp run -S profile=quick` recomposes it through DVC's Hydra
+# integration.
 stages:
   objects:
     foreach: ${categories}
@@ -116,11 +119,7 @@ stages:
         - models/ndf_${item}.eval.json:
             cache: false
   demos:
-    # parent and child categories as in conf/task/<task>.yaml (tests/pipelines checks they agree)
-    foreach:
-      mug_on_rack: {parent: rack, child: mug}
-      bowl_on_mug: {parent: mug, child: bowl}
-      bottle_in_container: {parent: container, child: bottle}
+    foreach: ${tasks}
     do:
       cmd: >-
         python -m pipelines.make_demos params_file=params.yaml task=${key} profile=${profile.name} seed=${seed}
@@ -141,10 +140,7 @@ stages:
       outs:
         - ${data_root}/demos/${key}
   build_targets:
-    foreach:
-      mug_on_rack: {parent: rack, child: mug}
-      bowl_on_mug: {parent: mug, child: bowl}
-      bottle_in_container: {parent: container, child: bottle}
+    foreach: ${tasks}
     do:
       cmd: >-
         python -m pipelines.build_targets params_file=params.yaml task=${key} profile=${profile.name} seed=${seed}
@@ -161,31 +157,30 @@ stages:
         - models/ndf_${item.parent}.ckpt
         - models/ndf_${item.child}.ckpt
         - ${data_root}/demos/${key}
+      params:
+        - seed
       outs:
         - models/targets_${key}.pt:
             cache: false
   build_patches:
-    foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]
+    foreach: ${tasks}
     do:
       cmd: >-
-        python -m pipelines.build_patches params_file=params.yaml task=${item} profile=${profile.name} seed=${seed}
-        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/build_patches/${item}
+        python -m pipelines.build_patches params_file=params.yaml task=${key} profile=${profile.name} seed=${seed}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/build_patches/${key}
       deps:
         - rndf/inference/local_registration.py
         - rndf/demos
         - pipelines/build_patches.py
         - conf/build_patches.yaml
-        - conf/task/${item}.yaml
-        - models/targets_${item}.pt
-        - ${data_root}/demos/${item}
+        - conf/task/${key}.yaml
+        - models/targets_${key}.pt
+        - ${data_root}/demos/${key}
       outs:
-        - models/patches_${item}.pt:
+        - models/patches_${key}.pt:
             cache: false
   train_ebm:
-    foreach:
-      mug_on_rack: {parent: rack, child: mug}
-      bowl_on_mug: {parent: mug, child: bowl}
-      bottle_in_container: {parent: container, child: bottle}
+    foreach: ${tasks}
     do:
       cmd: >-
         python -m pipelines.train_ebm params_file=params.yaml task=${key} profile=${profile.name} seed=${seed}
@@ -210,302 +205,138 @@ stages:
       metrics:
         - models/ebm_${key}.metrics.json:
             cache: false
+  # The learned methods (conf/method/<name>.yaml) on the test split, one thread per cell (two cells
+  # side by side on 2 cores: DVC repro runs one stage at a time, so scripts/matrix.sh runs the
+  # commands two at a time and `dvc commit`s them). The NDFs reach a cell through the task's
+  # targets: they record the NDFs' sha256 and a Relation refuses any other NDF.
   evaluate:
-    # one thread: the committed 100-trial metrics were run so, two at a time on the 2 cores (DVC
-    # repro runs one stage at a time: run two stages' commands side by side, then `dvc commit` them)
     matrix:
-      task: [mug_on_rack, bowl_on_mug, bottle_in_container]
-      pose: [upright, arbitrary, both_arbitrary]
-      method: [rndf, patch_match]
+      task: ${tasks}
+      pose: ${evaluation.poses}
+      method: ${evaluation.methods}
     cmd: >-
-      python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=${item.method}
-      profile=${profile.name} seed=${seed} data_root=${data_root}
-      eval.out_dir=metrics/evaluate/${item.task}/${item.method}_${item.pose} eval.threads=1 eval.clearance.enabled=false
-      eval.local_registration.enabled=false
-      hydra.run.dir=outputs/hydra/dvc/evaluate/${item.task}_${item.method}_${item.pose}
+      python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} method=${item.method}
+      profile=${profile.name} data_root=${data_root} eval.threads=1
+      eval.out_dir=metrics/matrix/${item.task}/${item.pose}/${item.method}
+      hydra.run.dir=outputs/hydra/dvc/evaluate/${item.task}/${item.pose}/${item.method}
     deps:
       - rndf/evaluation
       - rndf/inference
+      - rndf/models
+      - rndf/sim
+      - rndf/tasks
+      - pipelines/evaluate.py
+      - conf/evaluate.yaml
+      - conf/eval
+      - conf/method/${item.method}.yaml
+      - conf/task/${item.task}.yaml
+      - conf/refine/${item.task}.yaml
+      - models/targets_${item.task}.pt
+      - models/patches_${item.task}.pt
+      - models/ebm_${item.task}.ckpt
+      - ${data_root}/objects
+    params:
+      - profile.evaluate
+      - scene
+    outs:
+      - metrics/matrix/${item.task}/${item.pose}/${item.method}/trials.jsonl:
+          cache: false
+      - metrics/matrix/${item.task}/${item.pose}/${item.method}/table.md:
+          cache: false
+    metrics:
+      - metrics/matrix/${item.task}/${item.pose}/${item.method}/metrics.json:
+          cache: false
+  # The reference methods: the true poses (the harness's ceiling) and Patch Match (the demos'
+  # clouds registered onto the observed ones); they read no NDF, target or energy.
+  evaluate_reference:
+    matrix:
+      task: ${tasks}
+      pose: ${evaluation.poses}
+      method: ${evaluation.reference_methods}
+    cmd: >-
+      python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} method=${item.method}
+      profile=${profile.name} data_root=${data_root} eval.threads=1
+      eval.out_dir=metrics/matrix/${item.task}/${item.pose}/${item.method}
+      hydra.run.dir=outputs/hydra/dvc/evaluate/${item.task}/${item.pose}/${item.method}
+    deps:
+      - rndf/evaluation
       - rndf/baselines
+      - rndf/inference/clearance.py
+      - rndf/sim
       - rndf/tasks
       - pipelines/evaluate.py
       - conf/evaluate.yaml
+      - conf/method/${item.method}.yaml
       - conf/task/${item.task}.yaml
-      - models
       - ${data_root}/demos/${item.task}
       - ${data_root}/objects
     params:
       - profile.evaluate
+      - scene
     outs:
-      - metrics/evaluate/${item.task}/${item.method}_${item.pose}/trials.jsonl:
+      - metrics/matrix/${item.task}/${item.pose}/${item.method}/trials.jsonl:
+          cache: false
+      - metrics/matrix/${item.task}/${item.pose}/${item.method}/table.md:
           cache: false
     metrics:
-      - metrics/evaluate/${item.task}/${item.method}_${item.pose}/metrics.json:
+      - metrics/matrix/${item.task}/${item.pose}/${item.method}/metrics.json:
           cache: false
-  # R-NDF + EBM (no clearance step, no registration) on the evaluate stages' R-NDF localisations
-  # (eval.predictions_from: deterministic, the same as localising again, in a fraction of the time)
-  evaluate_ebm:
-    matrix:
-      task: [mug_on_rack, bowl_on_mug, bottle_in_container]
-      pose: [upright, arbitrary, both_arbitrary]
-    cmd: >-
-      python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf_ebm
-      profile=${profile.name} seed=${seed} data_root=${data_root}
-      eval.predictions_from=metrics/evaluate/${item.task}/rndf_${item.pose}
-      eval.out_dir=metrics/evaluate/${item.task}/rndf_ebm_${item.pose} eval.threads=1 eval.clearance.enabled=false
-      eval.local_registration.enabled=false
-      hydra.run.dir=outputs/hydra/dvc/evaluate/${item.task}_rndf_ebm_${item.pose}
-    deps:
-      - rndf/evaluation
-      - rndf/inference
-      - rndf/models/ebm.py
-      - rndf/sim
-      - rndf/tasks
-      - pipelines/evaluate.py
-      - conf/evaluate.yaml
-      - conf/task/${item.task}.yaml
-      - conf/refine/${item.task}.yaml
-      - models
-      - ${data_root}/demos/${item.task}
-      - ${data_root}/objects
-      - metrics/evaluate/${item.task}/rndf_${item.pose}/trials.jsonl
-    params:
-      - profile.evaluate
-    outs:
-      - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}/trials.jsonl:
-          cache: false
-    metrics:
-      - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}/metrics.json:
-          cache: false
-  # The methods with the clearance step (conf/evaluate.yaml eval.clearance), on the evaluate stages'
-  # own R-NDF localisations (eval.predictions_from: the same trials, not localised again): R-NDF
-  # (the unrefined poses) and R-NDF + EBM each followed by the clearance step.
-  evaluate_clearance:
-    matrix:
-      task: [mug_on_rack, bowl_on_mug, bottle_in_container]
-      pose: [upright, arbitrary]
-    cmd: >-
-      python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf_ebm
-      profile=${profile.name} seed=${seed} data_root=${data_root}
-      eval.predictions_from=metrics/evaluate/${item.task}/rndf_ebm_${item.pose}
-      eval.out_dir=metrics/evaluate/${item.task}/rndf_ebm_${item.pose}_clearance eval.threads=1 eval.local_registration.enabled=false eval.clearance.max_push=0.015
-      hydra.run.dir=outputs/hydra/dvc/evaluate_clearance/${item.task}_${item.pose}
-    deps:
-      - rndf/evaluation
-      - rndf/inference
-      - rndf/models/ebm.py
-      - rndf/sim
-      - rndf/tasks
-      - pipelines/evaluate.py
-      - conf/evaluate.yaml
-      - conf/task/${item.task}.yaml
-      - conf/refine/${item.task}.yaml
-      - models
-      - ${data_root}/objects
-      - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}/trials.jsonl
-    outs:
-      - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}_clearance/trials.jsonl:
-          cache: false
-    metrics:
-      - metrics/evaluate/${item.task}/rndf_ebm_${item.pose}_clearance/metrics.json:
-          cache: false
-  evaluate_clearance_both_arbitrary:
-    foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]
-    do:
-      cmd: >-
-        python -m pipelines.evaluate params_file=params.yaml task=${item} eval.pose=both_arbitrary eval.method=rndf
-        profile=${profile.name} seed=${seed} data_root=${data_root}
-        eval.predictions_from=metrics/evaluate/${item}/rndf_both_arbitrary
-        eval.out_dir=metrics/evaluate/${item}/rndf_both_arbitrary_clearance eval.threads=1 eval.local_registration.enabled=false eval.clearance.max_push=0.015
-        hydra.run.dir=outputs/hydra/dvc/evaluate_clearance/${item}_both_arbitrary
-      deps:
-        - rndf/evaluation
-        - rndf/inference
-        - rndf/sim
-        - rndf/tasks
-        - pipelines/evaluate.py
-        - conf/evaluate.yaml
-        - conf/task/${item}.yaml
-        - models
-        - ${data_root}/objects
-        - metrics/evaluate/${item}/rndf_both_arbitrary/trials.jsonl
-      outs:
-        - metrics/evaluate/${item}/rndf_both_arbitrary_clearance/trials.jsonl:
-            cache: false
-      metrics:
-        - metrics/evaluate/${item}/rndf_both_arbitrary_clearance/metrics.json:
-            cache: false
-  # R-NDF with the local registration of its query frames (conf/evaluate.yaml eval.local_registration,
-  # the demos' patches: build_patches) and the clearance step, on the evaluate stages' localisations
-  evaluate_registration:
-    matrix:
-      task: [mug_on_rack, bowl_on_mug, bottle_in_container]
-      pose: [upright, arbitrary, both_arbitrary]
-    cmd: >-
-      python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf
-      profile=${profile.name} seed=${seed} data_root=${data_root} eval.local_registration.enabled=true
-      eval.predictions_from=metrics/evaluate/${item.task}/rndf_${item.pose}
-      eval.out_dir=metrics/evaluate/${item.task}/rndf_registration_${item.pose} eval.threads=1 eval.clearance.max_push=0.015
-      hydra.run.dir=outputs/hydra/dvc/evaluate_registration/${item.task}_${item.pose}
-    deps:
-      - rndf/evaluation
-      - rndf/inference
-      - rndf/sim
-      - rndf/tasks
-      - pipelines/evaluate.py
-      - conf/evaluate.yaml
-      - conf/task/${item.task}.yaml
-      - models
-      - ${data_root}/objects
-      - metrics/evaluate/${item.task}/rndf_${item.pose}/trials.jsonl
-    params:
-      - profile.evaluate
-    outs:
-      - metrics/evaluate/${item.task}/rndf_registration_${item.pose}/trials.jsonl:
-          cache: false
-    metrics:
-      - metrics/evaluate/${item.task}/rndf_registration_${item.pose}/metrics.json:
-          cache: false
-  # R-NDF as the defaults run it (conf/evaluate.yaml and the task's config: the local registration where the
-  # task turns it on, the clearance step at max_push 25 mm), on the localisations of an earlier stage's
-  # trials (eval.predictions_from: the same trials, not localised again)
-  evaluate_default:
-    foreach:
-      bowl_on_mug-upright: {task: bowl_on_mug, pose: upright, source: rndf_registration_upright}
-      bowl_on_mug-arbitrary: {task: bowl_on_mug, pose: arbitrary, source: rndf_registration_arbitrary}
-      bowl_on_mug-both_arbitrary: {task: bowl_on_mug, pose: both_arbitrary, source: rndf_registration_both_arbitrary}
-      mug_on_rack-upright: {task: mug_on_rack, pose: upright, source: rndf_registration_upright}
-      mug_on_rack-arbitrary: {task: mug_on_rack, pose: arbitrary, source: rndf_registration_arbitrary}
-      mug_on_rack-both_arbitrary: {task: mug_on_rack, pose: both_arbitrary, source: rndf_registration_both_arbitrary}
-      bottle_in_container-upright: {task: bottle_in_container, pose: upright, source: rndf_ebm_upright}
-      bottle_in_container-arbitrary: {task: bottle_in_container, pose: arbitrary, source: rndf_ebm_arbitrary}
-      bottle_in_container-both_arbitrary: {task: bottle_in_container, pose: both_arbitrary, source: rndf_both_arbitrary}
-    do:
-      cmd: >-
-        python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf
-        profile=${profile.name} seed=${seed} data_root=${data_root}
-        eval.predictions_from=metrics/evaluate/${item.task}/${item.source}
-        eval.out_dir=metrics/evaluate/${item.task}/rndf_default_${item.pose} eval.threads=1
-        hydra.run.dir=outputs/hydra/dvc/evaluate_default/${item.task}_${item.pose}
-      deps:
-        - rndf/evaluation
-        - rndf/inference
-        - rndf/sim
-        - rndf/tasks
-        - pipelines/evaluate.py
-        - conf/evaluate.yaml
-        - conf/task/${item.task}.yaml
-        - models
-        - ${data_root}/objects
-        - metrics/evaluate/${item.task}/${item.source}/trials.jsonl
-      params:
-        - profile.evaluate
-      outs:
-        - metrics/evaluate/${item.task}/rndf_default_${item.pose}/trials.jsonl:
-            cache: false
-      metrics:
-        - metrics/evaluate/${item.task}/rndf_default_${item.pose}/metrics.json:
-            cache: false
-  # R-NDF + EBM at the defaults: the evaluate_default stage's trials and localisations (the same sources),
-  # the local registration where the task turns it on, the energy descent (eval.refine, the task's
-  # refine: block), the clearance step; each trial judged before refinement too (before_refinement)
-  evaluate_default_ebm:
-    foreach:
-      bowl_on_mug-upright: {task: bowl_on_mug, pose: upright, source: rndf_registration_upright}
-      bowl_on_mug-arbitrary: {task: bowl_on_mug, pose: arbitrary, source: rndf_registration_arbitrary}
-      mug_on_rack-upright: {task: mug_on_rack, pose: upright, source: rndf_registration_upright}
-      mug_on_rack-arbitrary: {task: mug_on_rack, pose: arbitrary, source: rndf_registration_arbitrary}
-      bottle_in_container-upright: {task: bottle_in_container, pose: upright, source: rndf_ebm_upright}
-      bottle_in_container-arbitrary: {task: bottle_in_container, pose: arbitrary, source: rndf_ebm_arbitrary}
-    do:
-      cmd: >-
-        python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} eval.method=rndf_ebm
-        profile=${profile.name} seed=${seed} data_root=${data_root}
-        eval.predictions_from=metrics/evaluate/${item.task}/${item.source}
-        eval.out_dir=metrics/evaluate/${item.task}/rndf_ebm_default_${item.pose} eval.threads=1
-        hydra.run.dir=outputs/hydra/dvc/evaluate_default_ebm/${item.task}_${item.pose}
-      deps:
-        - rndf/evaluation
-        - rndf/inference
-        - rndf/models/ebm.py
-        - rndf/sim
-        - rndf/tasks
-        - pipelines/evaluate.py
-        - conf/evaluate.yaml
-        - conf/task/${item.task}.yaml
-        - conf/refine/${item.task}.yaml
-        - models
-        - ${data_root}/objects
-        - metrics/evaluate/${item.task}/${item.source}/trials.jsonl
-      params:
-        - profile.evaluate
-      outs:
-        - metrics/evaluate/${item.task}/rndf_ebm_default_${item.pose}/trials.jsonl:
-            cache: false
-      metrics:
-        - metrics/evaluate/${item.task}/rndf_ebm_default_${item.pose}/metrics.json:
-            cache: false
-  evaluate_clearance_patch_match:
-    # Patch Match upright followed by the clearance step (registration again: no localisations to reuse)
-    foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]
-    do:
-      cmd: >-
-        python -m pipelines.evaluate params_file=params.yaml task=${item} eval.pose=upright eval.method=patch_match
-        profile=${profile.name} seed=${seed} data_root=${data_root}
-        eval.out_dir=metrics/evaluate/${item}/patch_match_upright_clearance eval.threads=1 eval.clearance.max_push=0.015
-        hydra.run.dir=outputs/hydra/dvc/evaluate_clearance/${item}_patch_match_upright
-      deps:
-        - rndf/evaluation
-        - rndf/inference
-        - rndf/baselines
-        - rndf/sim
-        - rndf/tasks
-        - pipelines/evaluate.py
-        - conf/evaluate.yaml
-        - conf/task/${item}.yaml
-        - ${data_root}/demos/${item}
-        - ${data_root}/objects
-      params:
-        - profile.evaluate
-      outs:
-        - metrics/evaluate/${item}/patch_match_upright_clearance/trials.jsonl:
-            cache: false
-      metrics:
-        - metrics/evaluate/${item}/patch_match_upright_clearance/metrics.json:
-            cache: false
   ablation:
-    foreach: [mug_on_rack, bowl_on_mug, bottle_in_container]
+    foreach: ${tasks}
     do:
       cmd: >-
-        python -m pipelines.ablation params_file=params.yaml task=${item} profile=${profile.name} seed=${seed}
-        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/ablation/${item}
+        python -m pipelines.ablation params_file=params.yaml task=${key} profile=${profile.name} seed=${seed}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/ablation/${key}
       deps:
         - rndf/evaluation
         - rndf/inference
-        - rndf/models/ebm.py
+        - rndf/models
         - pipelines/ablation.py
         - pipelines/build_targets.py
         - pipelines/evaluate.py
         - conf/ablation.yaml
-        - conf/refine/${item}.yaml
-        - models
-        - ${data_root}/demos/${item}
+        - conf/build_targets.yaml
+        - conf/evaluate.yaml
+        - conf/refine/${key}.yaml
+        - models/ndf_${item.parent}.ckpt
+        - models/ndf_${item.child}.ckpt
+        - models/targets_${key}.pt
+        - models/ebm_${key}.ckpt
+        - ${data_root}/demos/${key}
         - ${data_root}/objects
         # the release targets' localisations (conf/ablation.yaml release_localisations)
-        - metrics/evaluate/${item}/rndf_ebm_upright/trials.jsonl
-        - metrics/evaluate/${item}/rndf_ebm_arbitrary/trials.jsonl
+        - metrics/matrix/${key}/upright/rndf/trials.jsonl
+        - metrics/matrix/${key}/arbitrary/rndf/trials.jsonl
       params:
         - profile.ablation
       outs:
-        - metrics/ablation/${item}/runs:
+        - metrics/ablation/${key}/runs:
             cache: false
-        - metrics/ablation/${item}/table.md:
+        - metrics/ablation/${key}/table.md:
             cache: false
       metrics:
-        - metrics/ablation/${item}/ablation.json:
+        - metrics/ablation/${key}/ablation.json:
             cache: false
-      plots:
-        - metrics/ablation/${item}/ablation.csv:
-            cache: false
-            x: variant
-            y: success_rate
+  report:
+    cmd: python -m pipelines.report hydra.run.dir=outputs/hydra/dvc/report
+    deps:
+      - rndf/evaluation/report.py
+      - rndf/evaluation/report_plots.py
+      - rndf/config_reference.py
+      - pipelines/report.py
+      - conf
+      - metrics/matrix
+      - metrics/speed
+      - metrics/ablation
+      - models/ndf_mug.eval.json
+      - models/ndf_bowl.eval.json
+      - models/ndf_bottle.eval.json
+      - models/ndf_rack.eval.json
+      - models/ndf_container.eval.json
+    outs:
+      - docs/results.md:
+          cache: false
+      - docs/configuration.md:
+          cache: false
+      - docs/img:
+          cache: false

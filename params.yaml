@@ -118,6 +118,27 @@ categories:
 - bottle
 - rack
 - container
+tasks:
+  mug_on_rack:
+    parent: rack
+    child: mug
+  bowl_on_mug:
+    parent: mug
+    child: bowl
+  bottle_in_container:
+    parent: container
+    child: bottle
+evaluation:
+  poses:
+  - upright
+  - arbitrary
+  - both_arbitrary
+  methods:
+  - rndf
+  - rndf_ebm
+  reference_methods:
+  - oracle
+  - patch_match
 canonical_symmetry:
   mug: none
   rack: none

@@ -1,7 +1,7 @@
 """Seconds of the clearance step with and without its witness points, side by side on real trials.
 
     python benchmarks/clearance_speed.py --task bottle_in_container --pose upright \
-        --source metrics/evaluate/bottle_in_container/rndf_ebm_upright --trials 10
+        --source metrics/matrix/bottle_in_container/upright/rndf --trials 10
 
 Runs the evaluation twice on the same trials, reusing the R-NDF localisations of a finished run
 (`eval.predictions_from=SOURCE`, so nothing is localised again and only the placement steps run):
@@ -41,7 +41,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--task", default="bottle_in_container")
     ap.add_argument("--pose", default="upright")
-    ap.add_argument("--source", type=Path, default=Path("metrics/evaluate/bottle_in_container/rndf_ebm_upright"))
+    ap.add_argument("--source", type=Path, default=Path("metrics/matrix/bottle_in_container/upright/rndf"))
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--seed", type=int, default=123)
     ap.add_argument("--witnesses", type=int, default=8)

@@ -17,5 +17,5 @@ variants:
   demos_aligned: {targets: {rounds: 3, alignment: rounds}, method: rndf}
   demos_aligned_ebm: {targets: {rounds: 3, alignment: rounds}, method: rndf_ebm}
 # each (targets, pose) is localised once: a later variant with the same targets reuses the run; the release
-# targets' localisations are the DVC evaluate stage's runs of the same trials ({pose} filled in)
-release_localisations: metrics/evaluate/${task.name}/rndf_ebm_{pose}
+# targets' localisations are the evaluation matrix's R-NDF cells of the same trials ({pose} filled in)
+release_localisations: metrics/matrix/${task.name}/{pose}/rndf

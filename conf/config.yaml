@@ -10,21 +10,33 @@ data_root: data
 # DVC stages pass params_file=params.yaml: its values (what `dvc exp run -S` changed) win
 params_file: null
 categories: [mug, bowl, bottle, rack, container]
+# The tasks (conf/task/<name>.yaml) with their parent and child categories, as the DVC graph runs
+# them per task (tests/pipelines checks they agree with the task files)
+tasks:
+  mug_on_rack: {parent: rack, child: mug}
+  bowl_on_mug: {parent: mug, child: bowl}
+  bottle_in_container: {parent: container, child: bottle}
+# The evaluation matrix of the DVC graph: every task x pose x method (conf/method/<name>.yaml);
+# the reference methods read no learned file
+evaluation:
+  poses: [upright, arbitrary, both_arbitrary]
+  methods: [rndf, rndf_ebm]
+  reference_methods: [oracle, patch_match]
 # What of a query's canonical coordinates a rotation-equivariant model can know, per category
 # (the NDF's optional canonical-coordinate loss): none = all three (the generator fixes a
 # heading: mug handle and rack peg at +x); axial = (radius, height) for shapes of revolution;
 # box = (|x|, |y|, z) for shapes mirror-symmetric in x and y, in the generator's axes (as the
 # release container was trained); box_long = the same with x the longer horizontal side, which an
-# equivariant model can tell apart (docs/figures.md, "Eighteenth session").
+# equivariant model can tell apart (docs/ndf.md, "Model").
 canonical_symmetry: {mug: none, rack: none, bowl: axial, bottle: axial, container: box}
 # The semantic frames whose distance (with model.part_offset=true: offset vector) the NDF's
 # optional part head learns per category (model.part_head = their number,
-# profile.train_ndf.part_weight > 0; on for mug and container in conf/release_phases.yaml; docs/figures.md, "Nineteenth
-# session" and "Twentieth session").
+# profile.train_ndf.part_weight > 0; on for mug and container in conf/release_phases.yaml; docs/ndf.md,
+# "Model").
 part_frames: {mug: [handle, rim, bottom], bowl: [rim, bottom], bottle: [top, bottom], rack: [peg_base, peg_tip], container: [floor]}
-# NDF training length per category, x profile.train_ndf.max_steps and max_minutes: the mug's
-# handle/rim and the bowl's lateral descriptors were still improving at 1,200 steps, and the
-# container was the weakest (docs/figures.md, "Release NDF checkpoints")
+# NDF training length per category, x profile.train_ndf.max_steps and max_minutes: twice the
+# profile's steps where the descriptors keep improving past them (mug, bowl, bottle, container;
+# docs/ndf.md, "Training")
 train_steps_scale: {mug: 2.0, rack: 1.0, bowl: 2.0, bottle: 2.0, container: 2.0}
 objects:
   out_dir: ${data_root}/objects

@@ -17,6 +17,6 @@ gate:
   n_inits: 10
   n_iters: ${profile.keypoints.n_iters}
   lr: 0.01
-  procrustes_inits: 0     # latent-Procrustes inits found wrong low-loss minima (docs/figures.md)
+  procrustes_inits: 0     # latent-Procrustes inits start in wrong low-loss basins (docs/ndf.md, "The keypoint gate")
   seed: 0
-  same_instance: false    # true: B is A's own instance in another pose (view, not shape; docs/figures.md)
+  same_instance: false    # true: B is A's own instance in another pose (view, not shape; docs/ndf.md)

@@ -1,5 +1,5 @@
-# python -m pipelines.evaluate task=mug_on_rack eval.pose=upright eval.n_trials=20 eval.seed=123 \
-#   eval.out_dir=DIR eval.method=rndf            # or patch_match, oracle
+# python -m pipelines.evaluate task=mug_on_rack method=rndf eval.pose=upright eval.n_trials=20 eval.seed=123 \
+#   eval.out_dir=DIR           # method: a preset of conf/method/ (rndf, rndf_ebm, patch_match, oracle)
 defaults:
   - config
   - task: mug_on_rack
@@ -7,10 +7,11 @@ defaults:
   - _self_
   # the task's test-time refinement settings (conf/refine/<task>.yaml), merged into eval.refine
   - optional refine: ${task}
+  # the method (conf/method/<name>.yaml): sets eval.method and whatever else the method needs
+  - method: rndf
 
 objects_dir: ${objects.out_dir}
 eval:
-  method: rndf            # rndf | rndf_ebm | patch_match | oracle (semantic frames: checks the harness)
   pose: upright           # upright | arbitrary | both_arbitrary
   n_trials: ${profile.evaluate.n_trials}
   seed: 123
@@ -22,21 +23,21 @@ eval:
   ebm: models/ebm_${task.name}.ckpt          # rndf_ebm: the relation energy (pipelines.train_ebm)
   # rndf_ebm: energy descent after R-NDF; dof: rigid, rotation (turn about the child centroid only) or translation;
   # max_step_*: a trust region per step (m, rad) in place of the energy's trained bounds (null: those)
-  # (conf/refine/<task>.yaml sets each task's own, chosen on its train trials: docs/figures.md, "Eleventh session")
+  # (conf/refine/<task>.yaml sets each task's own, chosen on its train trials: docs/ebm.md, "At evaluation")
   refine: {steps: 8, n_parent_points: 1000, gain_scale: 0.25, dof: rigid, max_step_translation: null, max_step_rotation: null}
   demos_dir: ${data_root}/demos/${task.name}
   # localize: the group eval/localize (conf/eval/localize/): frames (the default) or random
-  # ransac: open3d (Open3D's, parallel: not reproducible, isl-org/Open3D#7475; the committed figures) or
-  # seeded (rndf.baselines.patch_match.seeded_ransac: the same trial and seed give the same coarse pose)
-  patch_match: {voxel: 0.005, ransac_iters: 20000, ransac: open3d}
+  # ransac: seeded (rndf.baselines.patch_match.seeded_ransac: the same trial and seed give the same coarse
+  # pose) or open3d (Open3D's, parallel threads: not reproducible, isl-org/Open3D#7475)
+  patch_match: {voxel: 0.005, ransac_iters: 20000, ransac: seeded}
   # the final step of every method but the oracle: the shortest push (step 1 mm, up to max_push) that leaves the
   # child's and the parent's observed points `clearance` outside each other, the insides told from the depth
-  # views (rndf/inference/clearance.py; docs/figures.md "Clearance"; max_push 25 mm from the train sweeps, "Local registration")
+  # views (rndf/inference/clearance.py; max_push 25 mm chosen on train trials: docs/relational.md, "The clearance step")
   clearance: {enabled: true, clearance: 0.002, max_push: 0.025, step: 0.001, n_directions: 64, max_behind: 0.02,
               n_points: 1500, two_way: true, witnesses: 8}
   # after the localisations: the query frames registered onto the clouds by the demos' patches around them
   # (on where the task's config says `local_registration: true`: bowl_on_mug, mug_on_rack)
-  # (rndf/inference/local_registration.py; patches: pipelines.build_patches; settings: docs/figures.md "Local registration")
+  # (rndf/inference/local_registration.py; patches: pipelines.build_patches; settings: docs/relational.md, "Local registration of the query frames")
   local_registration: {enabled: "${oc.select:task.local_registration,false}", patches: "models/patches_${task.name}.pt", distances: [0.03, 0.015],
                        iterations: 30, tolerance: 1.0e-4, voxel: 0.003, dof: translation, estimation: point_to_point, choose: best, min_fitness: 0.5,
                        score_distance: 0.005,

@@ -1,4 +1,6 @@
-# python -m pipelines.report [out_dir=docs]: docs/results.md and docs/img/*.png from the committed metrics
+# python -m pipelines.report [out_dir=docs]: docs/results.md and docs/img/*.png from the committed
+# metrics, docs/configuration.md from conf/
 metrics_dir: metrics
 models_dir: models   # the NDF evaluations models/ndf_<category>.eval.json (the keypoint gate)
 out_dir: docs
+conf_dir: conf       # the configs docs/configuration.md describes

@@ -302,13 +302,15 @@ def evaluate(cfg: DictConfig) -> dict:
                              int(cfg.eval.seed), on_trial=on_trial, recorder_for=recorder_for, done=done,
                              place=placer(cfg), map_trials=map_trials)
     metrics = summarise(records, task.name, cfg.eval.pose, cfg.eval.method)
-    metrics.update(seed=int(cfg.eval.seed), split=str(cfg.eval.split), objects_dir=str(cfg.objects_dir),
-                   resumed_trials=sum(r["trial"] in done for r in records), resume_key=key)
+    metrics.update(seed=int(cfg.eval.seed), split=str(cfg.eval.split),
+                   resumed_trials=sum(r["trial"] in done for r in records))
+    # what made the figures, beside them (so that `dvc metrics show` tables only figures)
+    run_prov = {**prov, "resume_key": key, "objects_dir": str(cfg.objects_dir)}
     if cfg.eval.get("predictions_from"):
-        metrics["localisations_from"] = str(cfg.eval.predictions_from)
-    metrics["provenance"] = prov
+        run_prov["localisations_from"] = str(cfg.eval.predictions_from)
     with atomic_path(out / "trials.jsonl") as tmp:
         tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in records))
+    write_json(out / RUN_PROVENANCE, run_prov)
     write_json(out / "metrics.json", metrics)
     table = markdown_table([metrics])
     with atomic_path(out / "table.md") as tmp:
@@ -363,8 +365,9 @@ def _worker_trial(index: int) -> dict:
 
 
 # Each judged trial is appended to PARTIAL as it ends, so a killed run resumes; a finished run's
-# metrics.json keeps its resume key, so running the same setting again (or a longer run) reuses its trials.
+# provenance.json keeps its resume key, so running the same setting again (or a longer run) reuses its trials.
 from rndf.evaluation.trial_log import PARTIAL  # noqa: E402
+from rndf.provenance import RUN_PROVENANCE  # noqa: E402
 # Settings that do not change any trial's outcome (threads and device: up to float rounding): a run
 # differing only in these may resume.
 _NOT_IN_RESUME_KEY = ("n_trials", "threads", "workers", "device", "out_dir", "resume", "record", "record_formats", "record_every",
@@ -415,9 +418,9 @@ def judged_trials(out: Path, key: str, source: str | None) -> dict[int, dict]:
     if source is None or not (metrics.is_file() and trials.is_file()):
         return {}
     try:
-        finished = json.loads(metrics.read_text())
-        same = finished["resume_key"] == key and finished["provenance"]["source_sha256"] == source
-    except (json.JSONDecodeError, KeyError, TypeError):
+        finished = json.loads((out / RUN_PROVENANCE).read_text())
+        same = finished["resume_key"] == key and finished["source_sha256"] == source
+    except (OSError, json.JSONDecodeError, KeyError, TypeError):
         same = False
     if not same:
         return {}

@@ -1,7 +1,7 @@
 """Walk from a metrics file (or checkpoint, targets, demo, manifest) back to everything that
 produced it, and say whether each file on disk still has the recorded hash.
 
-    python -m pipelines.lineage metrics/evaluate/mug_on_rack/rndf_upright/metrics.json
+    python -m pipelines.lineage metrics/matrix/mug_on_rack/upright/rndf/metrics.json
     python -m pipelines.lineage models/ndf_mug.metrics.json models/ndf_mug.eval.json
     python -m pipelines.lineage models/ndf_mug.ckpt --config     # also the embedded config
 

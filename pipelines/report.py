@@ -1,5 +1,5 @@
 """Stage: the results report (docs/results.md and its plots under docs/img/) generated from the
-committed metrics."""
+committed metrics, and the configuration reference (docs/configuration.md) generated from conf/."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from pipelines._run import stage_main
 def main(cfg: DictConfig) -> None:
     from pathlib import Path
 
+    from rndf.config_reference import configuration_markdown
     from rndf.evaluation.report import results_markdown
     from rndf.evaluation.report_plots import write_plots
     from rndf.io import write_text
@@ -20,6 +21,7 @@ def main(cfg: DictConfig) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     write_text(out, results_markdown(Path(cfg.metrics_dir), Path(cfg.models_dir)))
     plots = write_plots(Path(cfg.metrics_dir), out.parent / "img")
+    write_text(out.parent / "configuration.md", configuration_markdown(Path(cfg.conf_dir)))
     print(f"report: {out}, {len(plots)} plots in {out.parent / 'img'}")
 
 

@@ -2,7 +2,7 @@
 
 Every artefact records the hashes of what it was made from:
 
-    evaluate metrics.json       provenance.inputs {path: sha256} (checkpoints, targets, demos, object manifests)
+    evaluate metrics.json       provenance.json beside it: inputs {path: sha256} (checkpoints, targets, demos, object manifests)
     train / eval_ndf metrics    the checkpoint next to them (embedded metrics, or checkpoint_sha256)
     NDF checkpoint (.ckpt)      config (data_dir), data_manifest_sha256, git revision; a fine-tuned
                                 one also its start (config init_from, metrics init_from_sha256)
@@ -154,8 +154,10 @@ def _plain(full: Path, link: Link, root: Path, seen: dict) -> None:
 
 
 def _metrics(full: Path, link: Link, root: Path, seen: dict) -> None:
+    from rndf.provenance import run_provenance
+
     data = json.loads(full.read_text())
-    prov = data.get("provenance") or {}
+    prov = run_provenance(full.parent) or data.get("provenance") or {}
     link.info = {k: prov[k] for k in ("stage", "git_rev", "git_dirty", "config_sha256") if k in prov}
     for k in ("task", "pose", "method", "n_trials", "success_rate"):
         if k in data:

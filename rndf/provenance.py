@@ -33,3 +33,16 @@ def source_hash(packages: tuple[str, ...] = ("rndf", "pipelines")) -> str:
 
 def config_hash(cfg: dict) -> str:
     return hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()
+
+
+RUN_PROVENANCE = "provenance.json"
+
+
+def run_provenance(run_dir) -> dict:
+    """The provenance an evaluation run dir records beside its metrics (`provenance.json`: git
+    revision, config and source hashes, every input file's sha256, the resume key); {} if none."""
+    import json
+    from pathlib import Path
+
+    path = Path(run_dir) / RUN_PROVENANCE
+    return json.loads(path.read_text()) if path.is_file() else {}

@@ -28,3 +28,8 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   .venv/bin/python -m pip install -q -e ".[dev]"
   echo "$want" > "$stamp"
 fi
+
+# the DVC store this checkout pushes to and pulls from (.dvc/config names a default beside the repository)
+if [ -n "${RNDF_DVC_REMOTE:-}" ]; then
+  .venv/bin/dvc remote modify --local storage url "$RNDF_DVC_REMOTE"
+fi

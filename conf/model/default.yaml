@@ -1,5 +1,5 @@
 # CPU default: a quarter of the paper's widths, kNN edge features, size-normalised input, and the
-# training aids that made keypoints transfer on CPU (docs/figures.md, "NDF training aids"): no |x|^2
+# training aids that make keypoints transfer at this size (docs/ndf.md, "Model"): no |x|^2
 # decoder input, attention pooling, canonical-coordinate and frame heads, the canonical head's
 # output (x 30) in the descriptor.
 encoder_width: 64

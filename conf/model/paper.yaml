@@ -1,4 +1,4 @@
-# The reference sizes (DESIGN.md section 2): descriptors of 2049 dimensions.
+# The reference sizes (the NDF paper's architecture): descriptors of 2049 dimensions.
 encoder_width: 128
 latent_dim: 256
 decoder_width: 256

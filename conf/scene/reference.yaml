@@ -1,4 +1,4 @@
-# The reference scene (DESIGN.md): a table and 4 cameras around the focus point.
+# The reference scene: a table and 4 cameras around the focus point.
 table:
   top_height: 1.0
   center: [0.5, 0.0]

@@ -9,6 +9,6 @@ relation:
   child_frame: handle          # the handle hole's centre; its axis is the hole's normal
   along: [0.45, 0.7]
 success: {settle_steps: 480, flip_steps: 240, upright_deg: null, contact_margin: 0.002, lift: 0.3, placement: peg_through_handle}
-# R-NDF's query frames registered by the demos' patches (eval.local_registration): on 20 train
-# trials (seed 7, arbitrary) 60 -> 65 % (docs/figures.md, "Local registration")
+# R-NDF's query frames registered by the demos' patches (eval.local_registration), chosen on 20
+# train trials (seed 7, arbitrary; docs/relational.md, "Local registration of the query frames")
 local_registration: true

@@ -1,7 +1,7 @@
 """Why the trials of an evaluation failed: failure modes per criterion, and whether it was a
 localisation that missed or a relative pose that was close and still did not hold.
 
-    python -m rndf.evaluation.failures metrics/evaluate/mug_on_rack/rndf_ebm_upright [DIR ...] [--near 0.015]
+    python -m rndf.evaluation.failures metrics/matrix/mug_on_rack/upright/rndf_ebm [DIR ...] [--near 0.015]
 
 Reads each directory's `trials.jsonl` (or the `trials.partial.jsonl` of a run still going).
 Modes are exclusive, in the check's order: `error` (no prediction), `no_penetration` (the

@@ -1,6 +1,6 @@
 """Judge an evaluation's trials again from their records alone, and compare the success rules.
 
-    python -m rndf.evaluation.rejudge metrics/evaluate/mug_on_rack/rndf_default_upright [DIR ...] \
+    python -m rndf.evaluation.rejudge metrics/matrix/mug_on_rack/upright/rndf [DIR ...] \
         [--objects-dir data/objects] [--out F.json]
 
 A record (version 2, `rndf.evaluation.relational.RECORD_VERSION`) holds the instance names, the
@@ -89,7 +89,9 @@ def rejudge_run(run_dir: str | Path, objects_dir: str | Path | None = None, seed
     run_dir = Path(run_dir)
     metrics = json.loads((run_dir / "metrics.json").read_text())
     task, mode = load_task(metrics["task"]), metrics["pose"]
-    objects_dir = Path(objects_dir or metrics.get("objects_dir") or "data/objects")
+    from rndf.provenance import run_provenance
+
+    objects_dir = Path(objects_dir or run_provenance(run_dir).get("objects_dir") or "data/objects")
     seed = int(metrics.get("seed", 123) if seed is None else seed)
     instance = _Instances(objects_dir)
     scene_cfg = OmegaConf.to_container(OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "scene"

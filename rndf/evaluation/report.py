@@ -122,8 +122,11 @@ def _interval(rate: float, n: int) -> str:
     return f"{100 * lo:.0f}-{100 * hi:.0f} %"
 
 
-def _object_manifests(run: dict | None) -> dict[str, str]:
-    inputs = ((run or {}).get("provenance") or {}).get("inputs", {})
+def _object_manifests(run_dir: Path) -> dict[str, str]:
+    from rndf.provenance import run_provenance
+
+    metrics = _load(run_dir / "metrics.json") or {}
+    inputs = (run_provenance(run_dir) or metrics.get("provenance") or {}).get("inputs", {})
     return {k: v for k, v in inputs.items() if k.startswith("data/objects/")}
 
 
@@ -139,14 +142,14 @@ def ablation_section(ablation: Path, matrix: Path) -> list[str]:
     for path in files:
         a = json.loads(path.read_text())
         runs = path.parent / "runs"
-        current = [_object_manifests(_load(p)) for p in sorted(matrix.glob(f"{a['task']}/*/oracle/metrics.json"))]
+        current = [_object_manifests(p.parent) for p in sorted(matrix.glob(f"{a['task']}/*/oracle/metrics.json"))]
         lines += [f"### {a['task']}", "", "| variant | pose | success | 95 % interval | split | objects | trials | s / trial |",
                   "|---|---|---|---|---|---|---|---|"]
         for variant, poses in a["variants"].items():
             for pose, r in poses.items():
                 run = _load(runs / f"{variant}_{pose}" / "metrics.json") or {}
-                objects = "not recorded" if not _object_manifests(run) else \
-                    "current" if _object_manifests(run) in current else "earlier set"
+                mine = _object_manifests(runs / f"{variant}_{pose}")
+                objects = "not recorded" if not mine else "current" if mine in current else "earlier set"
                 lines.append(f"| {variant} | {pose} | {_pct(r['success_rate'])} | "
                              f"{_interval(r['success_rate'], r['n_trials'])} | {run.get('split', 'not recorded')} | "
                              f"{objects} | {r['n_trials']} | {r['seconds_per_trial']:.2f} |")

@@ -27,7 +27,7 @@ from rndf.geometry import fibonacci_sphere, transform_points
 @dataclass
 class ClearanceSettings:
     clearance: float = 0.002       # metres every tested point must stay outside the other object
-    max_push: float = 0.025        # longest translation tried (metres; chosen on train trials, docs/figures.md)
+    max_push: float = 0.025        # longest translation tried (metres; chosen on train trials: docs/relational.md)
     step: float = 0.001            # translation lengths tried: step, 2 step, ... max_push
     n_directions: int = 64         # directions tried at each length (a Fibonacci sphere)
     max_behind: float = 0.02       # see DepthViews.inside

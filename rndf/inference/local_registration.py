@@ -1,7 +1,7 @@
 """Local registration of the localised query frames: ICP of the demos' geometry around x_AB.
 
 The descriptor field finds the interaction region on a new instance from any pose, but only to
-about 1-3 cm (docs/figures.md, the keypoint gate), while a bowl must sit within ~1 cm of a mug
+about 1-3 cm (docs/ndf.md, "The keypoint gate"), while a bowl must sit within ~1 cm of a mug
 rim's axis. Each demo k carries the query set at a pose P_k on its objects (the targets'
 alignment: `meta.demo_query_poses`), so the demo's points near the query set, in the query frame
 (P_k^-1 applied), form a *patch* per object: the part the query set is meant to lie on. Placed on
@@ -46,7 +46,7 @@ class LocalRegistrationSettings:
     # to 1-3 cm); rigid: Open3D's ICP, which tilts a bowl's patch along a differently curved bowl
     dof: str = "translation"
     estimation: str = "point_to_point"            # or point_to_plane (spins symmetric parts, and diverged
-                                                  # on a narrower mug: docs/figures.md "Local registration")
+                                                  # on a narrower mug: docs/relational.md "Local registration")
     choose: str = "best"                          # best (fitness, then RMSE) | mean (of the fitting demos)
     min_fitness: float = 0.5                      # a demo whose patch fits less (at the last distance) is not used
     score_distance: float = 0.005                 # demos are ranked by the patch's share this close, after ICP

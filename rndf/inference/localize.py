@@ -101,7 +101,7 @@ def localize_frame(ndf: NDF, points, query, target, n_inits: int = 10, n_iters: 
     lowest loss go on (the rest keep the pose and loss they had then; a callback sees them
     frozen). Adam works per coordinate, so a kept init follows the trajectory it would have
     followed unpruned, up to the float rounding of a smaller batch (which 150 iterations can
-    amplify: measured in docs/figures.md, "Init pruning"); the result changes when a dropped
+    amplify); the result changes when a dropped
     init would have won. Lists of equal length prune in stages (successive halving): after
     `prune_after[i]` iterations the best `prune_keep[i]` go on.
     `lr_final`: the step size falls from `lr` to `lr_final` along a half cosine over the

@@ -65,7 +65,7 @@ def descriptor_disagreement(acts_a: list[torch.Tensor], acts_b: list[torch.Tenso
 
     Relative, because the absolute distance has a trivial minimum: a common component that swamps
     the normalised descriptor makes all of them alike (measured: the absolute term as a loss shrank
-    the spread between queries 10x and the ratio barely moved; docs/figures.md).
+    the spread between queries 10x and the ratio barely moved; docs/ndf.md, "Training").
     """
     fa = F.normalize(torch.cat(acts_a, dim=-1), dim=-1)
     fb = F.normalize(torch.cat(acts_b, dim=-1), dim=-1)

@@ -28,7 +28,7 @@ class NDFConfig:
     normalize_scale: bool = False
     normalize_latent: bool = False  # divide Z by the RMS norm of its vectors (see NDF.encode)
     edge_normalize: bool = False    # edge offsets and cross products in units of the mean edge length
-    vn_slope: float = 0.2           # negative slope of the VN leaky ReLUs (DESIGN.md: 0.2)
+    vn_slope: float = 0.2           # negative slope of the VN leaky ReLUs (the reference value)
     init_gain: float = 1.0          # VN linear init gain (sqrt(3) keeps feature scale through depth)
     radial_input: bool = True       # decoder input includes |x|^2 (the reference); see SDFDecoder
     pooling: str = "mean"           # final encoder pooling: "mean" (reference) or "attention"

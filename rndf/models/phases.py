@@ -1,9 +1,9 @@
 """A training recipe in phases: each phase continues the one before (a warm restart of the same run
 to a new length) or fine-tunes its release file with a fresh optimiser (`init_from`).
 
-The gate-passing NDFs were trained so, across sessions (scratch, warm restarts, fine-tunes, a part head
-added at the end); `release_phases.<category>` in conf/release_phases.yaml writes each chain down and
-`pipelines.train_ndf recipe=release` replays it. A phase is a mapping:
+The release NDFs are trained so (scratch, warm restarts, fine-tunes, a part head added at the
+end; docs/ndf.md, "Release checkpoints"); `release_phases.<category>` in conf/release_phases.yaml
+writes each chain down and `pipelines.train_ndf recipe=release` replays it. A phase is a mapping:
 
     start: scratch | resume | init_from    # the first phase: scratch
     overrides: [profile.train_ndf.max_steps=2400, ...]   # dotlist, on the train_ndf config

@@ -234,8 +234,8 @@ def test_a_finished_run_is_reused_only_by_the_same_setting_and_code(tmp_path, ob
     first = evaluate(cfg())
     assert first["resumed_trials"] == 0
     metrics = tmp_path / "metrics.json"
-    m = json.loads(metrics.read_text())
-    assert m["resume_key"] and m["provenance"]["source_sha256"]
+    m, prov = json.loads(metrics.read_text()), json.loads((tmp_path / "provenance.json").read_text())
+    assert prov["resume_key"] and prov["source_sha256"] and not {"provenance", "resume_key"} & set(m)
 
     again = evaluate(cfg("eval.threads=1"))         # threads do not change an outcome
     assert again["resumed_trials"] == 2 and again["success_rate"] == first["success_rate"]
@@ -246,9 +246,8 @@ def test_a_finished_run_is_reused_only_by_the_same_setting_and_code(tmp_path, ob
     assert evaluate(cfg("eval.n_trials=3", "eval.seed=5"))["resumed_trials"] == 0
     assert evaluate(cfg("eval.n_trials=3"))["resumed_trials"] == 0
     assert evaluate(cfg("eval.n_trials=3"))["resumed_trials"] == 3
-    m = json.loads(metrics.read_text())
-    m["provenance"]["source_sha256"] = "0" * 64
-    metrics.write_text(json.dumps(m))
+    prov["source_sha256"] = "0" * 64
+    (tmp_path / "provenance.json").write_text(json.dumps(prov))
     assert evaluate(cfg("eval.n_trials=3"))["resumed_trials"] == 0
     assert evaluate(cfg("eval.n_trials=3", "eval.resume=false"))["resumed_trials"] == 0
     # a recording run judges its trials again: the finished run has no recordings to give
@@ -321,7 +320,7 @@ def test_reused_localisations_give_the_same_poses_and_only_from_the_same_setting
     evaluate(cfg(first, "eval.clearance.enabled=false"))
     again = tmp_path / "again"
     m = evaluate(cfg(again, "eval.clearance.enabled=false", f"eval.predictions_from={first}"))
-    assert m["localisations_from"] == str(first) and m["seed"] == 4
+    assert json.loads((again / "provenance.json").read_text())["localisations_from"] == str(first) and m["seed"] == 4
     assert [r["T_B"] for r in trials(again)] == [r["T_B"] for r in trials(first)]
     placed = tmp_path / "placed"
     m = evaluate(cfg(placed, f"eval.predictions_from={first}"))
@@ -363,7 +362,7 @@ def test_local_registration_refines_the_reused_localisations(tmp_path, objects_d
     evaluate(cfg(first))
     registered = tmp_path / "registered"
     m = evaluate(cfg(registered, f"eval.predictions_from={first}", "eval.local_registration.enabled=true"))
-    assert "models/patches_bowl_on_mug.pt" in m["provenance"]["inputs"]
+    assert "models/patches_bowl_on_mug.pt" in json.loads((registered / "provenance.json").read_text())["inputs"]
     for a, b in zip(trials(first), trials(registered)):
         info = b["info"]
         assert info["T_B_before_registration"] == a["T_B"]
@@ -420,7 +419,8 @@ def test_every_trial_is_rejudged_from_its_record_alone(tmp_path, objects_dir):
                       (old, lambda r: {k: v for k, v in r.items() if k not in (
                           "record_version", "placed_child_pose", "final_child_pose", "parent_judged_pose")})):
         d.mkdir()
-        (d / "metrics.json").write_text((out / "metrics.json").read_text())
+        for name in ("metrics.json", "provenance.json"):
+            (d / name).write_text((out / name).read_text())
         (d / "trials.jsonl").write_text("".join(json.dumps(change(r)) + "\n" for r in records))
     assert rejudge_run(tampered)["summary"]["reproduced"] == 0
     assert rejudge_run(old)["summary"]["reproduced"] == 3
@@ -445,7 +445,8 @@ def test_trials_judged_in_two_processes_are_those_of_one(tmp_path, objects_dir):
     m1, one = run(tmp_path / "one", "eval.workers=1", "eval.threads=1")
     m2, two = run(tmp_path / "two", "eval.workers=2", "eval.threads=2")
     assert [r["trial"] for r in two] == [0, 1, 2, 3] and one == two
-    assert m1["success_rate"] == m2["success_rate"] and m1["resume_key"] == m2["resume_key"]
+    keys = [json.loads((tmp_path / d / "provenance.json").read_text())["resume_key"] for d in ("one", "two")]
+    assert m1["success_rate"] == m2["success_rate"] and keys[0] == keys[1]
     with pytest.raises(RndfError, match="eval.workers=0"):
         run(tmp_path / "none", "eval.workers=0")
 

@@ -39,6 +39,26 @@ def test_the_report_tables_every_cell_and_the_trials_that_changed(tmp_path):
     assert "| mug_on_rack | upright | 75 % | 75 % | 1 (fail -> pass), 2 (pass -> fail) | 20.0, 2.0 |" in text
 
 
+def test_the_committed_configuration_reference_is_the_one_conf_gives():
+    from rndf.config_reference import configuration_markdown
+
+    assert (ROOT / "docs" / "configuration.md").read_text() == configuration_markdown(ROOT / "conf"), \
+        "docs/configuration.md is stale: regenerate it (python -m pipelines.report)"
+
+
+def test_the_configuration_reference_has_every_key_with_its_comment(tmp_path):
+    from rndf.config_reference import configuration_markdown
+
+    (tmp_path / "stage.yaml").write_text("defaults:\n  - config\n  - _self_\n# the block\nblock:\n"
+                                         "  a: 1      # one 'quoted #' thing\n  b: {x: 2}\nflag: true\n")
+    (tmp_path / "grp").mkdir()
+    (tmp_path / "grp" / "opt.yaml").write_text("# @package _global_\nkey: v  # chosen\n")
+    text = configuration_markdown(tmp_path)
+    assert "| `block` | | the block |" in text and "| `block.a` | `1` | one 'quoted #' thing |" in text
+    assert "| `block.b` | `{x: 2}` |  |" in text and "| `flag` | `true` |  |" in text
+    assert "Options: `opt`." in text and "| `key` | `v` | chosen |" in text
+
+
 def test_plots_record_their_data_and_go_stale_when_it_changes(tmp_path):
     _cell(tmp_path / "matrix", "mug_on_rack", "upright", "rndf", [True, False])
     out = tmp_path / "img"

@@ -119,9 +119,9 @@ def test_a_variant_built_as_the_release_uses_the_release_targets_and_equal_varia
         run_ablation(cfg)
     assert builds == ["out/runs/targets_unaligned.pt"]
     evaluated = [(e.targets, e.method, e.predictions_from) for e in calls]
-    # each (targets, pose) is localised once: the release's by the evaluate stage, the unaligned
+    # each (targets, pose) is localised once: the release's by the evaluation matrix, the unaligned
     # targets by the first variant that has them
-    assert evaluated == [("models/targets_mug_on_rack.pt", "rndf", "metrics/evaluate/mug_on_rack/rndf_ebm_upright"),
+    assert evaluated == [("models/targets_mug_on_rack.pt", "rndf", "metrics/matrix/mug_on_rack/upright/rndf"),
                          ("out/runs/targets_unaligned.pt", "rndf", None),
                          ("out/runs/targets_unaligned.pt", "rndf_ebm", "out/runs/unaligned_upright")]
 
@@ -137,7 +137,7 @@ def test_the_release_variants_reuse_the_evaluate_stage_localisations_of_each_pos
         cfg = compose(config_name="ablation", overrides=["task=bowl_on_mug", "out_dir=out"])
         run_ablation(cfg)
     evaluated = [(e.method, e.pose, e.predictions_from) for e in calls]
-    reused = "metrics/evaluate/bowl_on_mug/rndf_ebm_{}"
+    reused = "metrics/matrix/bowl_on_mug/{}/rndf"
     assert evaluated == [("rndf", "upright", None), ("rndf", "arbitrary", None),
                          ("rndf", "upright", None), ("rndf", "arbitrary", None),
                          ("rndf", "upright", reused.format("upright")), ("rndf", "arbitrary", reused.format("arbitrary")),
@@ -149,5 +149,5 @@ def test_the_release_variants_reuse_the_evaluate_stage_localisations_of_each_pos
                                                                 "poses=[upright]"]))
     evaluated = [(e.method, e.pose, e.predictions_from) for e in calls]
     assert evaluated == [("rndf", "upright", None),
-                         ("rndf", "upright", "metrics/evaluate/bottle_in_container/rndf_ebm_upright"),
+                         ("rndf", "upright", "metrics/matrix/bottle_in_container/upright/rndf"),
                          ("rndf", "upright", None), ("rndf_ebm", "upright", "out2/runs/demos_aligned_upright")]

@@ -112,17 +112,31 @@ def test_dvc_repro_offline_is_reproducible(tmp_path):
     assert "up to date" in run([dvc, "status", "ndf_data"], work).stdout
 
 
-def test_dvc_demo_stages_use_the_task_configs_categories():
+def test_the_dvc_task_list_is_the_task_configs_with_their_categories():
     import yaml
 
     from rndf.tasks import load_task
 
-    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
-    tasks = stages["demos"]["foreach"]
+    tasks = yaml.safe_load((REPO / "params.yaml").read_text())["tasks"]
     assert set(tasks) == {p.stem for p in (REPO / "conf" / "task").glob("*.yaml")}
     for name, cats in tasks.items():
         spec = load_task(name)
         assert (cats["parent"], cats["child"]) == (spec.parent, spec.child)
+    methods = yaml.safe_load((REPO / "params.yaml").read_text())["evaluation"]
+    assert set(methods["methods"]) | set(methods["reference_methods"]) == \
+        {p.stem for p in (REPO / "conf" / "method").glob("*.yaml")}
+
+
+def test_the_dvc_graph_is_one_definition_per_stage_and_the_matrix_reads_params():
+    import yaml
+
+    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    assert len(stages) <= 15, sorted(stages)
+    for name in ("demos", "build_targets", "build_patches", "train_ebm", "ablation"):
+        assert stages[name]["foreach"] == "${tasks}", name
+    for name in ("evaluate", "evaluate_reference"):
+        assert stages[name]["matrix"]["task"] == "${tasks}"
+        assert "models" not in stages[name]["deps"], f"{name} depends on the whole models/ directory"
 
 
 def test_dvc_exp_run_set_changes_what_runs_and_exp_show_lists_the_metrics(tmp_path):
@@ -194,3 +208,30 @@ def test_eval_ndf_records_the_gate_it_ran_as_values(tmp_path, ranges):
     out = json.loads((tmp_path / "eval.json").read_text())
     assert out["gate"]["n_pairs"] == 2 and out["gate"]["n_iters"] == 3 and out["gate"]["n_inits"] == 2
     assert [len(f["errors_m"]) for f in out["frames"]] == [2, 2]
+
+
+def test_the_dvc_remote_moves_a_stage_output_between_two_clones(tmp_path):
+    """The committed .dvc/config names a default store; setup points a checkout elsewhere through
+    .dvc/config.local, and `dvc push` in one clone then `dvc pull` in another gives the same bytes."""
+    origin = _project_copy(tmp_path)
+    shutil.copytree(REPO / ".dvc", origin / ".dvc", ignore=shutil.ignore_patterns("cache", "tmp", "config.local"))
+    (origin / ".gitignore").write_text("outputs/\n__pycache__/\n")
+    dvc = str(Path(sys.executable).parent / "dvc")
+    store = tmp_path / "store"
+    run(["git", "init", "-q"], origin)
+    run(["git", "config", "user.email", "test@rndf"], origin)
+    run(["git", "config", "user.name", "rndf test"], origin)
+    assert str(origin.parent / "rndf-dvc-storage") in run([dvc, "remote", "list"], origin).stdout   # the default
+    run([sys.executable, "-m", "pipelines.export_params", "profile=quick", "categories=[mug]"], origin)
+    run([dvc, "repro", "-q", "objects@mug"], origin)
+    run(["git", "add", "-A"], origin)
+    run(["git", "commit", "-qm", "objects"], origin)
+    run([dvc, "remote", "modify", "--local", "storage", "url", str(store)], origin)
+    run([dvc, "push", "-q"], origin)
+    clone = tmp_path / "clone"
+    run(["git", "clone", "-q", str(origin), str(clone)], tmp_path)
+    run([dvc, "remote", "modify", "--local", "storage", "url", str(store)], clone)
+    assert not (clone / "data" / "objects" / "mug").exists()
+    run([dvc, "pull", "-q", "objects@mug"], clone)
+    assert sha256_tree(clone / "data" / "objects" / "mug") == sha256_tree(origin / "data" / "objects" / "mug")
+    assert "up to date" in run([dvc, "status", "objects@mug"], clone).stdout

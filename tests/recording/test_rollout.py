@@ -28,7 +28,7 @@ def test_recorded_evaluation_writes_a_rollout_and_a_trace_per_trial(tmp_path, ob
                                       "eval.record_sim_every=20"])
     metrics = evaluate(cfg)
     assert metrics["success_rate"] == 1.0
-    inputs = metrics["provenance"]["inputs"]
+    inputs = json.loads((tmp_path / "out" / "provenance.json").read_text())["inputs"]
     assert {f"{objects_dir}/mug/manifest.json", f"{objects_dir}/bowl/manifest.json"} <= set(inputs)
     task = load_task("bowl_on_mug")
     settle, flip = task.success.settle_steps, task.success.flip_steps

@@ -1,0 +1,78 @@
+"""Wall time of one evaluation setting judged by N worker processes against one process, side by side.
+
+    python benchmarks/eval_workers.py --task bowl_on_mug --pose upright --method rndf --trials 100 \
+        --threads 2 --workers 2 --out-dir metrics/matrix/bowl_on_mug/upright/rndf \
+        --metrics metrics/speed/eval_workers.json
+
+Runs `pipelines.evaluate` twice in child processes, one after the other on the same trials: first
+`eval.workers=1 eval.threads=T` (into a scratch dir), then `eval.workers=N eval.threads=T` (into
+`--out-dir`: the run is a normal evaluation and can be a matrix cell). Both start afresh
+(`eval.resume=false`). It prints and writes the wall seconds of each, their ratio, and whether
+every trial's outcome and predicted pose agree (they must: the workers split the trials, not the
+work of a trial).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shlex
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(args: argparse.Namespace, workers: int, out: Path) -> float:
+    cmd = [sys.executable, "-m", "pipelines.evaluate", f"task={args.task}", f"method={args.method}",
+           f"eval.pose={args.pose}", f"eval.n_trials={args.trials}", f"eval.threads={args.threads}",
+           f"eval.workers={workers}", f"eval.out_dir={out}", "eval.resume=false",
+           f"hydra.run.dir=outputs/hydra/eval_workers/{workers}"]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def _outcomes(out: Path) -> dict[int, tuple]:
+    recs = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    return {r["trial"]: (r["success"], r.get("T_B")) for r in recs}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--task", default="bowl_on_mug")
+    ap.add_argument("--pose", default="upright")
+    ap.add_argument("--method", default="rndf")
+    ap.add_argument("--trials", type=int, default=100)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out-dir", type=Path, required=True, help="where the eval.workers=N run is written")
+    ap.add_argument("--metrics", type=Path, help="write the figures here (JSON)")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory(prefix="eval_workers_") as scratch:
+        one_dir = Path(scratch) / "one_process"
+        one = _run(args, 1, one_dir)
+        many = _run(args, args.workers, args.out_dir)
+        a, b = _outcomes(one_dir), _outcomes(args.out_dir)
+    differ = sorted(t for t in set(a) | set(b) if a.get(t) != b.get(t))
+    result = {"command": "python " + " ".join(shlex.quote(x) for x in sys.argv),
+              "task": args.task, "pose": args.pose, "method": args.method, "trials": args.trials,
+              "threads": args.threads, "workers": args.workers, "cpus": os.cpu_count(),
+              "machine": platform.processor() or platform.machine(),
+              "wall_seconds": {"1 worker": round(one, 1), f"{args.workers} workers": round(many, 1)},
+              "speedup": round(one / many, 2), "trials_that_differ": differ}
+    print(f"{args.task} {args.pose} {args.method}, {args.trials} trials, {args.threads} threads: "
+          f"1 worker {one:.0f} s, {args.workers} workers {many:.0f} s ({one / many:.2f}x); "
+          f"trials that differ: {differ or 'none'}")
+    if args.metrics:
+        args.metrics.parent.mkdir(parents=True, exist_ok=True)
+        args.metrics.write_text(json.dumps(result, indent=2, sort_keys=True) + "\n")
+
+
+if __name__ == "__main__":
+    main()
