@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The main job: set up; the data stages (objects -> sdf -> ndf_data) for all five categories on the
 # quick profile into outputs/quick/; demonstrations of the three tasks; then a few upright trials
-# per task of the oracle (checks the harness), Patch Match and - once release checkpoints and
-# targets are committed under models/ - R-NDF, printing one table.
+# per task of the oracle (checks the harness), Patch Match and R-NDF (with the checkpoints and
+# targets committed under models/), printing one table.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -34,5 +34,5 @@ done
 { echo "| task | pose | method | success | contact | upright | no penetration | in place | trials | s / trial |"
   echo "|---|---|---|---|---|---|---|---|---|---|"; cat $table.tmp; } > $table && rm $table.tmp
 cat $table
-[ -f models/targets_mug_on_rack.pt ] || echo "main: no R-NDF rows: release checkpoints and targets are not committed yet (see README, Neural Descriptor Fields)"
+[ -f models/targets_mug_on_rack.pt ] || echo "main: no R-NDF rows: release checkpoints and targets are not committed yet (see docs/ndf.md, \"Release checkpoints\")"
 echo "main: done in $(( $(date +%s) - start )) s; per-trial records under outputs/main/<task>/<method>_upright/"
