@@ -124,6 +124,12 @@ class Scene:
         shape = (camera.height, camera.width)
         return np.asarray(depth, np.float64).reshape(shape), np.asarray(seg, np.int64).reshape(shape)
 
+    def render_rgb(self, camera: Camera) -> np.ndarray:
+        """A colour image (height, width, 3) uint8 from PyBullet's CPU renderer, lit from above."""
+        rgb = p.getCameraImage(**camera.pybullet_args(), renderer=p.ER_TINY_RENDERER, shadow=1,
+                               lightDirection=[0.4, -0.6, 1.0], physicsClientId=self.client)[2]
+        return np.asarray(rgb, np.uint8).reshape(camera.height, camera.width, 4)[..., :3]
+
     def observe(self, cameras: Sequence[Camera], bodies: Sequence[int], depth_noise_std: float = 0.0,
                 rng: np.random.Generator | None = None, max_dist_from_mean: float | None = None
                 ) -> dict[int, np.ndarray]:
