@@ -5,11 +5,12 @@
         --metrics metrics/speed/eval_workers.json
 
 Runs `pipelines.evaluate` twice in child processes, one after the other on the same trials: first
-`eval.workers=1 eval.threads=T` (into a scratch dir), then `eval.workers=N eval.threads=T` (into
+`eval.workers=1 eval.threads=T` (into `--one-dir`), then `eval.workers=N eval.threads=T` (into
 `--out-dir`: the run is a normal evaluation and can be a matrix cell). Both start afresh
-(`eval.resume=false`). It prints and writes the wall seconds of each, their ratio, and whether
-every trial's outcome and predicted pose agree (they must: the workers split the trials, not the
-work of a trial).
+(`eval.resume=false`). It prints and writes the wall seconds of each, their ratio, the trials
+whose outcome differs (none: the workers split the trials, not the work of a trial) and the
+largest difference between the two runs' predicted poses (float rounding: one process runs T
+torch threads, each worker T / N, and a thread count changes the order of a sum).
 """
 
 from __future__ import annotations
@@ -21,9 +22,10 @@ import platform
 import shlex
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -38,9 +40,8 @@ def _run(args: argparse.Namespace, workers: int, out: Path) -> float:
     return time.perf_counter() - t0
 
 
-def _outcomes(out: Path) -> dict[int, tuple]:
-    recs = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
-    return {r["trial"]: (r["success"], r.get("T_B")) for r in recs}
+def _records(out: Path) -> dict[int, dict]:
+    return {r["trial"]: r for r in map(json.loads, (out / "trials.jsonl").read_text().splitlines())}
 
 
 def main() -> None:
@@ -52,23 +53,26 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out-dir", type=Path, required=True, help="where the eval.workers=N run is written")
+    ap.add_argument("--one-dir", type=Path, default=Path("outputs/eval_workers/one_process"),
+                    help="where the one-process run is written")
     ap.add_argument("--metrics", type=Path, help="write the figures here (JSON)")
     args = ap.parse_args()
-    with tempfile.TemporaryDirectory(prefix="eval_workers_") as scratch:
-        one_dir = Path(scratch) / "one_process"
-        one = _run(args, 1, one_dir)
-        many = _run(args, args.workers, args.out_dir)
-        a, b = _outcomes(one_dir), _outcomes(args.out_dir)
-    differ = sorted(t for t in set(a) | set(b) if a.get(t) != b.get(t))
+    one = _run(args, 1, args.one_dir)
+    many = _run(args, args.workers, args.out_dir)
+    a, b = _records(args.one_dir), _records(args.out_dir)
+    differ = sorted(t for t in set(a) | set(b) if t not in a or t not in b or a[t]["success"] != b[t]["success"])
+    pose_diff = max((float(np.abs(np.subtract(a[t]["T_B"], b[t]["T_B"])).max()) for t in set(a) & set(b)
+                     if "T_B" in a[t] and "T_B" in b[t]), default=0.0)
     result = {"command": "python " + " ".join(shlex.quote(x) for x in sys.argv),
               "task": args.task, "pose": args.pose, "method": args.method, "trials": args.trials,
               "threads": args.threads, "workers": args.workers, "cpus": os.cpu_count(),
               "machine": platform.processor() or platform.machine(),
               "wall_seconds": {"1 worker": round(one, 1), f"{args.workers} workers": round(many, 1)},
-              "speedup": round(one / many, 2), "trials_that_differ": differ}
+              "speedup": round(one / many, 2), "trials_whose_outcome_differs": differ,
+              "max_pose_difference": pose_diff}
     print(f"{args.task} {args.pose} {args.method}, {args.trials} trials, {args.threads} threads: "
           f"1 worker {one:.0f} s, {args.workers} workers {many:.0f} s ({one / many:.2f}x); "
-          f"trials that differ: {differ or 'none'}")
+          f"trials whose outcome differs: {differ or 'none'}; largest pose difference {pose_diff:.1e}")
     if args.metrics:
         args.metrics.parent.mkdir(parents=True, exist_ok=True)
         args.metrics.write_text(json.dumps(result, indent=2, sort_keys=True) + "\n")
