@@ -9,7 +9,7 @@ from pathlib import Path
 from hydra import compose, initialize_config_dir
 from omegaconf import DictConfig, OmegaConf
 
-from pipelines.evaluate import _instances
+from rndf.evaluation.runner import evaluation_instances
 from rndf.inference.relation import LocalizeSettings, RelationTargets
 from rndf.models import NDF, load_ndf
 from rndf.tasks.spec import TaskSpec
@@ -40,7 +40,7 @@ def release_on_train(task_name: str, split: str = "train") -> ReleaseOnTrain:
     """The release files and `task_name`'s instances of `split` (train unless a benchmark that
     chooses nothing asks for another)."""
     cfg, task = config_on_split(task_name, split)
-    return ReleaseOnTrain(cfg, task, _instances(cfg, "parent"), _instances(cfg, "child"),
+    return ReleaseOnTrain(cfg, task, evaluation_instances(cfg, "parent"), evaluation_instances(cfg, "child"),
                           load_ndf(cfg.eval.parent_checkpoint, category=task.parent),
                           load_ndf(cfg.eval.child_checkpoint, category=task.child),
                           RelationTargets.load(cfg.eval.targets, task=task.name),

@@ -18,7 +18,7 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from _release_on_train import config_on_split
-from pipelines.evaluate import _instances
+from rndf.evaluation.runner import evaluation_instances
 from rndf.evaluation.relational import judge_relation, trial_setup
 from rndf.geometry import make_pose
 from rndf.io import rng_for
@@ -37,7 +37,7 @@ def main() -> None:
     ap.add_argument("--heights-mm", default="0,4")
     args = ap.parse_args()
     cfg, task = config_on_split(args.task, args.split)
-    parents, children = _instances(cfg, "parent"), _instances(cfg, "child")
+    parents, children = evaluation_instances(cfg, "parent"), evaluation_instances(cfg, "child")
     scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
     heights = [float(h) / 1000 for h in args.heights_mm.split(",")]
     print("| trial | parent | child | " + " | ".join(f"{dx:g},{dy:g},{1000 * dz:g}mm" for dz in heights

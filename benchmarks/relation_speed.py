@@ -6,7 +6,7 @@
 
 Each `--setting NAME:key=value,...` is a list of `pipelines.evaluate` overrides (Hydra syntax; an
 empty list is the config's defaults). Every setting runs the same trials (same seed, split and
-pose) through `pipelines.evaluate.evaluate` in this process, one after another, so the seconds are
+pose) through `rndf.evaluation.runner.evaluate` in this process, one after another, so the seconds are
 comparable within one run and never across runs or machines. Per task it prints the median seconds
 of each stage (each localisation, the registration, the refinement, the clearance step, the
 physics check, the whole inference, the whole trial), each setting's ratio to the first, and the
@@ -55,7 +55,7 @@ def parse_setting(spec: str) -> tuple[str, list[str]]:
 
 
 def run(task: str, name: str, overrides: list[str], args) -> list[dict]:
-    from pipelines.evaluate import evaluate
+    from rndf.evaluation.runner import evaluate
 
     out = args.out / task / name
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):

@@ -18,7 +18,7 @@ import numpy as np
 from omegaconf import OmegaConf
 
 from _release_on_train import config_on_split
-from pipelines.evaluate import _instances
+from rndf.evaluation.runner import evaluation_instances
 from rndf.geometry import make_pose, yaw_rotation
 from rndf.sim import Scene
 from rndf.tasks import check_success
@@ -38,7 +38,7 @@ def main() -> None:
     print("|---|---|---|---|---|")
     for name in TASKS:
         cfg, task = config_on_split(name, args.split)
-        parents, children = _instances(cfg, "parent"), _instances(cfg, "child")
+        parents, children = evaluation_instances(cfg, "parent"), evaluation_instances(cfg, "child")
         with Scene(OmegaConf.to_container(cfg.scene, resolve=True)) as scene:
             rows = {d: [] for d in depths}
             for i in range(args.pairs):

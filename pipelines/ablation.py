@@ -32,7 +32,7 @@ def _compose(name: str, overrides: list[str]) -> DictConfig:
 
 def run_ablation(cfg: DictConfig) -> dict:
     from pipelines.build_targets import build, built_by
-    from pipelines.evaluate import evaluate
+    from rndf.evaluation.runner import evaluate
     from rndf.evaluation.relational import markdown_table
     from rndf.io import atomic_path, write_json
 

@@ -30,7 +30,7 @@ def project(tmp_path_factory, objects_dir, quick_cfg, scene_cfg):
     evaluation and a dvc.lock recording the checkpoint, as the stages write them."""
     from omegaconf import OmegaConf
 
-    from pipelines.evaluate import evaluate
+    from rndf.evaluation.runner import evaluate
     from rndf.data.ndf_samples import make_ndf_samples
     from rndf.data.sdf_samples import make_sdf_samples
     from rndf.models.train import train

@@ -17,6 +17,7 @@ from typing import Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from rndf.errors import RndfError
+from rndf.evaluation.predictors import Observation, Predictor
 from rndf.geometry import make_pose, random_rotation, transform_points, yaw_rotation
 from rndf.io import rng_for
 from rndf.objects.instance import ObjectInstance
@@ -30,8 +31,6 @@ POSE_MODES = ("upright", "arbitrary", "both_arbitrary")
 # so `rndf.evaluation.rejudge` can judge it again from the record alone
 RECORD_VERSION = 2
 
-# predict(parent_points, child_points, seed) -> (T_B 4x4, info dict)
-Predictor = Callable[[np.ndarray, np.ndarray, int], tuple[np.ndarray, dict]]
 
 
 @dataclass
@@ -233,7 +232,7 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
     given is kept in `info` as `T_B_before_placement` (and `..._before_refinement_before_placement`).
 
     With a `recorder` (`rndf.recording.TrialRecording`, or one of the recorders it holds) the
-    clouds, the optimisation (for predictors that accept `recorder=`), the prediction, the
+    clouds, the optimisation (for predictors that record: `records`), the prediction, the
     physics of the success check and the outcome are recorded."""
     rng = rng_for(seed, "evaluate", task.name, mode, index)
     t0 = time.perf_counter()
@@ -248,12 +247,11 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
         if recorder is not None:
             recorder.clouds(parent_points, child_points)
         t1 = time.perf_counter()
-        extra = {"setup": setup} if getattr(predict, "needs_truth", False) else {}
-        if getattr(predict, "needs_index", False):
-            extra.update(index=index, setup=setup)
-        if recorder is not None and getattr(predict, "accepts_recorder", False):
-            extra["recorder"] = recorder
-        T_B, info = predict(parent_points, child_points, int(rng.integers(1 << 30)), **extra)
+        obs = Observation(parent_points, child_points, int(rng.integers(1 << 30)), index, views,
+                          truth=setup if predict.uses_truth else None,
+                          matches_record=lambda rec: setup_matches(setup, rec))
+        pred = predict.predict(obs, recorder if predict.records else None)
+        T_B, info = pred.T_B, dict(pred.info)
         if place is not None:
             info = dict(info, T_B_before_placement=np.asarray(T_B).tolist())
             T_B, info["placement"] = place(T_B, parent_points, child_points, views)

@@ -391,27 +391,53 @@ def evaluation_settings(targets: RelationTargets) -> LocalizeSettings:
     return s
 
 
+@dataclass
+class RelationRun:
+    """What each step of the chain localise -> register -> refine -> clear did (a step not run: None)."""
+    T_B: np.ndarray                              # the child's motion after the last step run
+    T_B_localised: np.ndarray                    # from the two localisations (or the ones given)
+    frames: dict                                 # role -> localised query pose (4x4)
+    localisation: RelationResult | None = None   # None when the localisations were given
+    T_B_registered: np.ndarray | None = None
+    registered_frames: dict | None = None        # role -> query pose after the registration
+    registration: dict | None = None             # what the registration did (rndf.inference.local_registration)
+    registration_seconds: float = 0.0
+    T_B_refined: np.ndarray | None = None
+    refinement: object | None = None             # rndf.inference.refine.RefineResult
+    refine_seconds: float = 0.0
+    clearance: object | None = None              # rndf.inference.clearance.OverlapResult
+
+    @property
+    def T_B_unrefined(self) -> np.ndarray:
+        """The pose before the energy's refinement (the registered one where registered)."""
+        return self.T_B_localised if self.T_B_registered is None else self.T_B_registered
+
+
 class Relation:
     """A task's two NDFs and targets, ready for `infer_relation(parent_points, child_points)`.
 
         rel = Relation.load("mug_on_rack")            # models/ndf_<cat>.ckpt, models/targets_<task>.pt
         T_B = rel.infer_relation(rack_cloud, mug_cloud)   # (N, 3) world clouds -> 4x4
+
+    The chain is the one `pipelines.evaluate` runs for R-NDF and R-NDF + EBM: both localisations,
+    the local registration of the query frames (with the demos' patches), the energy's refinement
+    (with a `refiner`, `rndf.inference.refine.EnergyRefiner`) and, given the depth views, the
+    clearance step (the evaluation applies that step to every method, as its final placement).
     """
 
     def __init__(self, parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets,
-                 settings: LocalizeSettings | None = None, clearance=None, patches=None, registration=None):
+                 settings: LocalizeSettings | None = None, clearance=None, patches=None, registration=None,
+                 refiner=None):
         targets.check_models(parent_ndf, child_ndf)
         self.clearance = clearance     # `rndf.inference.clearance.ClearanceSettings` (None: its defaults)
-        self.last_clearance = None
         # `rndf.inference.local_registration.DemoPatches` of the task: with them the localised frames are
         # registered (`registration`: its `LocalRegistrationSettings`, None: the defaults)
         if patches is not None and patches.task != targets.task:
             raise RndfError(f"demo patches of {patches.task} cannot refine the relation of {targets.task}")
-        self.patches, self.registration = patches, registration
-        self.last_registration: dict | None = None
+        self.patches, self.registration, self.refiner = patches, registration, refiner
         self.parent_ndf, self.child_ndf, self.targets = parent_ndf, child_ndf, targets
         self.settings = settings or evaluation_settings(targets)
-        self.last: RelationResult | None = None
+        self.last: RelationRun | None = None
 
     @classmethod
     def load(cls, task: str, models_dir: str | Path = "models", settings: LocalizeSettings | None = None,
@@ -433,24 +459,45 @@ class Relation:
                    load_ndf(Path(models_dir) / f"ndf_{targets.child_category}.ckpt", targets.child_category),
                    targets, settings, patches=patches)
 
-    def infer_relation(self, parent_points, child_points, seed: int = 0, views=None) -> np.ndarray:
-        """T_B (4x4). With demo patches, the localised frames are registered onto the clouds
-        (`rndf.inference.local_registration`). With `views`, the `rndf.sim.DepthViews` the clouds
-        were taken from (objects labelled `parent` and `child`), the clearance step follows
-        (`rndf.inference.clearance`): the child is pushed out of the parent by the shortest
-        translation that clears it."""
-        self.last = infer_relation(self.parent_ndf, self.child_ndf, self.targets, parent_points,
-                                   child_points, self.settings, seed)
-        T_B = self.last.T_B
+    def run(self, parent_points, child_points, seed: int = 0, views=None, recorder=None,
+            localised: tuple[np.ndarray, dict] | None = None) -> RelationRun:
+        """Every step of the chain, recorded. `localised` = (T_B, {role: query pose}) skips the
+        localisations (an earlier run's); `recorder` records them otherwise."""
+        import time
+
+        if localised is None:
+            res = infer_relation(self.parent_ndf, self.child_ndf, self.targets, parent_points, child_points,
+                                 self.settings, seed, recorder)
+            run = RelationRun(res.T_B, res.T_B, {"parent": res.parent_frame.pose, "child": res.child_frame.pose}, res)
+        else:
+            T_B, frames = localised
+            run = RelationRun(np.asarray(T_B, float), np.asarray(T_B, float),
+                              {r: np.asarray(f, float) for r, f in frames.items()})
         if self.patches is not None:
             from rndf.inference.local_registration import refine_relation
 
-            T_B, _, self.last_registration = refine_relation(self.last.parent_frame.pose, self.last.child_frame.pose,
-                                                             parent_points, child_points, self.patches,
-                                                             self.registration)
-        if views is None:
-            return T_B
-        from rndf.inference.clearance import resolve_overlap
+            t0 = time.perf_counter()
+            run.T_B, run.registered_frames, run.registration = refine_relation(
+                run.frames["parent"], run.frames["child"], parent_points, child_points, self.patches,
+                self.registration)
+            run.T_B_registered, run.registration_seconds = run.T_B, time.perf_counter() - t0
+        if self.refiner is not None:
+            t0 = time.perf_counter()
+            run.refinement = self.refiner(parent_points, child_points, run.T_B, seed)
+            run.T_B = run.T_B_refined = run.refinement.T_B
+            run.refine_seconds = time.perf_counter() - t0
+        if views is not None:
+            from rndf.inference.clearance import resolve_overlap
 
-        self.last_clearance = resolve_overlap(T_B, parent_points, child_points, views, self.clearance)
-        return self.last_clearance.T_B
+            run.clearance = resolve_overlap(run.T_B, parent_points, child_points, views, self.clearance)
+            run.T_B = run.clearance.T_B
+        self.last = run
+        return run
+
+    def infer_relation(self, parent_points, child_points, seed: int = 0, views=None) -> np.ndarray:
+        """T_B (4x4). With demo patches, the localised frames are registered onto the clouds
+        (`rndf.inference.local_registration`); with a refiner, the energy refines the pose. With
+        `views`, the `rndf.sim.DepthViews` the clouds were taken from (objects labelled `parent`
+        and `child`), the clearance step follows (`rndf.inference.clearance`): the child is pushed
+        out of the parent by the shortest translation that clears it. `last` keeps every step."""
+        return self.run(parent_points, child_points, seed, views).T_B

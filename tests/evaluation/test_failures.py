@@ -69,22 +69,21 @@ def test_reads_a_finished_run_or_the_partial_log_of_one_going(tmp_path, capsys):
 def test_relation_errors_of_older_records_are_computed_from_their_poses(objects_dir, scene_cfg):
     import numpy as np
 
-    from pipelines.evaluate import _oracle_predictor
+    from rndf.evaluation.predictors import CallablePredictor, OraclePredictor
     from rndf.evaluation.failures import add_relation_errors
     from rndf.evaluation.relational import run_trials
     from rndf.objects.instance import list_instances
     from rndf.tasks import load_task
 
     task = load_task("bowl_on_mug")
-    oracle = _oracle_predictor(task, scene_cfg)
+    oracle = OraclePredictor(task, scene_cfg)
 
-    def refined(parent_points, child_points, seed, setup):
-        T_B, _ = oracle(parent_points, child_points, seed, setup)
+    def refined(obs):
+        T_B = oracle.predict(obs).T_B
         away = np.eye(4)
         away[:3, 3] = [0.05, 0.0, 0.0]
         return T_B, {"T_B_before_refinement": (away @ T_B).tolist()}
-    refined.needs_truth = True
-    records = run_trials(task, "upright", refined, list_instances(objects_dir / "mug"),
+    records = run_trials(task, "upright", CallablePredictor(refined, uses_truth=True), list_instances(objects_dir / "mug"),
                          list_instances(objects_dir / "bowl"), scene_cfg, 2, seed=8)
     want = [(r["relation_err_m"], r["before_refinement"]["relation_err_m"]) for r in records]
     for r in records:           # as recorded before trials carried them

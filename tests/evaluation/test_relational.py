@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from rndf.errors import RndfError
+from rndf.evaluation.predictors import CallablePredictor
 from rndf.evaluation.relational import run_trials, summarise
 from rndf.objects.instance import list_instances
 from rndf.tasks import load_task
@@ -13,9 +14,9 @@ from tests.conftest import compose_config
 
 
 def _oracle(task, scene_cfg):
-    from pipelines.evaluate import _oracle_predictor
+    from rndf.evaluation.predictors import OraclePredictor
 
-    return _oracle_predictor(task, scene_cfg)
+    return OraclePredictor(task, scene_cfg)
 
 
 @pytest.mark.parametrize("mode", ["upright", "arbitrary", "both_arbitrary"])
@@ -32,15 +33,15 @@ def test_same_seed_same_outcomes_and_failures_are_recorded(objects_dir, scene_cf
     task = load_task("bottle_in_container")
     parents, children = list_instances(objects_dir / "container"), list_instances(objects_dir / "bottle")
 
-    def shifted(parent_points, child_points, seed):
-        if seed % 2:
+    def shifted(obs):
+        if obs.seed % 2:
             raise RndfError("inference failed on purpose")
         T = np.eye(4)
-        T[:3, 3] = parent_points.mean(0) - child_points.mean(0) + [0, 0, 0.3]   # drop it from above
+        T[:3, 3] = obs.parent_points.mean(0) - obs.child_points.mean(0) + [0, 0, 0.3]   # drop it from above
         return T, {}
 
-    a = run_trials(task, "upright", shifted, parents, children, scene_cfg, 4, seed=1)
-    b = run_trials(task, "upright", shifted, parents, children, scene_cfg, 4, seed=1)
+    a = run_trials(task, "upright", CallablePredictor(shifted), parents, children, scene_cfg, 4, seed=1)
+    b = run_trials(task, "upright", CallablePredictor(shifted), parents, children, scene_cfg, 4, seed=1)
     strip = lambda rs: [{k: v for k, v in r.items() if "seconds" not in k} for r in rs]  # noqa: E731
     assert strip(a) == strip(b)
     failed = [r for r in a if "error" in r]
@@ -49,7 +50,7 @@ def test_same_seed_same_outcomes_and_failures_are_recorded(objects_dir, scene_cf
 
 
 def test_bad_inputs_are_clear_errors(tmp_path, objects_dir):
-    from pipelines.evaluate import evaluate
+    from rndf.evaluation.runner import evaluate
 
     def cfg(*extra):
         return compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}",
@@ -111,13 +112,13 @@ def test_a_refining_method_is_also_judged_before_its_refinement(objects_dir, sce
     parents, children = list_instances(objects_dir / "mug"), list_instances(objects_dir / "bowl")
     oracle = _oracle(task, scene_cfg)
 
-    def refined(parent_points, child_points, seed, setup):
-        T_B, _ = oracle(parent_points, child_points, seed, setup)
+    def refined(obs):
+        T_B = oracle.predict(obs).T_B
         away = np.eye(4)
         away[:3, 3] = [0.0, 0.12, 0.0]               # beside the mug: no contact
         return T_B, {"T_B_before_refinement": (away @ T_B).tolist()}
-    refined.needs_truth = True
-    records = run_trials(task, "upright", refined, parents, children, scene_cfg, 2, seed=5)
+    records = run_trials(task, "upright", CallablePredictor(refined, uses_truth=True), parents, children,
+                         scene_cfg, 2, seed=5)
     assert all(r["success"] and not r["before_refinement"]["success"] for r in records)
     assert not any(r["before_refinement"]["contact"] for r in records)
     m = summarise(records, task.name, "upright", "rndf_ebm")
@@ -170,7 +171,7 @@ def test_relation_error_is_zero_on_the_oracle_and_measures_a_shift_and_a_tilt(ta
 def test_a_killed_run_resumes_from_its_partial_log_and_only_with_the_same_setting(tmp_path, objects_dir):
     import json
 
-    from pipelines.evaluate import PARTIAL, evaluate, provenance, resume_key
+    from rndf.evaluation.runner import PARTIAL, evaluate, provenance, resume_key
 
     def cfg(out, *extra):
         return compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=oracle",
@@ -211,7 +212,7 @@ def test_a_killed_run_resumes_from_its_partial_log_and_only_with_the_same_settin
 def test_the_resume_key_leaves_out_how_dvc_trains_the_ndfs(objects_dir):
     """profile.ndf_recipe only picks DVC's training recipe (the checkpoints are inputs, hashed): a run
     keeps its key when it changes, and another seed still changes the key."""
-    from pipelines.evaluate import provenance, resume_key
+    from rndf.evaluation.runner import provenance, resume_key
 
     def key(*extra):
         c = compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=oracle",
@@ -225,7 +226,7 @@ def test_the_resume_key_leaves_out_how_dvc_trains_the_ndfs(objects_dir):
 def test_a_finished_run_is_reused_only_by_the_same_setting_and_code(tmp_path, objects_dir):
     import json
 
-    from pipelines.evaluate import evaluate
+    from rndf.evaluation.runner import evaluate
 
     def cfg(*extra):
         return compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=oracle",
@@ -305,7 +306,7 @@ def test_the_specs_success_rate_leaves_out_only_the_overlap_limit():
 def test_reused_localisations_give_the_same_poses_and_only_from_the_same_setting(tmp_path, objects_dir):
     import json
 
-    from pipelines.evaluate import evaluate
+    from rndf.evaluation.runner import evaluate
 
     def cfg(out, *extra):
         return compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=rndf",
@@ -346,7 +347,7 @@ def test_local_registration_refines_the_reused_localisations(tmp_path, objects_d
     a registered run passes its localisations on as they were found; old records are a clear error."""
     import json
 
-    from pipelines.evaluate import evaluate
+    from rndf.evaluation.runner import evaluate
 
     def cfg(out, *extra):
         return compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=rndf",
@@ -398,7 +399,7 @@ def test_every_trial_is_rejudged_from_its_record_alone(tmp_path, objects_dir):
     is rebuilt from its seed."""
     import json
 
-    from pipelines.evaluate import evaluate
+    from rndf.evaluation.runner import evaluate
     from rndf.evaluation.rejudge import main as rejudge_main, rejudge_run
 
     out = tmp_path / "run"
@@ -433,7 +434,7 @@ def test_trials_judged_in_two_processes_are_those_of_one(tmp_path, objects_dir):
     but the seconds) and the metrics are those of one process, in trial order."""
     import json
 
-    from pipelines.evaluate import evaluate
+    from rndf.evaluation.runner import evaluate
 
     def run(out, *extra):
         m = evaluate(compose_config("evaluate", ["task=mug_on_rack", f"objects_dir={objects_dir}",

@@ -146,9 +146,9 @@ def test_relation_with_views_ends_with_the_clearance_step(objects_dir, scene):
                         registration=False)
     plain = rel.infer_relation(parent_pts, child_pts, seed=3)
     placed_T = rel.infer_relation(parent_pts, child_pts, seed=3, views=views)
-    assert np.array_equal(rel.last.T_B, plain)
+    assert np.array_equal(rel.last.T_B_localised, plain) and rel.last.registration is None
     want = resolve_overlap(plain, parent_pts, child_pts, views)
-    assert np.array_equal(placed_T, want.T_B) and rel.last_clearance.overlap_m == want.overlap_m
+    assert np.array_equal(placed_T, want.T_B) and rel.last.clearance.overlap_m == want.overlap_m
 
 
 def test_relation_registers_the_frames_before_the_clearance_step(objects_dir, scene):
@@ -159,9 +159,9 @@ def test_relation_registers_the_frames_before_the_clearance_step(objects_dir, sc
     rel = Relation.load("mug_on_rack", settings=LocalizeSettings(n_inits=2, n_iters=3, n_points=300))
     assert rel.patches is not None and rel.patches.task == "mug_on_rack"
     T_B = rel.infer_relation(parent_pts, child_pts, seed=3)
-    want, _, info = refine_relation(rel.last.parent_frame.pose, rel.last.child_frame.pose, parent_pts, child_pts,
+    want, _, info = refine_relation(rel.last.frames["parent"], rel.last.frames["child"], parent_pts, child_pts,
                                     rel.patches)
-    assert np.array_equal(T_B, want) and rel.last_registration == info
+    assert np.array_equal(T_B, want) and rel.last.registration == info and rel.last.clearance is None
     placed = rel.infer_relation(parent_pts, child_pts, seed=3, views=views)
     assert np.array_equal(placed, resolve_overlap(want, parent_pts, child_pts, views).T_B)
     with pytest.raises(RndfError, match="cannot refine the relation of mug_on_rack"):

@@ -91,7 +91,7 @@ def stubbed_stages(tmp_path, monkeypatch):
     """The ablation with its target builds and evaluations recorded, not run: (built out_paths,
     evaluated eval configs)."""
     import pipelines.build_targets as build_targets
-    import pipelines.evaluate as evaluate
+    import rndf.evaluation.runner as evaluate
 
     builds, evaluated = [], []
     monkeypatch.setattr(build_targets, "build", lambda cfg: builds.append(cfg.out_path))

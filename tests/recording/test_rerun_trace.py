@@ -9,6 +9,7 @@ import torch
 from rndf.demos import read_demos
 from rndf.demos.make import make_demos
 from rndf.errors import RndfError
+from rndf.evaluation.predictors import CallablePredictor
 from rndf.evaluation.relational import run_trials
 from rndf.inference.relation import LocalizeSettings, build_targets, infer_relation
 from rndf.models import NDF, NDFConfig
@@ -36,9 +37,9 @@ def test_recorded_trial_reads_back_with_every_init_and_iteration(tmp_path, objec
     targets = build_targets(task.name, mug, bowl, read_demos(tmp_path / "demos"), n_query=20, rounds=0,
                             settings=S)
 
-    def predict(p, c, seed, recorder=None):
-        return infer_relation(mug, bowl, targets, p, c, S, seed, recorder).T_B, {}
-    predict.accepts_recorder = True
+    def infer(obs, recorder):
+        return infer_relation(mug, bowl, targets, obs.parent_points, obs.child_points, S, obs.seed, recorder).T_B, {}
+    predict = CallablePredictor(infer, records=True, with_recorder=True)
 
     path = tmp_path / "rec" / "trial_0000.rrd"
     records = run_trials(task, "upright", predict, mugs, bowls, scene_cfg, 1, seed=0,

@@ -21,7 +21,7 @@ from tests.conftest import compose_config
 
 
 def test_recorded_evaluation_writes_a_rollout_and_a_trace_per_trial(tmp_path, objects_dir):
-    from pipelines.evaluate import evaluate
+    from rndf.evaluation.runner import evaluate
 
     cfg = compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=oracle",
                                       f"eval.out_dir={tmp_path}/out", "eval.n_trials=2", "eval.record=true",

@@ -13,7 +13,7 @@ from tests.conftest import compose_config
 def test_a_trial_renders_from_its_record_and_a_bad_run_dir_is_a_clear_error(tmp_path, objects_dir):
     from PIL import Image
 
-    from pipelines.evaluate import evaluate
+    from rndf.evaluation.runner import evaluate
 
     out = tmp_path / "run"
     evaluate(compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "method=oracle",
