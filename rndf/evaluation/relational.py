@@ -21,6 +21,7 @@ from rndf.geometry import make_pose, random_rotation, transform_points, yaw_rota
 from rndf.io import rng_for
 from rndf.objects.instance import ObjectInstance
 from rndf.sim import Scene, cameras_from_config
+from rndf.tasks.relations import RELATIONS
 from rndf.tasks.spec import TaskSpec
 from rndf.tasks.success import CRITERIA, HELD_CRITERIA, check_success
 
@@ -106,20 +107,16 @@ def frame_errors(task: TaskSpec, setup: TrialSetup, info: Mapping) -> dict:
     `parent_query_origin`, `child_query_origin`, world metres): `child_frame_err_m`, the distance
     from the child's query origin to the child's relation frame origin (x_AB sits there in the
     demos: the handle centre, the bowl's or bottle's bottom); `parent_frame_err_m`, the distance
-    from the parent's query origin to the line the child frame must reach (the peg's axis for
-    `hang`, the parent frame's axis for `rest_on`; along-line placement is left out, it varies
-    between demos by design)."""
+    from the parent's query origin to the line the child frame must reach (the relation kind's
+    `line`: the peg's axis for `hang`, the parent frame's axis for `rest_on`; along-line placement
+    is left out, it varies between demos by design)."""
     out = {}
     if "child_query_origin" in info:
         origin, _ = setup.child.frame(task.relation.child_frame)
         truth = transform_points(setup.child_pose, origin[None])[0]
         out["child_frame_err_m"] = float(np.linalg.norm(np.asarray(info["child_query_origin"]) - truth))
     if "parent_query_origin" in info:
-        rel = task.relation
-        origin, axis = setup.parent.frame(rel.parent_frame)
-        if rel.kind == "hang":
-            base, _ = setup.parent.frame(rel.parent_base_frame)
-            axis = origin - base
+        origin, axis = RELATIONS[task.relation.kind].line(setup.parent, task.relation)
         point = transform_points(setup.parent_pose, origin[None])[0]
         direction = setup.parent_pose[:3, :3] @ (axis / np.linalg.norm(axis))
         d = np.asarray(info["parent_query_origin"]) - point
@@ -132,31 +129,18 @@ def relation_errors(task: TaskSpec, setup: TrialSetup, T_B) -> dict:
 
     The oracle leaves some freedom (where along the peg, which way through the handle, the spin
     of a bowl or bottle about its axis, the resting height found by collision), so the pose is
-    compared with the set of oracle placements rather than one of them: `relation_err_m`, the
-    distance from the placed child frame origin to the peg segment the demos use (`hang`; the
-    `along` range of the base -> tip axis) or to the parent frame's axis (`rest_on`; the height
-    along it is left out); `relation_err_deg`, the angle between the placed child frame axis and
-    the peg's axis (either way through) or the parent frame's axis reversed (`rest_on`)."""
+    compared with the set of oracle placements rather than one of them (the relation kind's
+    `miss`): `relation_err_m`, the distance from the placed child frame origin to the peg segment
+    the demos use (`hang`; the `along` range of the base -> tip axis) or to the parent frame's axis
+    (`rest_on`; the height along it is left out); `relation_err_deg`, the angle between the placed
+    child frame axis and the peg's axis (either way through) or the parent frame's axis reversed
+    (`rest_on`)."""
     rel = task.relation
     placed = np.linalg.inv(setup.parent_pose) @ np.asarray(T_B, float) @ setup.child_pose
     c_origin, c_axis = setup.child.frame(rel.child_frame)
     point = placed[:3, :3] @ c_origin + placed[:3, 3]
     axis = placed[:3, :3] @ (c_axis / np.linalg.norm(c_axis))
-    origin, p_axis = setup.parent.frame(rel.parent_frame)
-    if rel.kind == "hang":
-        base, _ = setup.parent.frame(rel.parent_base_frame)
-        span = origin - base
-        length = float(np.linalg.norm(span))
-        d = span / length
-        lo, hi = rel.along
-        s = float(np.clip((point - base).dot(d), lo * length, hi * length))
-        dist = float(np.linalg.norm(point - (base + s * d)))
-        cos = abs(float(axis.dot(d)))
-    else:
-        d = p_axis / np.linalg.norm(p_axis)
-        v = point - origin
-        dist = float(np.linalg.norm(v - v.dot(d) * d))
-        cos = float(-axis.dot(d))
+    dist, cos = RELATIONS[rel.kind].miss(setup.parent, rel, point, axis)
     return {"relation_err_m": dist, "relation_err_deg": float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))}
 
 

@@ -4,7 +4,7 @@ Contact, upright and the flip test say that the parent holds the child, not that
 way the task means: a mug resting on a rack's base plate or on top of its pole touches only the
 rack and falls off it when the rack is turned over. Each check here looks at the settled poses and
 the meshes and says whether the child sits where the task puts it (`success.placement` of
-`conf/task/<t>.yaml` names one):
+`conf/task/<t>.yaml` names one; a new check is a function registered in `PLACEMENTS`):
 
 - peg_through_handle (hang): the parent's peg segment (base -> tip frame) crosses the plane of the
   child's handle frame at a point outside the child's solid that the child's mesh surrounds in
@@ -24,14 +24,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
 from rndf.errors import RndfError
 from rndf.geometry import transform_points
-from rndf.objects.instance import ObjectInstance
-from rndf.tasks.spec import RelationSpec
+from rndf.tasks.registry import Registry
+
+if TYPE_CHECKING:
+    from rndf.objects.instance import ObjectInstance
+    from rndf.tasks.spec import RelationSpec
 
 N_RAYS = 16
 
@@ -40,6 +43,10 @@ N_RAYS = 16
 class Placement:
     in_place: bool
     detail: dict          # what the check measured (metres), for the trial record
+
+
+# check(relation, parent, child, parent_pose, child_pose) -> Placement, poses 4x4 world
+PLACEMENTS: Registry[Callable[..., Placement]] = Registry("success.placement")
 
 
 @lru_cache(maxsize=64)
@@ -93,6 +100,7 @@ def _size(inst: ObjectInstance) -> float:
     return float(np.linalg.norm(hi - lo))
 
 
+@PLACEMENTS.register("peg_through_handle")
 def peg_through_handle(rel: RelationSpec, parent: ObjectInstance, child: ObjectInstance,
                        parent_pose: np.ndarray, child_pose: np.ndarray) -> Placement:
     if rel.parent_base_frame is None:
@@ -136,6 +144,7 @@ def rim_radius(inst: ObjectInstance, frame: str, band: float = 0.01) -> float:
     return float(np.median([r[sector == s].max() for s in np.unique(sector)]))
 
 
+@PLACEMENTS.register("within_rim")
 def within_rim(rel: RelationSpec, parent: ObjectInstance, child: ObjectInstance,
                parent_pose: np.ndarray, child_pose: np.ndarray) -> Placement:
     o, axis = _world_frame(parent, rel.parent_frame, parent_pose)
@@ -146,6 +155,7 @@ def within_rim(rel: RelationSpec, parent: ObjectInstance, child: ObjectInstance,
     return Placement(off <= radius, {"child_off_axis_m": off, "rim_radius_m": radius})
 
 
+@PLACEMENTS.register("inside")
 def inside(rel: RelationSpec, parent: ObjectInstance, child: ObjectInstance, parent_pose: np.ndarray,
            child_pose: np.ndarray, lift: float = 0.005, floor_gap: float = 0.02) -> Placement:
     o, up = _world_frame(parent, rel.parent_frame, parent_pose)
@@ -162,13 +172,6 @@ def inside(rel: RelationSpec, parent: ObjectInstance, child: ObjectInstance, par
                                                "floor_below_m": floor if np.isfinite(floor) else None})
 
 
-PLACEMENTS: dict[str, Callable[..., Placement]] = {
-    "peg_through_handle": peg_through_handle, "within_rim": within_rim, "inside": inside,
-}
-
-
 def check_placement(name: str, rel: RelationSpec, parent: ObjectInstance, child: ObjectInstance,
                     parent_pose: np.ndarray, child_pose: np.ndarray) -> Placement:
-    if name not in PLACEMENTS:
-        raise RndfError(f"success.placement '{name}' is not one of {', '.join(PLACEMENTS)}")
     return PLACEMENTS[name](rel, parent, child, np.asarray(parent_pose, float), np.asarray(child_pose, float))

@@ -1,4 +1,4 @@
-"""A task (mug_on_rack, bowl_on_mug, bottle_in_container) as read from `conf/task/<name>.yaml`."""
+"""A task as read from `conf/task/<name>.yaml`: its two categories, relation and success check."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 from rndf.errors import RndfError
-
-RELATIONS = ("hang", "rest_on")
+from rndf.tasks.placement import PLACEMENTS
+from rndf.tasks.relations import RELATIONS
 
 
 @dataclass(frozen=True)
@@ -17,8 +17,8 @@ class SuccessSpec:
     upright_deg: float | None = None  # child's z axis within this of world up after settling
     contact_margin: float = 0.002    # metres: "in contact" tolerance after settling
     lift: float = 0.3                # flip test: gap between the fallen child and the raised parent
-    # where the settled child must be (rndf.tasks.placement): peg_through_handle, within_rim, inside;
-    # None: anywhere the parent holds it (the supplementary's criteria and the overlap limit alone)
+    # where the settled child must be (a name in rndf.tasks.placement.PLACEMENTS); None: anywhere
+    # the parent holds it (the supplementary's criteria and the overlap limit alone)
     placement: str | None = None
 
 
@@ -26,7 +26,7 @@ class SuccessSpec:
 class RelationSpec:
     """How the oracle (demonstrations, tests) places the child relative to the parent."""
 
-    kind: str                         # hang: child frame on the parent frame's axis; rest_on: drop along it
+    kind: str                         # a name in rndf.tasks.relations.RELATIONS: hang, rest_on
     parent_frame: str
     child_frame: str
     parent_base_frame: str | None = None   # hang: the axis runs from this frame to parent_frame
@@ -47,17 +47,28 @@ class TaskSpec:
     def from_config(cls, cfg: Mapping) -> "TaskSpec":
         try:
             rel = dict(cfg["relation"])
-            if rel["kind"] not in RELATIONS:
-                raise RndfError(f"task {cfg['name']}: relation.kind must be one of {RELATIONS}, "
-                                f"not {rel['kind']!r}")
             if "along" in rel:
                 rel["along"] = tuple(float(v) for v in rel["along"])
-            return cls(name=str(cfg["name"]), parent=str(cfg["parent"]["category"]),
+            task = cls(name=str(cfg["name"]), parent=str(cfg["parent"]["category"]),
                        child=str(cfg["child"]["category"]), relation=RelationSpec(**rel),
                        success=SuccessSpec(**dict(cfg.get("success") or {})),
                        local_registration=bool(cfg.get("local_registration", False)))
         except (KeyError, TypeError) as exc:
             raise RndfError(f"task config is incomplete or malformed ({exc}); see conf/task/") from None
+        try:
+            task.check()
+        except RndfError as exc:
+            raise RndfError(f"task {task.name}: {exc}") from None
+        return task
+
+    def check(self) -> None:
+        """The relation kind and the placement check are known names, and the kind has its fields."""
+        kind = RELATIONS[self.relation.kind]
+        missing = [f for f in kind.needs if getattr(self.relation, f) is None]
+        if missing:
+            raise RndfError(f"relation.kind={self.relation.kind} needs relation.{', relation.'.join(missing)}")
+        if self.success.placement is not None:
+            PLACEMENTS[self.success.placement]   # an unknown name raises
 
 
 def load_task(name: str) -> TaskSpec:
