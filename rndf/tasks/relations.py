@@ -90,8 +90,8 @@ def hang_relation(parent: ObjectInstance, child: ObjectInstance, rel: RelationSp
 
 def rest_on_relation(scene: Scene, parent: ObjectInstance, child: ObjectInstance, rel: RelationSpec,
                      rng: np.random.Generator) -> np.ndarray:
-    """The child frame (pointing against the parent frame's axis) on the parent frame's axis, at the
-    lowest height where the collision shapes do not overlap, plus `clearance`; random spin about it."""
+    """The child frame (pointing against the parent frame's axis) on the parent frame's axis, come
+    down it to where the collision shapes first meet, plus `clearance`; random spin about it."""
     p_origin, p_axis = parent.frame(rel.parent_frame)
     c_origin, c_axis = child.frame(rel.child_frame)
     p_axis, c_axis = _unit(p_axis), _unit(c_axis)
@@ -114,7 +114,13 @@ def rest_on_relation(scene: Scene, parent: ObjectInstance, child: ObjectInstance
             raise RndfError(f"{child.name} overlaps {parent.name} even {hi} m along "
                             f"'{rel.parent_frame}'; check the semantic frames")
         if not overlaps(lo):
-            hi = lo
+            # overlap is not monotonic in h where the child is shorter along the axis than -lo and
+            # the parent thin there (a bowl under a container's floor is clear of it): the first
+            # overlap coming down from hi, in 1 mm steps, bounds the search; lo itself where the
+            # child passes the parent without touching it
+            step = 0.001
+            touch = next((h for h in np.arange(hi - step, lo, -step) if overlaps(h)), None)
+            lo, hi = (lo, lo) if touch is None else (touch, touch + step)
         for _ in range(30):
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if overlaps(mid) else (lo, mid)
@@ -152,8 +158,8 @@ class Hang(RelationKind, name="hang"):
 
 
 class RestOn(RelationKind, name="rest_on"):
-    """The child's frame dropped along the parent frame's axis, its own axis against it, onto the
-    first height where the two do not overlap (`clearance` above it), at any spin about the axis."""
+    """The child's frame brought down the parent frame's axis, its own axis against it, to where
+    the two first meet (`clearance` above it), at any spin about the axis."""
 
     def place(self, scene, parent, child, rel, rng):
         return rest_on_relation(scene, parent, child, rel, rng)
