@@ -1,12 +1,17 @@
-"""A task from its config: unknown relation kinds and placement checks are one-line errors."""
+"""A task added by configuration alone: its YAML file in a config directory of its own, found
+through Hydra's search path, runs from demos to an evaluation; unknown names in a task config are
+one-line errors."""
 
 from __future__ import annotations
+
+import json
 
 import pytest
 import yaml
 
 from rndf.errors import RndfError
 from rndf.tasks.spec import TaskSpec
+from tests.conftest import REPO, compose_config
 
 # the bowl's bottom dropped onto the container's floor; success asks for it upright and inside the walls
 BOWL_IN_CONTAINER = """\
@@ -18,6 +23,36 @@ success: {settle_steps: 480, flip_steps: 240, upright_deg: 15.0, contact_margin:
 targets: {alignment: keypoints, rounds: 0}
 local_registration: false
 """
+
+
+def test_a_task_from_config_alone_runs_from_demos_to_evaluation(tmp_path, objects_dir):
+    from pipelines.build_targets import build
+    from pipelines.evaluate import evaluate
+    from pipelines.make_demos import make_demos
+
+    assert not (REPO / "conf" / "task" / "bowl_in_container.yaml").exists()
+    (tmp_path / "conf" / "task").mkdir(parents=True)
+    (tmp_path / "conf" / "task" / "bowl_in_container.yaml").write_text(BOWL_IN_CONTAINER)
+
+    def cfg(stage, *overrides):
+        return compose_config(stage, [f"hydra.searchpath=[file://{tmp_path / 'conf'}]", "task=bowl_in_container",
+                                      "profile=quick", *overrides])
+
+    demos, targets = tmp_path / "demos", tmp_path / "targets.pt"
+    models = REPO / "models"
+    assert len(make_demos(cfg("make_demos", f"objects_dir={objects_dir}", "n_demos=2", f"out_dir={demos}"))) == 2
+    build(cfg("build_targets", f"demos_dir={demos}", f"out_path={targets}", "threads=1",
+              f"parent_checkpoint={models / 'ndf_container.ckpt'}", f"child_checkpoint={models / 'ndf_bowl.ckpt'}"))
+    metrics = {}
+    for method in ("oracle", "rndf"):
+        out = tmp_path / method
+        evaluate(cfg("evaluate", f"method={method}", f"objects_dir={objects_dir}", "eval.n_trials=2",
+                     f"eval.out_dir={out}", f"eval.targets={targets}", "eval.threads=1",
+                     f"eval.parent_checkpoint={models / 'ndf_container.ckpt'}",
+                     f"eval.child_checkpoint={models / 'ndf_bowl.ckpt'}"))
+        m = metrics[method] = json.loads((out / "metrics.json").read_text())
+        assert (m["task"], m["method"], m["n_trials"], m["errors"]) == ("bowl_in_container", method, 2, 0)
+    assert metrics["oracle"]["success_rate"] == 1.0
 
 
 @pytest.mark.parametrize("key, value, message", [
