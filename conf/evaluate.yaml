@@ -14,6 +14,7 @@ objects_dir: ${objects.out_dir}
 eval:
   pose: upright           # upright | arbitrary | both_arbitrary
   n_trials: ${profile.evaluate.n_trials}
+  trials: null            # START:END: judge trials START..END-1 only (a shard; python -m rndf.evaluation.shards merges them)
   seed: 123
   split: test             # procedural instances used (unless task.<role>.mesh_dir is set); val for every choice
   out_dir: outputs/evaluate/${task.name}/${eval.method}_${eval.pose}

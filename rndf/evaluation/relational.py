@@ -362,16 +362,19 @@ def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children,
                n_trials: int, seed: int, on_trial: Callable[[dict], None] | None = None,
                recorder_for: Callable[[int], object] | None = None,
                done: Mapping[int, dict] | None = None, place: Placer | None = None,
-               map_trials: Callable[[list[int]], Iterable[dict]] | None = None) -> list[dict]:
+               map_trials: Callable[[list[int]], Iterable[dict]] | None = None,
+               indices: Sequence[int] | None = None) -> list[dict]:
     """Trials 0..n_trials-1; those in `done` (index -> record, from an interrupted run of the same
     setting) are taken as they are: a trial's randomness depends only on (seed, task, mode, index).
     `place`: see `run_trial`. `map_trials(indices)`, when given, judges the trials elsewhere (other
     processes, `pipelines.evaluate`'s `eval.workers`) and yields their records in that order;
-    `predict`, `recorder_for` and `place` are then unused."""
+    `predict`, `recorder_for` and `place` are then unused. `indices` (of 0..n_trials-1) judges
+    those trials only (a shard of the run)."""
     if mode not in POSE_MODES:
         raise RndfError(f"eval.pose must be one of {', '.join(POSE_MODES)}, not '{mode}'")
     done = done or {}
-    todo = [i for i in range(n_trials) if i not in done]
+    wanted = list(range(n_trials)) if indices is None else list(indices)
+    todo = [i for i in wanted if i not in done]
     fresh: dict[int, dict] = {}
 
     def judged(records: Iterable[dict]) -> None:
@@ -386,7 +389,7 @@ def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children,
         with Scene(scene_cfg) as scene:
             judged(run_trial(scene, task, mode, predict, parents, children, seed, i,
                              recorder_for(i) if recorder_for is not None else None, place) for i in todo)
-    return [done[i] if i in done else fresh[i] for i in range(n_trials)]
+    return [done[i] if i in done else fresh[i] for i in wanted]
 
 
 def markdown_table(metrics: Sequence[dict]) -> str:

@@ -111,10 +111,10 @@ def evaluate(cfg: DictConfig) -> dict:
     import numpy as np
     import torch
 
-    from rndf.evaluation.relational import markdown_table, run_trials, summarise
+    from rndf.evaluation.relational import run_trials
     from rndf.tasks.success import CRITERIA
     from rndf.errors import RndfError
-    from rndf.io import atomic_path, ensure_dir, write_json
+    from rndf.io import ensure_dir
     from rndf.objects.splits import reading_test_split
     from rndf.tasks.spec import TaskSpec
 
@@ -138,6 +138,7 @@ def evaluate(cfg: DictConfig) -> dict:
     source = None if cfg.eval.record else prov["source_sha256"]
     done = judged_trials(out, key, source) if cfg.eval.get("resume", True) else {}
     n_trials = int(cfg.eval.n_trials)
+    indices = trial_indices(cfg.eval.get("trials"), n_trials)
     with open_partial(partial, key, done) as log, _trial_pool(cfg, workers, parents, children) as map_trials:
         def on_trial(rec: dict) -> None:
             log.write(json.dumps(rec, sort_keys=True) + "\n")
@@ -148,14 +149,44 @@ def evaluate(cfg: DictConfig) -> dict:
 
         records = run_trials(task, cfg.eval.pose, predict, parents, children, scene_cfg, n_trials,
                              int(cfg.eval.seed), on_trial=on_trial, recorder_for=recorder_for, done=done,
-                             place=placer(cfg), map_trials=map_trials)
-    metrics = summarise(records, task.name, cfg.eval.pose, cfg.eval.method)
-    metrics.update(seed=int(cfg.eval.seed), split=str(cfg.eval.split),
-                   resumed_trials=sum(r["trial"] in done for r in records))
+                             place=placer(cfg), map_trials=map_trials, indices=indices)
     # what made the figures, beside them (so that `dvc metrics show` tables only figures)
     run_prov = {**prov, "resume_key": key, "objects_dir": str(cfg.objects_dir)}
     if cfg.eval.get("predictions_from"):
         run_prov["localisations_from"] = str(cfg.eval.predictions_from)
+    if cfg.eval.get("trials"):
+        run_prov.update(trials=str(cfg.eval.trials), n_trials_of_run=n_trials)
+    metrics = write_run(out, records, task.name, cfg.eval.pose, cfg.eval.method, int(cfg.eval.seed),
+                        str(cfg.eval.split), sum(r["trial"] in done for r in records), run_prov)
+    partial.unlink(missing_ok=True)
+    return metrics
+
+
+def trial_indices(spec, n_trials: int) -> list[int] | None:
+    """`eval.trials`: None (every trial of eval.n_trials) or "START:END", the trials START..END-1
+    (a shard: `python -m rndf.evaluation.shards` merges shards into the whole run)."""
+    from rndf.errors import RndfError
+
+    if spec is None or str(spec) == "":
+        return None
+    try:
+        start, end = (int(v) for v in str(spec).split(":"))
+    except ValueError:
+        raise RndfError(f"eval.trials={spec}: write START:END (e.g. 0:50)") from None
+    if not 0 <= start < end <= n_trials:
+        raise RndfError(f"eval.trials={spec}: needs 0 <= START < END <= eval.n_trials ({n_trials})")
+    return list(range(start, end))
+
+
+def write_run(out: Path, records: list[dict], task: str, pose: str, method: str, seed: int, split: str,
+              resumed: int, run_prov: dict) -> dict:
+    """An evaluation run dir from its records: trials.jsonl, metrics.json (the figures),
+    table.md and provenance.json; the metrics with the table."""
+    from rndf.evaluation.relational import markdown_table, summarise
+    from rndf.io import atomic_path, write_json
+
+    metrics = summarise(records, task, pose, method)
+    metrics.update(seed=seed, split=split, resumed_trials=resumed)
     with atomic_path(out / "trials.jsonl") as tmp:
         tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in records))
     write_json(out / RUN_PROVENANCE, run_prov)
@@ -163,7 +194,6 @@ def evaluate(cfg: DictConfig) -> dict:
     table = markdown_table([metrics])
     with atomic_path(out / "table.md") as tmp:
         tmp.write_text(table + "\n")
-    partial.unlink(missing_ok=True)
     return {**metrics, "table": table}
 
 
@@ -216,8 +246,8 @@ def _worker_trial(index: int) -> dict:
 # provenance.json keeps its resume key, so running the same setting again (or a longer run) reuses its trials.
 # Settings that do not change any trial's outcome (threads and device: up to float rounding): a run
 # differing only in these may resume.
-_NOT_IN_RESUME_KEY = ("n_trials", "threads", "workers", "device", "out_dir", "resume", "record", "record_formats", "record_every",
-                      "record_sim_every")
+_NOT_IN_RESUME_KEY = ("n_trials", "trials", "threads", "workers", "device", "out_dir", "resume", "record",
+                      "record_formats", "record_every", "record_sim_every")
 # profile keys that only say how DVC trains the NDFs (the checkpoints are inputs, hashed in the key);
 # dropped rather than kept so that the keys of runs from before they existed stay the same
 _PROFILE_NOT_IN_RESUME_KEY = ("ndf_recipe",)
