@@ -17,7 +17,7 @@ eval:
   trials: null            # START:END: judge trials START..END-1 only (a shard; python -m rndf.evaluation.shards merges them)
   seed: 123
   split: test             # procedural instances used (unless task.<role>.mesh_dir is set); val for every choice
-  out_dir: outputs/evaluate/${task.name}/${eval.method}_${eval.pose}
+  out_dir: ${per_job:outputs/evaluate/${task.name}/${eval.method}_${eval.pose}}   # multirun: per job
   parent_checkpoint: models/ndf_${task.parent.category}.ckpt
   child_checkpoint: models/ndf_${task.child.category}.ckpt
   targets: models/targets_${task.name}.pt

@@ -7,8 +7,8 @@ defaults:
 demos_dir: ${data_root}/demos/${task.name}
 parent_checkpoint: models/ndf_${task.parent.category}.ckpt
 child_checkpoint: models/ndf_${task.child.category}.ckpt
-out_path: models/ebm_${task.name}.ckpt
-run_dir: outputs/train_ebm/${task.name}     # CSV logs
+out_path: ${per_job:models/ebm_${task.name}.ckpt}   # multirun: in each job's output dir
+run_dir: ${per_job:outputs/train_ebm/${task.name}}     # CSV logs; multirun: per job
 threads: 2
 device: auto             # auto (a CUDA GPU when there is one, else cpu), cpu, cuda[:N]
 progress_bar: true       # Lightning's progress bar (steps, loss); the learning rate is logged per step

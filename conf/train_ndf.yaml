@@ -6,8 +6,8 @@ defaults:
   - _self_
 
 data_dir: ${ndf_data.out_dir}/${category.name}
-run_dir: outputs/train_ndf/${category.name}   # Lightning checkpoints (resume) and CSV logs
-release_path: models/ndf_${category.name}.ckpt
+run_dir: ${per_job:outputs/train_ndf/${category.name}}   # Lightning checkpoints (resume) and CSV logs; multirun: per job
+release_path: ${per_job:models/ndf_${category.name}.ckpt}   # multirun: in each job's output dir
 resume: true    # continue from run_dir/checkpoints/last.ckpt when it exists
 init_from: null # a release checkpoint to fine-tune from (same category and model); ignored on resume
 threads: 2

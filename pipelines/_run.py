@@ -101,6 +101,8 @@ def stage_main(config_name: str) -> Callable[[Callable[[DictConfig], None]], Cal
         @functools.wraps(fn)
         def main() -> None:
             check_group_overrides(config_name, sys.argv[1:])
+            if not any(a.startswith("hydra.job.name=") for a in sys.argv[1:]):
+                sys.argv.append(f"hydra.job.name={config_name}")   # not `_run`, this module's name
             hydra_entry()
 
         return main

@@ -235,3 +235,17 @@ def test_the_dvc_remote_moves_a_stage_output_between_two_clones(tmp_path):
     run([dvc, "pull", "-q", "objects@mug"], clone)
     assert sha256_tree(clone / "data" / "objects" / "mug") == sha256_tree(origin / "data" / "objects" / "mug")
     assert "up to date" in run([dvc, "status", "objects@mug"], clone).stdout
+
+
+def test_each_multirun_job_writes_its_own_outputs_under_the_stages_name(tmp_path, objects_dir):
+    """A sweep over a key the default output paths do not name (here the seed) must not resume or
+    overwrite one job's results with another's: `${per_job:...}` puts them in each job's dir."""
+    import json
+
+    stage("evaluate", "--multirun", "eval.seed=1,2", "method=oracle", "task=bowl_on_mug", "eval.n_trials=1",
+          f"objects_dir={objects_dir}", cwd=tmp_path)     # the sweep dir: tmp_path/hydra_multi
+    sweep = tmp_path / "hydra_multi"
+    seeds = [json.loads((sweep / str(j) / "oracle_upright" / "metrics.json").read_text())["seed"] for j in (0, 1)]
+    assert seeds == [1, 2] and not (tmp_path / "outputs" / "evaluate").exists()
+    hydra_cfg = yaml.safe_load((sweep / "0" / ".hydra" / "hydra.yaml").read_text())
+    assert hydra_cfg["hydra"]["job"]["name"] == "evaluate"
