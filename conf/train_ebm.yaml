@@ -10,7 +10,11 @@ child_checkpoint: models/ndf_${task.child.category}.ckpt
 out_path: ${per_job:models/ebm_${task.name}.ckpt}   # multirun: in each job's output dir
 run_dir: ${per_job:outputs/train_ebm/${task.name}}     # CSV logs; multirun: per job
 threads: 2
-device: auto             # auto (a CUDA GPU when there is one, else cpu), cpu, cuda[:N]
+trainer:                 # Lightning's Trainer (rndf.devices.trainer_settings)
+  accelerator: auto      # auto (a CUDA GPU when there is one, else cpu), cpu, gpu
+  devices: auto          # auto (one device, one process), N, or a list of GPU indices
+  strategy: auto         # auto or ddp (N > 1 devices: N processes of the same command, gloo on the CPU)
+  precision: 32-true     # 32-true, bf16-mixed, 16-mixed, 64-true
 progress_bar: true       # Lightning's progress bar (steps, loss); the learning rate is logged per step
 # a task's own run length (its ebm_training: block), x profile.train_ebm.max_steps and max_minutes
 steps_scale: ${oc.select:task.ebm_training.steps_scale,1.0}

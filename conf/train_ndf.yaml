@@ -11,7 +11,11 @@ release_path: ${per_job:models/ndf_${category.name}.ckpt}   # multirun: in each 
 resume: true    # continue from run_dir/checkpoints/last.ckpt when it exists
 init_from: null # a release checkpoint to fine-tune from (same category and model); ignored on resume
 threads: 2
-device: auto             # auto (a CUDA GPU when there is one, else cpu), cpu, cuda[:N]
+trainer:                 # Lightning's Trainer (rndf.devices.trainer_settings)
+  accelerator: auto      # auto (a CUDA GPU when there is one, else cpu), cpu, gpu
+  devices: auto          # auto (one device, one process), N, or a list of GPU indices
+  strategy: auto         # auto or ddp (N > 1 devices: N processes of the same command, gloo on the CPU)
+  precision: 32-true     # 32-true, bf16-mixed, 16-mixed, 64-true
 progress_bar: true       # Lightning's progress bar (steps, loss); the learning rate is logged per step
 # single: one run of profile.train_ndf (the default profile); release: the phases of
 # release_phases.<category> in order (conf/release_phases.yaml; hours per category)

@@ -28,14 +28,41 @@ def resolve_device(spec: str, setting: str = "device") -> torch.device:
     return device
 
 
-def lightning_device(spec: str, setting: str = "device") -> tuple[str, list[int] | int]:
-    """(accelerator, devices) for a Lightning Trainer on the device `spec` names. On a GPU the
-    trainers stay deterministic (Lightning's `deterministic=True`), which cuBLAS allows only with
-    a fixed workspace: CUBLAS_WORKSPACE_CONFIG is set here unless it is already."""
+ACCELERATORS = ("auto", "cpu", "gpu")
+STRATEGIES = ("auto", "ddp")
+PRECISIONS = ("32-true", "bf16-mixed", "16-mixed", "64-true")
+
+
+def trainer_settings(tc, setting: str = "trainer") -> dict:
+    """Lightning Trainer keyword arguments from a `trainer:` config block (accelerator, devices,
+    strategy, precision). `accelerator: auto` is a CUDA GPU when there is one, else the CPU;
+    `devices: auto` is one device (one process: the runs stay deterministic); N devices run N
+    processes (`strategy: ddp`: Lightning starts the command N - 1 more times; gloo on the CPU)."""
     import os
 
-    device = resolve_device(spec, setting)
-    if device.type == "cpu":
-        return "cpu", 1
-    os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")
-    return "gpu", [device.index or 0]
+    accelerator, devices = str(tc["accelerator"]).lower(), tc["devices"]
+    strategy, precision = str(tc["strategy"]).lower(), str(tc["precision"])
+    if accelerator not in ACCELERATORS:
+        raise RndfError(f"{setting}.accelerator={accelerator}: use one of {', '.join(ACCELERATORS)}")
+    if strategy not in STRATEGIES:
+        raise RndfError(f"{setting}.strategy={strategy}: use one of {', '.join(STRATEGIES)}")
+    if precision not in PRECISIONS:
+        raise RndfError(f"{setting}.precision={precision}: use one of {', '.join(PRECISIONS)}")
+    if accelerator == "auto":
+        accelerator = "gpu" if torch.cuda.is_available() else "cpu"
+    if accelerator == "gpu":
+        if not torch.cuda.is_available():
+            raise RndfError(f"{setting}.accelerator=gpu: this machine has no CUDA device; use auto or cpu")
+        os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")   # deterministic cuBLAS
+    if devices == "auto":
+        devices = 1
+    elif isinstance(devices, int) or str(devices).isdigit():
+        devices = int(devices)
+        if devices < 1:
+            raise RndfError(f"{setting}.devices={devices}: at least 1")
+    else:
+        devices = [int(d) for d in devices]
+    n = devices if isinstance(devices, int) else len(devices)
+    if n > 1 and strategy == "auto":
+        strategy = "ddp"
+    return {"accelerator": accelerator, "devices": devices, "strategy": strategy, "precision": precision}

@@ -207,15 +207,14 @@ def train_ebm(cfg: DictConfig) -> dict:
     module = EBMModule(parent, child, ebm_cfg, float(tc.lr), steps,
                        penetration_weight=float(cfg.loss.penetration_weight),
                        penetration_margin=float(cfg.loss.penetration_margin))
-    from rndf.devices import lightning_device
+    from rndf.devices import trainer_settings
 
-    accelerator, devices = lightning_device(cfg.get("device", "cpu"), "device")
     trainer = L.Trainer(max_steps=steps, max_time={"minutes": max_minutes},
                         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
                         logger=CSVLogger(cfg.run_dir, name="logs"), enable_progress_bar=bool(cfg.progress_bar),
                         callbacks=[LearningRateMonitor(logging_interval="step")],
                         enable_model_summary=False, enable_checkpointing=False,
-                        log_every_n_steps=int(tc.log_every), accelerator=accelerator, devices=devices,
+                        log_every_n_steps=int(tc.log_every), **trainer_settings(cfg.trainer),
                         deterministic=True, num_sanity_val_steps=0, inference_mode=False,
                         gradient_clip_val=float(tc.get("grad_clip", 0.0)) or None)
     trainer.fit(module, DataLoader(train_set, batch_size=batch, shuffle=False),
@@ -232,7 +231,8 @@ def train_ebm(cfg: DictConfig) -> dict:
                    best_val_final_chamfer=float(module.best["final_chamfer"]),
                    best_val_final_loss=float(module.best["final_loss"]))
     inputs = {p: sha256_file(p) for p in [cfg.parent_checkpoint, cfg.child_checkpoint, *map(str, demo_paths)]}
-    save_ebm(cfg.out_path, module.energy, task.name, task.parent, task.child,
-             OmegaConf.to_container(cfg, resolve=True), inputs, provenance, metrics)
-    write_json(Path(cfg.out_path).with_suffix(".metrics.json"), metrics)
+    if trainer.is_global_zero:     # with N devices every process runs this function; one writes
+        save_ebm(cfg.out_path, module.energy, task.name, task.parent, task.child,
+                 OmegaConf.to_container(cfg, resolve=True), inputs, provenance, metrics)
+        write_json(Path(cfg.out_path).with_suffix(".metrics.json"), metrics)
     return metrics

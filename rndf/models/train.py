@@ -39,13 +39,19 @@ class _ReleaseSnapshots(L.Callback):
     """Every `every` steps write a release-format NDF (loadable by `load_ndf`, evaluable by
     `pipelines.eval_ndf checkpoint=...`): the descriptor-quality-vs-training-time curve."""
 
-    def __init__(self, out_dir: Path, every: int, save):
-        self.out_dir, self.every, self.save = out_dir, every, save
+    def __init__(self, out_dir: Path, every: int, resolved: dict, manifest_sha: str, provenance: dict,
+                 init_sha: dict):
+        # plain data, not a closure: ddp_spawn pickles the callbacks into its processes
+        self.out_dir, self.every = out_dir, every
+        self.resolved, self.manifest_sha, self.provenance, self.init_sha = resolved, manifest_sha, provenance, init_sha
+
+    def save(self, path, ndf, metrics: dict) -> None:
+        save_ndf(path, ndf, self.resolved, self.manifest_sha, self.provenance, {**metrics, **self.init_sha})
 
     def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
         step = trainer.global_step
-        if self.every > 0 and step % self.every == 0:
-            self.save(self.out_dir / f"ndf_step{step:06d}.ckpt",
+        if self.every > 0 and step % self.every == 0 and trainer.is_global_zero:
+            self.save(self.out_dir / f"ndf_step{step:06d}.ckpt", pl_module.ndf,
                       {"step": step, "train_minutes": training_minutes(trainer)})
 
 
@@ -193,24 +199,21 @@ def train(cfg: DictConfig) -> dict:
         init_sha = {"init_from_sha256": sha256_file(init), "init_from_steps": start_steps,
                     "init_from_train_minutes": start_minutes}
 
-    def save_release(path, metrics):
-        save_ndf(path, module.ndf, resolved, manifest_sha, provenance, {**metrics, **init_sha})
-
-    snapshots = _ReleaseSnapshots(run_dir / "snapshots", int(tc.snapshot_every), save_release)
+    snapshots = _ReleaseSnapshots(run_dir / "snapshots", int(tc.snapshot_every), resolved, manifest_sha, provenance,
+                                  init_sha)
     ckpt_cb = ModelCheckpoint(dirpath=run_dir / "checkpoints", save_last=True, save_top_k=0,
                               every_n_train_steps=int(tc.checkpoint_every))
     # stop_at_step: where a phase of a recipe stopped short of its schedule (a time cap or a kill when it was
     # trained); the cosine schedule still spans max_steps
-    from rndf.devices import lightning_device
+    from rndf.devices import trainer_settings
 
-    accelerator, devices = lightning_device(cfg.get("device", "cpu"), "device")
     trainer = L.Trainer(
         max_steps=planned_steps(cfg, cfg.category.name), max_time={"minutes": max_minutes},
         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
         limit_val_batches=int(tc.val_batches), logger=CSVLogger(run_dir, name="logs"),
         callbacks=[ckpt_cb, snapshots, _EpochSeeder(), LearningRateMonitor(logging_interval="step")],
         enable_progress_bar=bool(cfg.progress_bar), enable_model_summary=False,
-        log_every_n_steps=int(tc.log_every), accelerator=accelerator, devices=devices, deterministic=True,
+        log_every_n_steps=int(tc.log_every), **trainer_settings(cfg.trainer), deterministic=True,
         num_sanity_val_steps=0)
     last = run_dir / "checkpoints" / "last.ckpt"
     resume = str(last) if (cfg.resume and last.is_file()) else None
@@ -226,6 +229,7 @@ def train(cfg: DictConfig) -> dict:
     metrics.update(init_sha)
     metrics.update(steps=int(trainer.global_step), train_minutes=training_minutes(trainer),
                    train_minutes_this_run=(time.perf_counter() - t_start) / 60)
-    save_release(cfg.release_path, metrics)
-    write_json(Path(cfg.release_path).with_suffix(".metrics.json"), metrics)
+    if trainer.is_global_zero:     # with N devices every process runs this function; one writes
+        snapshots.save(cfg.release_path, module.ndf, metrics)
+        write_json(Path(cfg.release_path).with_suffix(".metrics.json"), metrics)
     return metrics

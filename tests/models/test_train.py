@@ -351,3 +351,22 @@ def test_release_phases_chain_warm_restarts_and_fine_tunes_and_resume_finished(t
     bad.phases = [{"start": "scratch", "overrides": ["profile.train_ndf.warmup_step=1"]}]
     with pytest.raises(RndfError, match="no setting 'profile.train_ndf.warmup_step'"):
         plan_phases(bad)
+
+
+@pytest.mark.slow
+def test_two_processes_train_one_model_with_ddp_on_the_cpu(tmp_path, ndf_data):
+    """trainer.devices=2 on the CPU: Lightning's DDP starts the stage's command a second time (gloo);
+    the two processes train one model for the steps asked and one of them writes the release."""
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "pipelines.train_ndf", "category=mug", "profile=quick", "model=tiny",
+           f"data_dir={ndf_data}", f"run_dir={tmp_path}/run", f"release_path={tmp_path}/ndf_mug.ckpt",
+           "profile.train_ndf.max_steps=4", "train_steps_scale.mug=1.0", "threads=1", "progress_bar=false",
+           "trainer.accelerator=cpu", "trainer.devices=2", f"hydra.run.dir={tmp_path}/hydra"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    ndf = load_ndf(tmp_path / "ndf_mug.ckpt", category="mug")
+    assert ndf.metadata["metrics"]["steps"] == 4 and ndf.metadata["config"]["trainer"]["devices"] == 2
+    with pytest.raises(RndfError, match="trainer.strategy=fsdp: use one of auto, ddp"):
+        train(_cfg(tmp_path / "bad", ndf_data, 4, ["trainer.strategy=fsdp"]))
