@@ -23,12 +23,8 @@ from rndf.models.ndf import NDF
 
 TARGETS_FORMAT = "rndf-targets/1"
 OPTIONAL_ARRAYS = ("distance_parent", "distance_child", "frame_query_parent", "frame_query_child")
-# conf/evaluate.yaml's eval.localize (tests/inference/test_relation.py holds them equal): `Relation`'s default
-EVAL_LOCALIZE = dict(n_inits=1, n_iters=20, lr=0.01, lr_final=None, n_points=1000, n_query=128, reach=None,
-                     surface_weight=0.3, surface_clip=0.1, prune_after=None, prune_keep=None, frame_inits=1)
-# conf/eval/localize/random.yaml: for NDFs without a frame head
-RANDOM_LOCALIZE = dict(EVAL_LOCALIZE, n_inits=10, n_iters=150, n_query=None, prune_after=50, prune_keep=5,
-                       frame_inits=0)
+# the group eval/localize of pipelines.evaluate: `LocalizeSettings.preset(<name>)` reads <name>.yaml
+LOCALIZE_PRESETS = Path(__file__).resolve().parents[2] / "conf" / "eval" / "localize"
 
 
 @dataclass
@@ -46,6 +42,21 @@ class LocalizeSettings:
     prune_keep: int | list[int] | None = None
     frame_inits: int = 0           # this many inits from the demos' query poses on the predicted object frame
     seed: int = 0
+
+    @classmethod
+    def preset(cls, name: str) -> "LocalizeSettings":
+        """The settings of conf/eval/localize/<name>.yaml, as `pipelines.evaluate eval/localize=<name>`
+        localises (`frames`: the default, `random`: for NDFs without a frame head)."""
+        from omegaconf import OmegaConf
+
+        path = LOCALIZE_PRESETS / f"{name}.yaml"
+        if not path.is_file():
+            known = sorted(p.stem for p in LOCALIZE_PRESETS.glob("*.yaml"))
+            raise RndfError(f"unknown localisation preset '{name}'; choose one of {', '.join(known)}")
+        try:
+            return cls(**OmegaConf.to_container(OmegaConf.load(path), resolve=True))
+        except TypeError as exc:   # a key LocalizeSettings does not know
+            raise RndfError(f"{path}: {exc}") from None
 
 
 @dataclass
@@ -380,12 +391,11 @@ def infer_relation(parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets, pa
 
 
 def evaluation_settings(targets: RelationTargets) -> LocalizeSettings:
-    """The localisation `pipelines.evaluate` runs at its defaults (`EVAL_LOCALIZE`), less what
-    `targets` cannot give: no surface term without their query distances, and
-    without their query frames (NDFs without a frame head) the random-init schedule,
-    `RANDOM_LOCALIZE` (conf/eval/localize/random.yaml)."""
+    """The localisation `pipelines.evaluate` runs at its defaults (the preset `frames`), less what
+    `targets` cannot give: no surface term without their query distances, and without their
+    query frames (NDFs without a frame head) the random-init schedule, the preset `random`."""
     frames = targets.frame_query_parent is not None and targets.frame_query_child is not None
-    s = LocalizeSettings(**(EVAL_LOCALIZE if frames else RANDOM_LOCALIZE))
+    s = LocalizeSettings.preset("frames" if frames else "random")
     if targets.distance_parent is None or targets.distance_child is None:
         s.surface_weight = 0.0
     return s

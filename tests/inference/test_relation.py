@@ -174,21 +174,26 @@ def test_attached_query_distances_equal_a_fresh_builds(setup):
 def test_relation_defaults_to_the_evaluations_localisation(setup):
     from omegaconf import OmegaConf
 
-    from rndf.inference.relation import EVAL_LOCALIZE, RANDOM_LOCALIZE, Relation
+    from rndf.inference.relation import Relation
     from tests.conftest import compose_config
 
-    assert OmegaConf.to_container(compose_config("evaluate").eval.localize) == EVAL_LOCALIZE
+    def evaluated(*overrides: str) -> LocalizeSettings:
+        """What `pipelines.evaluate` localises with (as rndf.evaluation.predictors builds it)."""
+        return LocalizeSettings(**OmegaConf.to_container(compose_config("evaluate", list(overrides)).eval.localize))
+
     task, demos, _, _ = setup
     cfg = NDFConfig(**{**TINY.to_dict(), "frame_head": True})
     mug, bowl = NDF(cfg, "mug").eval(), NDF(cfg, "bowl").eval()
     t = build_targets(task.name, mug, bowl, demos, n_query=20, rounds=0, settings=FAST)
-    assert Relation(mug, bowl, t).settings == LocalizeSettings(**EVAL_LOCALIZE)
-    random = compose_config("evaluate", ["eval/localize=random"]).eval.localize
-    assert OmegaConf.to_container(random) == RANDOM_LOCALIZE
+    assert Relation(mug, bowl, t).settings == evaluated() == LocalizeSettings.preset("frames")
     t.frame_query_parent = t.frame_query_child = None     # NDFs without a frame head: random inits
-    assert Relation(mug, bowl, t).settings == LocalizeSettings(**RANDOM_LOCALIZE)
+    random = evaluated("eval/localize=random")
+    assert random != evaluated() and random.frame_inits == 0
+    assert Relation(mug, bowl, t).settings == random == LocalizeSettings.preset("random")
     t.distance_parent = t.distance_child = None         # targets from before the distances
-    assert Relation(mug, bowl, t).settings.surface_weight == 0.0
+    assert random.surface_weight > 0 and Relation(mug, bowl, t).settings.surface_weight == 0.0
+    with pytest.raises(RndfError, match="unknown localisation preset 'fast'; choose one of frames, random"):
+        LocalizeSettings.preset("fast")
 
 
 def test_targets_refuse_a_checkpoint_other_than_the_one_they_were_built_with(setup, tmp_path):
