@@ -164,14 +164,31 @@ def _mug_handle_frame(mesh: trimesh.Trimesh, axis_xy: np.ndarray, path: Path) ->
     return _frame(pts[np.argmax(score)], normal)
 
 
-DEFAULT_COACD = {"threshold": 0.05, "max_convex_hull": 32, "resolution": 1000, "mcts_iterations": 100}
+def import_settings() -> dict:
+    """conf/config.yaml's `objects.import` ({shell, coacd}): what `pipelines.make_objects` imports
+    with, and what `import_mesh` / `import_directory` use for the settings they are not given."""
+    from omegaconf import OmegaConf
+
+    root = OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "config.yaml")
+    return OmegaConf.to_container(root.objects["import"], resolve=True)
+
+
+def _given_or_conf(coacd_cfg: dict | None, shell: float | None) -> tuple[dict, float]:
+    """`coacd_cfg` and `shell`, `import_settings()`'s where not given."""
+    if coacd_cfg and shell is not None:
+        return coacd_cfg, shell
+    conf = import_settings()
+    return coacd_cfg or conf["coacd"], conf["shell"] if shell is None else shell
 
 
 def import_mesh(path: Path, category: str, up_axis: str, mesh_scale: float | None,
-                height: float, coacd_cfg: dict | None = None, shell: float = 0.003
+                height: float, coacd_cfg: dict | None = None, shell: float | None = None
                 ) -> tuple[trimesh.Trimesh, list, dict, dict]:
+    """One mesh, normalised, solidified when open (a `shell` thick) and decomposed by CoACD
+    (`coacd_cfg`); None: `import_settings()`'s."""
     from rndf.objects.meshio import load_mesh
 
+    coacd_cfg, shell = _given_or_conf(coacd_cfg, shell)
     mesh = clean_mesh(load_mesh(path), path)
     R = up_rotation(up_axis)
     v = mesh.vertices @ R.T
@@ -191,7 +208,7 @@ def import_mesh(path: Path, category: str, up_axis: str, mesh_scale: float | Non
         return _frame((R @ origin) * scale + shift, R @ axis)
 
     frames = _frames_from_sidecar(path, to_canonical) or heuristic_frames(category, mesh, path)
-    parts = convex_parts(mesh, coacd_cfg or DEFAULT_COACD)
+    parts = convex_parts(mesh, coacd_cfg)
     info = {"source_file": str(path), "source_sha256": sha256_file(path), "up_axis": up_axis,
             "mesh_scale": scale, "repaired": repaired}
     return mesh, parts, frames, info
@@ -201,9 +218,11 @@ def import_directory(category: str, source_dir: str | Path, out_dir: str | Path,
                      mesh_scale: float | None = None, height_range: Sequence[float] = (0.1, 0.1),
                      test_fraction: float = 0.2, seed: int = 0, max_instances: int | None = None,
                      val_fraction: float = 0.1,
-                     coacd_cfg: dict | None = None, shell: float = 0.003) -> dict:
-    """Import every mesh under `source_dir` into `out_dir/<category>/` (replacing it as a whole)."""
+                     coacd_cfg: dict | None = None, shell: float | None = None) -> dict:
+    """Import every mesh under `source_dir` into `out_dir/<category>/` (replacing it as a whole);
+    `coacd_cfg`, `shell`: see `import_mesh`."""
     check_category(category)
+    coacd_cfg, shell = _given_or_conf(coacd_cfg, shell)
     files = find_meshes(source_dir)
     if max_instances is not None:
         files = files[:max_instances]

@@ -108,6 +108,15 @@ def test_unusable_meshes_are_refused_and_nothing_is_written(tmp_path, content, m
     assert not [p for p in (tmp_path / "out").iterdir() if p.name != ".gitkeep"]
 
 
+def test_the_importers_own_settings_are_the_ones_make_objects_imports_with():
+    from omegaconf import OmegaConf
+
+    from rndf.objects.importer import import_settings
+    from tests.conftest import compose_config
+
+    assert import_settings() == OmegaConf.to_container(compose_config("make_objects").objects["import"])
+
+
 def test_directory_without_meshes_is_a_clear_error(tmp_path):
     (tmp_path / "src").mkdir()
     (tmp_path / "src" / "notes.txt").write_text("no meshes")

@@ -109,12 +109,12 @@ def test_an_artist_made_mug_hangs_by_its_imported_handle_frame(tmp_path, objects
 
     import pybullet_data
 
-    from rndf.objects.importer import DEFAULT_COACD, import_directory
+    from rndf.objects.importer import import_directory
 
     src = tmp_path / "src"
     src.mkdir()
     shutil.copy(f"{pybullet_data.getDataPath()}/objects/mug.obj", src / "mug.obj")
-    import_directory("mug", src, tmp_path / "out", mesh_scale=1.0, coacd_cfg=DEFAULT_COACD, test_fraction=0.0)
+    import_directory("mug", src, tmp_path / "out", mesh_scale=1.0, test_fraction=0.0)   # conf/config.yaml's CoACD
     (mug,) = list_instances(tmp_path / "out" / "mug")
     assert mug.meta["params"]["repaired"]
     for k, rack in enumerate(list_instances(objects_dir / "rack")):
