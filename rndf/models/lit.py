@@ -92,6 +92,7 @@ def frame_loss(pred: torch.Tensor, frame: torch.Tensor, enc, symmetry: str) -> t
 
 class NDFModule(L.LightningModule):
     def __init__(self, model: dict, optim: dict, loss: dict, category: str):
+        """`optim`, `loss`: every setting of the two, as `rndf.models.train.train` builds them."""
         super().__init__()
         self.save_hyperparameters()
         self.ndf = NDF(NDFConfig.from_dict(model), category)
@@ -102,21 +103,21 @@ class NDFModule(L.LightningModule):
         sdf = batch[2]
         target_n = sdf / enc.unit[..., 0]
         loss = sdf_loss(pred_n, target_n, self.loss_cfg["clip"])
-        weight = float(self.loss_cfg.get("sign_weight", 0.0))
+        weight = float(self.loss_cfg["sign_weight"])
         if weight > 0:
             loss = loss + weight * sign_loss(pred_n, target_n, float(self.loss_cfg["sign_temperature"]))
         terms = {}   # auxiliary errors, logged by the caller
-        weight = float(self.loss_cfg.get("canonical_weight", 0.0))
+        weight = float(self.loss_cfg["canonical_weight"])
         if weight > 0:
             mask = torch.tensor(canonical_mask(self.loss_cfg["symmetry"]), dtype=pred_n.dtype, device=pred_n.device)
             err = F.smooth_l1_loss(self.ndf.canonical_from(acts), batch[3], beta=0.05, reduction="none")
             terms["canonical_err"] = (err * mask).sum(-1).mean() / mask.sum()
             loss = loss + weight * terms["canonical_err"]
-        weight = float(self.loss_cfg.get("frame_weight", 0.0))
+        weight = float(self.loss_cfg["frame_weight"])
         if weight > 0:
             terms["frame_err"] = frame_loss(self.ndf.object_frame(enc), batch[4], enc, self.loss_cfg["symmetry"])
             loss = loss + weight * terms["frame_err"]
-        weight = float(self.loss_cfg.get("part_weight", 0.0))
+        weight = float(self.loss_cfg["part_weight"])
         if weight > 0:
             offset = batch[5] / enc.unit[..., None]                    # (B, M, K, 3) model units
             if self.ndf.cfg.part_offset:
@@ -135,14 +136,14 @@ class NDFModule(L.LightningModule):
         enc = self.ndf.encode(points)
         pred_n, acts = self.ndf.decode(enc, query)
         loss, terms = self._supervised(enc, pred_n, acts, batch)
-        weight = float(self.loss_cfg.get("consistency_weight", 0.0))
+        weight = float(self.loss_cfg["consistency_weight"])
         if weight > 0:
             loss = loss + weight * subsample_consistency(self.ndf, points, enc.latent)
-        weight = float(self.loss_cfg.get("view_weight", 0.0))
+        weight = float(self.loss_cfg["view_weight"])
         if weight > 0 and cut:
             # a second, plane-cut view of every cloud: supervised like the first (the two share the
             # loss's weight) and its descriptors of the same queries pulled to the first view's
-            lo, hi = self.loss_cfg.get("view_keep", (0.5, 0.85))
+            lo, hi = self.loss_cfg["view_keep"]
             keep = lo + (hi - lo) * float(torch.rand(()))
             enc_cut = self.ndf.encode(plane_cut(points, keep))
             pred_cut, acts_cut = self.ndf.decode(enc_cut, query)
@@ -176,8 +177,8 @@ class NDFModule(L.LightningModule):
     def configure_optimizers(self):
         opt = torch.optim.Adam(self.parameters(), lr=self.optim_cfg["lr"])
         steps = int(self.optim_cfg["max_steps"])
-        warm = int(self.optim_cfg.get("warmup_steps", 0))
-        final = float(self.optim_cfg.get("final_lr_fraction", 0.05))
+        warm = int(self.optim_cfg["warmup_steps"])
+        final = float(self.optim_cfg["final_lr_fraction"])
 
         def schedule(step: int) -> float:
             if step < warm:

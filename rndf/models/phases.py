@@ -25,16 +25,16 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from rndf.errors import RndfError
 from rndf.io import dumps_json, write_text
-from rndf.models.train import planned_steps, steps_scale
+from rndf.models.train import OPTIONAL_TRAINING, canonical_symmetry, per_category, planned_steps, steps_scale
 
 STARTS = ("scratch", "resume", "init_from")
 # profile.train_ndf settings that do not change the weights (time caps, logging, snapshots)
 RUNTIME = ("max_minutes", "snapshot_every", "checkpoint_every", "val_every", "val_batches", "log_every")
-# training options added after some release links were trained, at the values those links ran with
-LATER_DEFAULTS = {"view_weight": 0.0, "view_keep": [0.5, 0.85], "part_weight": 0.0, "part_clip": 1.5,
-                  "stop_at_step": None}
+# training options added after some release links were trained, at the values those links ran with (the
+# configs their checkpoints embed lack them); the options no profile sets are absent at their defaults
+LATER_DEFAULTS = {"view_weight": 0.0, "view_keep": [0.5, 0.85], **OPTIONAL_TRAINING}
 # overrides a phase may add although the train_ndf config has no such key (options with code defaults)
-NEW_KEYS = ("profile.train_ndf.stop_at_step", "profile.train_ndf.part_weight", "profile.train_ndf.part_clip")
+NEW_KEYS = tuple(f"profile.train_ndf.{k}" for k in OPTIONAL_TRAINING)
 
 
 def trained_with(cfg: dict, category: str, ignore: tuple[str, ...] = ()) -> dict:
@@ -44,13 +44,12 @@ def trained_with(cfg: dict, category: str, ignore: tuple[str, ...] = ()) -> dict
     profile.train_ndf keys to leave out."""
     from rndf.models.ndf import NDFConfig
 
-    tc = {k: v for k, v in {**LATER_DEFAULTS, **cfg["profile"]["train_ndf"]}.items()
-          if k not in RUNTIME and k not in ignore}
+    train_ndf = {**LATER_DEFAULTS, **cfg["profile"]["train_ndf"]}
+    tc = {k: v for k, v in train_ndf.items() if k not in RUNTIME and k not in ignore}
     out = {"model": NDFConfig.from_dict(cfg["model"]).to_dict(), "train_ndf": tc, "seed": cfg["seed"],
-           "scale": steps_scale(cfg, category),
-           "symmetry": cfg.get("canonical_symmetry", {}).get(category, "none")}
-    if tc.get("part_weight", 0.0) > 0:
-        out["part_frames"] = list(cfg["part_frames"][category])
+           "scale": steps_scale(cfg, category), "symmetry": canonical_symmetry(cfg, category)}
+    if train_ndf["part_weight"] > 0:
+        out["part_frames"] = list(per_category(cfg, "part_frames", category))
     return out
 
 
@@ -71,6 +70,7 @@ def plan_phases(cfg: DictConfig) -> list[PhasePlan]:
     plans: list[PhasePlan] = []
     for i, phase in enumerate(phases):
         unknown = set(phase) - {"start", "overrides"}
+        # a phase (a list entry, not a config key) may leave out its start and overrides
         start = str(phase.get("start", "scratch" if i == 0 else "init_from"))
         if unknown or start not in STARTS or (start == "scratch") != (i == 0):
             raise RndfError(f"release_phases.{category}[{i}]: a phase is {{start, overrides}} with start "

@@ -19,6 +19,7 @@ from rndf.errors import RndfError
 from rndf.io import dumps_json, sha256_file, write_json, write_text
 from rndf.models.checkpoint import read_checkpoint, save_ndf, training_totals
 from rndf.models.lit import NDFModule
+from rndf.models.ndf import NDFConfig
 from rndf.provenance import git_revision
 
 
@@ -81,9 +82,34 @@ def init_weights(ndf, payload: dict, path: str | Path, category: str) -> None:
         logging.getLogger(__name__).info("init_from %s: new head(s) %s start fresh", path, ", ".join(grown))
 
 
+# profile.train_ndf options no profile sets (a release phase's overrides or `+profile.train_ndf.<key>=`
+# add them), and their values when absent
+OPTIONAL_TRAINING = {"part_weight": 0.0, "part_clip": 1.5, "stop_at_step": None}
+
+
+def optional_training(tc, key: str):
+    """profile.train_ndf.<key> of `tc` for a key of OPTIONAL_TRAINING: its value there, else the default."""
+    return tc.get(key, OPTIONAL_TRAINING[key])
+
+
+def per_category(cfg, key: str, category: str):
+    """`cfg[key][category]`, a per-category setting of conf/config.yaml (DictConfig or resolved dict)."""
+    try:
+        return cfg[key][category]
+    except KeyError:
+        raise RndfError(f"{key} has no entry for '{category}': give the category one in conf/config.yaml "
+                        "(docs/extending.md)") from None
+
+
 def steps_scale(cfg, category: str) -> float:
     """The category's train_steps_scale in a train_ndf config (DictConfig or resolved dict)."""
-    return float(cfg.get("train_steps_scale", {}).get(category, 1.0))
+    return float(per_category(cfg, "train_steps_scale", category))
+
+
+def canonical_symmetry(cfg, category: str) -> str:
+    """The category's canonical_symmetry in a train_ndf config (DictConfig or resolved dict); a
+    category may leave it out, meaning none (docs/extending.md)."""
+    return str(cfg["canonical_symmetry"].get(category, "none"))
 
 
 def scheduled_steps(cfg, category: str) -> int:
@@ -94,7 +120,7 @@ def scheduled_steps(cfg, category: str) -> int:
 def planned_steps(cfg, category: str) -> int:
     """The trainer step a run of this train_ndf config ends at: its scheduled steps, or its
     stop_at_step when that comes first."""
-    stop, planned = cfg["profile"]["train_ndf"].get("stop_at_step"), scheduled_steps(cfg, category)
+    stop, planned = optional_training(cfg["profile"]["train_ndf"], "stop_at_step"), scheduled_steps(cfg, category)
     return planned if stop is None else min(int(stop), planned)
 
 
@@ -143,24 +169,26 @@ def train(cfg: DictConfig) -> dict:
         "x train_steps_scale %g)", cfg.category.name, max_steps, max_minutes, int(tc.max_steps),
         float(tc.max_minutes), scale)
     data_dir = Path(cfg.data_dir)
-    canonical_weight, frame_weight = float(tc.get("canonical_weight", 0.0)), float(tc.get("frame_weight", 0.0))
-    symmetry = str(cfg.canonical_symmetry.get(cfg.category.name, "none"))
-    if canonical_weight > 0 and not cfg.model.get("canonical_head", False):
+    canonical_weight, frame_weight = float(tc.canonical_weight), float(tc.frame_weight)
+    symmetry = canonical_symmetry(cfg, cfg.category.name)
+    model_cfg = OmegaConf.to_container(cfg.model, resolve=True)
+    model = NDFConfig.from_dict(model_cfg)   # the options a model group leaves out at their defaults
+    if canonical_weight > 0 and not model.canonical_head:
         raise RndfError("profile.train_ndf.canonical_weight > 0 needs model.canonical_head=true")
-    if frame_weight > 0 and not cfg.model.get("frame_head", False):
+    if frame_weight > 0 and not model.frame_head:
         raise RndfError("profile.train_ndf.frame_weight > 0 needs model.frame_head=true")
-    part_weight = float(tc.get("part_weight", 0.0))
-    part_frames = list(cfg.get("part_frames", {}).get(cfg.category.name, []))
-    if part_weight > 0 and int(cfg.model.get("part_head", 0)) != len(part_frames):
-        raise RndfError(f"profile.train_ndf.part_weight > 0 needs model.part_head = the number of "
-                        f"part_frames.{cfg.category.name} ({len(part_frames)}: {part_frames}), "
-                        f"not {cfg.model.get('part_head', 0)}")
-    if part_weight <= 0 and float(cfg.model.get("part_descriptor_weight", 0.0)) > 0:
+    part_weight = float(optional_training(tc, "part_weight"))
+    if part_weight <= 0 and float(model.part_descriptor_weight) > 0:
         raise RndfError("model.part_descriptor_weight > 0 puts the part head into the descriptor: train it "
                         "(profile.train_ndf.part_weight > 0) or set the weight to 0")
     extra = ({"objects_dir": Path(cfg.objects.out_dir) / cfg.category.name, "symmetry": symmetry}
              if canonical_weight > 0 or frame_weight > 0 or part_weight > 0 else {})
     if part_weight > 0:
+        part_frames = list(per_category(cfg, "part_frames", cfg.category.name))
+        if int(model.part_head) != len(part_frames):
+            raise RndfError(f"profile.train_ndf.part_weight > 0 needs model.part_head = the number of "
+                            f"part_frames.{cfg.category.name} ({len(part_frames)}: {part_frames}), "
+                            f"not {model.part_head}")
         extra["part_frames"] = part_frames
     train_set = NDFShards(data_dir, "train", tc.n_points, tc.n_query, seed=int(cfg.seed), **extra)
     val_set = NDFShards(data_dir, "val", tc.n_points, tc.n_query, seed=int(cfg.seed) + 1, **extra)
@@ -168,23 +196,22 @@ def train(cfg: DictConfig) -> dict:
                               generator=torch.Generator().manual_seed(int(cfg.seed)))
     val_loader = DataLoader(val_set, batch_size=tc.batch_size)
 
-    model_cfg = OmegaConf.to_container(cfg.model, resolve=True)
     optim = {"lr": tc.lr, "max_steps": max_steps, "warmup_steps": tc.warmup_steps,
              "final_lr_fraction": tc.final_lr_fraction}
     module = NDFModule(model_cfg, optim, {"clip": tc.sdf_clip, "sign_weight": tc.sign_weight,
                                      "sign_temperature": tc.sign_temperature,
                                      "consistency_weight": tc.consistency_weight,
-                                     "view_weight": float(tc.get("view_weight", 0.0)),
-                                     "view_keep": tuple(tc.get("view_keep", (0.5, 0.85))),
+                                     "view_weight": float(tc.view_weight), "view_keep": tuple(tc.view_keep),
                                      "canonical_weight": canonical_weight, "frame_weight": frame_weight,
-                                     "part_weight": part_weight, "part_clip": float(tc.get("part_clip", 1.5)),
+                                     "part_weight": part_weight,
+                                     "part_clip": float(optional_training(tc, "part_clip")),
                                      "symmetry": symmetry}, cfg.category.name)
 
     run_dir = Path(cfg.run_dir)
     resolved = OmegaConf.to_container(cfg, resolve=True)
     manifest_sha = sha256_file(data_dir / "manifest.json")
 
-    init = cfg.get("init_from")
+    init = cfg.init_from
     # the fine-tuning start is part of every file's lineage (`pipelines.lineage` checks it)
     init_sha, start = {}, None
     if init and Path(init).is_file():
@@ -203,7 +230,7 @@ def train(cfg: DictConfig) -> dict:
     # trained); the cosine schedule still spans max_steps
     from rndf.devices import lightning_device
 
-    accelerator, devices = lightning_device(cfg.get("device", "cpu"), "device")
+    accelerator, devices = lightning_device(cfg.device, "device")
     trainer = L.Trainer(
         max_steps=planned_steps(cfg, cfg.category.name), max_time={"minutes": max_minutes},
         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,

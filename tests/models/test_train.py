@@ -213,6 +213,19 @@ def test_train_writes_a_small_auditable_release_and_resumes(tmp_path, ndf_data):
         train(_cfg(tmp_path, ndf_data, 30, ["profile.train_ndf.lr=0.01"]))
 
 
+def test_a_category_without_its_training_length_or_part_frames_is_a_clear_error(tmp_path, ndf_data):
+    from rndf.models.train import canonical_symmetry
+
+    with pytest.raises(RndfError, match=r"^train_steps_scale has no entry for 'mug': give the category one in "
+                                        r"conf/config.yaml \(docs/extending.md\)$"):
+        train(_cfg(tmp_path, ndf_data, 2, ["~train_steps_scale.mug"]))
+    with pytest.raises(RndfError, match=r"^part_frames has no entry for 'mug'"):
+        train(_cfg(tmp_path, ndf_data, 2, ["~part_frames.mug", "+model.part_head=3",
+                                           "+profile.train_ndf.part_weight=1.0"]))
+    # a category may leave its canonical symmetry out (docs/extending.md)
+    assert canonical_symmetry(_cfg(tmp_path, ndf_data, 2, ["~canonical_symmetry.mug"]), "mug") == "none"
+
+
 def test_plane_cut_keeps_one_side_and_the_view_term_is_zero_only_for_equal_descriptors():
     from rndf.models.lit import descriptor_disagreement, plane_cut
 
