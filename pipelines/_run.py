@@ -44,7 +44,7 @@ def apply_params_file(cfg: DictConfig) -> DictConfig:
     import yaml
     from omegaconf import OmegaConf, open_dict
 
-    path = cfg.get("params_file")
+    path = cfg.get("params_file")   # absent from the configs that do not include conf/config.yaml (report)
     if not path:
         return cfg
     if not Path(path).is_file():

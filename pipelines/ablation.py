@@ -58,7 +58,7 @@ def run_ablation(cfg: DictConfig) -> dict:
             targets = built.get(extra, targets)
         for pose in cfg.poses:
             reuse = localised.get((targets, pose))
-            if reuse is None and targets == release_targets and cfg.get("release_localisations"):
+            if reuse is None and targets == release_targets and cfg.release_localisations:
                 reuse = str(cfg.release_localisations).format(pose=pose)
             localised.setdefault((targets, pose), reuse or f"{runs}/{name}_{pose}")
             reused = [f"eval.predictions_from={reuse}"] if reuse else []
@@ -68,7 +68,7 @@ def run_ablation(cfg: DictConfig) -> dict:
                                                # the paper's components alone: the demo patches belong to the
                                                # release targets' alignment, not to a variant's
                                                "eval.local_registration.enabled=false",
-                                               *cfg.get("eval_overrides", [])]))
+                                               *cfg.eval_overrides]))
             m.pop("table")
             m["variant"] = name
             results.setdefault(name, {})[pose] = {k: m[k] for k in ("success_rate", "rates", "failures",

@@ -21,7 +21,7 @@ from rndf.tasks.success import check_success
 
 def _observe(scene: Scene, bodies: Sequence[int]) -> dict[int, np.ndarray]:
     clouds = scene.observe(cameras_from_config(scene.cfg["cameras"]), bodies,
-                           max_dist_from_mean=scene.cfg.get("max_dist_from_mean"))
+                           max_dist_from_mean=scene.cfg["max_dist_from_mean"])
     for b, c in clouds.items():
         if len(c) < 64:
             raise RndfError(f"{scene.bodies[b].name}: only {len(c)} points in view")

@@ -201,7 +201,7 @@ def _relation(cfg: DictConfig, task):
     from rndf.inference.relation import LocalizeSettings, Relation, RelationTargets
     from rndf.models import load_ndf
 
-    device = resolve_device(cfg.eval.get("device", "cpu"), "eval.device")     # where the localisation runs
+    device = resolve_device(cfg.eval.device, "eval.device")     # where the localisation runs
     parent_ndf = load_ndf(cfg.eval.parent_checkpoint, category=task.parent, device=device)
     child_ndf = load_ndf(cfg.eval.child_checkpoint, category=task.child, device=device)
     targets = RelationTargets.load(cfg.eval.targets, task=task.name)
@@ -231,12 +231,12 @@ def build_predictor(cfg: DictConfig, task) -> Predictor:
     method = cfg.eval.method
     if method not in METHODS:
         raise RndfError(f"eval.method must be one of {', '.join(METHODS)}, not '{method}'")
-    if cfg.eval.get("predictions_from") and method not in ("rndf", "rndf_ebm"):
+    if cfg.eval.predictions_from and method not in ("rndf", "rndf_ebm"):
         raise RndfError(f"eval.predictions_from reuses R-NDF localisations: it needs eval.method rndf or "
                         f"rndf_ebm, not {method}")
     if method in ("rndf", "rndf_ebm"):
-        recorded = recorded_localisations(cfg, task) if cfg.eval.get("predictions_from") else None
-        return RNDFPredictor(_relation(cfg, task), recorded, cfg.eval.get("predictions_from"))
+        recorded = recorded_localisations(cfg, task) if cfg.eval.predictions_from else None
+        return RNDFPredictor(_relation(cfg, task), recorded, cfg.eval.predictions_from)
     if method == "patch_match":
         from rndf.demos import read_demos
 

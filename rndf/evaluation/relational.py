@@ -83,7 +83,7 @@ def observe_views(scene: Scene, setup: TrialSetup):
     cb = scene.add_object(setup.child, setup.child_pose, fixed=True)
     try:
         clouds, views = scene.observe_views(cameras_from_config(scene.cfg["cameras"]), [pb, cb],
-                                            max_dist_from_mean=scene.cfg.get("max_dist_from_mean"),
+                                            max_dist_from_mean=scene.cfg["max_dist_from_mean"],
                                             names={pb: "parent", cb: "child"})
     finally:
         scene.remove(cb)

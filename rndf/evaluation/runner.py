@@ -30,7 +30,7 @@ def evaluation_instances(cfg: DictConfig, role: str):
 
     side = cfg.task[role]
     category = side.category
-    if side.get("mesh_dir"):
+    if side.get("mesh_dir"):    # a task's own file may leave mesh_dir out (TaskSpec needs only the category)
         cat_cfg = OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "category" / f"{category}.yaml")
         out = Path(cfg.eval.out_dir) / "imported"
         import_directory(category, side.mesh_dir, out, height_range=cat_cfg.import_height, val_fraction=0.0, test_fraction=1.0,
@@ -69,11 +69,11 @@ def provenance(cfg: DictConfig, task) -> dict:
         inputs.append(cfg.eval.ebm)
     elif cfg.eval.method == "patch_match":
         inputs += [str(p) for p in sorted(Path(cfg.eval.demos_dir).glob("demo_*.mcap"))]
-    if cfg.eval.get("predictions_from"):
+    if cfg.eval.predictions_from:
         inputs.append(str(Path(cfg.eval.predictions_from) / "trials.jsonl"))
     for role in ("parent", "child"):
         side = cfg.task[role]
-        if not side.get("mesh_dir"):
+        if not side.get("mesh_dir"):   # optional, as in evaluation_instances
             inputs.append(str(Path(cfg.objects_dir) / side.category / "manifest.json"))
     resolved = OmegaConf.to_container(cfg, resolve=True)
     return {**git_revision(), "config_sha256": config_hash(resolved), "source_sha256": source_hash(), "stage": "evaluate",
@@ -136,7 +136,7 @@ def evaluate(cfg: DictConfig) -> dict:
     key = resume_key(cfg, prov)
     # a recording run judges its trials again (a finished run's trials have no recordings to reuse)
     source = None if cfg.eval.record else prov["source_sha256"]
-    done = judged_trials(out, key, source) if cfg.eval.get("resume", True) else {}
+    done = judged_trials(out, key, source) if cfg.eval.resume else {}
     n_trials = int(cfg.eval.n_trials)
     with open_partial(partial, key, done) as log, _trial_pool(cfg, workers, parents, children) as map_trials:
         def on_trial(rec: dict) -> None:
@@ -154,7 +154,7 @@ def evaluate(cfg: DictConfig) -> dict:
                    resumed_trials=sum(r["trial"] in done for r in records))
     # what made the figures, beside them (so that `dvc metrics show` tables only figures)
     run_prov = {**prov, "resume_key": key, "objects_dir": str(cfg.objects_dir)}
-    if cfg.eval.get("predictions_from"):
+    if cfg.eval.predictions_from:
         run_prov["localisations_from"] = str(cfg.eval.predictions_from)
     with atomic_path(out / "trials.jsonl") as tmp:
         tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in records))

@@ -175,8 +175,8 @@ def check_energy_fits(meta: dict, parent_ndf: NDF, child_ndf: NDF, path: str = "
 def run_length(cfg: DictConfig) -> tuple[int, float]:
     """(steps, minutes) of a training run: profile.train_ebm's, x the task's steps_scale and minutes_scale."""
     tc = cfg.profile.train_ebm
-    steps = max(1, int(round(int(tc.max_steps) * float(cfg.get("steps_scale", 1.0)))))
-    return steps, float(tc.max_minutes) * float(cfg.get("minutes_scale", 1.0))
+    steps = max(1, int(round(int(tc.max_steps) * float(cfg.steps_scale))))
+    return steps, float(tc.max_minutes) * float(cfg.minutes_scale)
 
 
 def train_ebm(cfg: DictConfig) -> dict:
@@ -201,7 +201,7 @@ def train_ebm(cfg: DictConfig) -> dict:
     aug = AugmentConfig(**OmegaConf.to_container(cfg.augment, resolve=True), n_child_points=ebm_cfg.n_points)
     steps, max_minutes = run_length(cfg)
     batch = int(tc.batch_size)
-    clouds_from = str(cfg.get("clouds_from", "final"))
+    clouds_from = str(cfg.clouds_from)
     train_set = EBMSamples(demos, aug, steps * batch, int(cfg.seed), "train", clouds_from)
     val_set = EBMSamples(demos, aug, int(tc.val_batches) * batch, int(cfg.seed) + 1, "val", clouds_from)
     module = EBMModule(parent, child, ebm_cfg, float(tc.lr), steps,
@@ -209,7 +209,7 @@ def train_ebm(cfg: DictConfig) -> dict:
                        penetration_margin=float(cfg.loss.penetration_margin))
     from rndf.devices import lightning_device
 
-    accelerator, devices = lightning_device(cfg.get("device", "cpu"), "device")
+    accelerator, devices = lightning_device(cfg.device, "device")
     trainer = L.Trainer(max_steps=steps, max_time={"minutes": max_minutes},
                         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
                         logger=CSVLogger(cfg.run_dir, name="logs"), enable_progress_bar=bool(cfg.progress_bar),
@@ -217,10 +217,10 @@ def train_ebm(cfg: DictConfig) -> dict:
                         enable_model_summary=False, enable_checkpointing=False,
                         log_every_n_steps=int(tc.log_every), accelerator=accelerator, devices=devices,
                         deterministic=True, num_sanity_val_steps=0, inference_mode=False,
-                        gradient_clip_val=float(tc.get("grad_clip", 0.0)) or None)
+                        gradient_clip_val=float(tc.grad_clip) or None)
     trainer.fit(module, DataLoader(train_set, batch_size=batch, shuffle=False),
                 DataLoader(val_set, batch_size=batch))
-    last_step, keep_best = int(trainer.global_step), bool(tc.get("keep_best", False))
+    last_step, keep_best = int(trainer.global_step), bool(tc.keep_best)
     if keep_best:
         trainer.validate(module, DataLoader(val_set, batch_size=batch), verbose=False)   # the last state too
         if module.best["state"] is not None:

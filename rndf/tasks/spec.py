@@ -49,10 +49,11 @@ class TaskSpec:
             rel = dict(cfg["relation"])
             if "along" in rel:
                 rel["along"] = tuple(float(v) for v in rel["along"])
+            # a task file may leave out success and local_registration: the specs' defaults
             task = cls(name=str(cfg["name"]), parent=str(cfg["parent"]["category"]),
                        child=str(cfg["child"]["category"]), relation=RelationSpec(**rel),
                        success=SuccessSpec(**dict(cfg.get("success") or {})),
-                       local_registration=bool(cfg.get("local_registration", False)))
+                       local_registration=bool(cfg.get("local_registration", cls.local_registration)))
         except (KeyError, TypeError) as exc:
             raise RndfError(f"task config is incomplete or malformed ({exc}); see conf/task/") from None
         try:
