@@ -340,3 +340,26 @@ stages:
           cache: false
       - docs/img:
           cache: false
+      - metrics/plots:
+          cache: false
+# dvc plots show: success with its 95 % interval per cell (the custom template .dvc/plots/interval_bars.json),
+# the ablation, the NDFs' keypoint-transfer errors; the report stage writes the CSVs
+plots:
+  - metrics/plots/success.csv:
+      template: interval_bars
+      x: success
+      y: cell
+      x_label: success (%), test split
+      y_label: task / pose / method
+  - metrics/plots/ablation.csv:
+      template: interval_bars
+      x: success
+      y: cell
+      x_label: success (%)
+      y_label: task / pose / variant
+  - metrics/plots/keypoint_gate.csv:
+      template: bar_horizontal
+      x: median_cm
+      y: frame
+      x_label: median keypoint-transfer error (cm), validation split
+      y_label: category / frame

@@ -4,3 +4,4 @@ metrics_dir: metrics
 models_dir: models   # the NDF evaluations models/ndf_<category>.eval.json (the keypoint gate)
 out_dir: docs
 conf_dir: conf       # the configs docs/configuration.md describes
+plots_dir: metrics/plots   # the CSVs of dvc.yaml's plots (dvc plots show)

@@ -138,3 +138,31 @@ def stale_plots(metrics: Path, out_dir: Path) -> list[str]:
     bad = sorted(have - set(sources)) + sorted(set(sources) - have)
     bad += [n for n in sorted(set(sources) & have) if plot_source_digest(Path(out_dir) / n) != _digest(sources[n])]
     return bad
+
+
+def dvc_plot_tables(metrics: Path, models: Path) -> dict[str, str]:
+    """The CSV files behind dvc.yaml's plots (`dvc plots show`), file name -> text: success with its
+    95 % interval per task/pose/method cell and per ablation variant (percent), and the keypoint
+    gate's errors per NDF frame (cm)."""
+    from rndf.evaluation.relational import wilson_interval
+
+    metrics, models = Path(metrics), Path(models)
+    rows = ["cell,success,lo,hi"]
+    for task in TASKS:
+        for cell, v in matrix_data(metrics / "matrix", task).items():
+            if v is not None and v[1] is not None:
+                rows.append(f"{task}/{cell},{100 * v[0]:.1f},{100 * v[1]:.1f},{100 * v[2]:.1f}")
+    ablation = ["cell,success,lo,hi"]
+    for path in sorted((metrics / "ablation").glob("*/ablation.json")):
+        a = json.loads(path.read_text())
+        for variant, poses in a["variants"].items():
+            for pose, r in poses.items():
+                lo, hi = wilson_interval(round(r["success_rate"] * r["n_trials"]), r["n_trials"])
+                ablation.append(f"{a['task']}/{pose}/{variant},{100 * r['success_rate']:.1f},{100 * lo:.1f},{100 * hi:.1f}")
+    gate = ["frame,median_cm,p90_cm"]
+    for path in sorted(models.glob("ndf_*.eval.json")):
+        e = json.loads(path.read_text())
+        for f in e["frames"]:
+            gate.append(f"{e['category']}/{f['frame']},{100 * f['median_m']:.2f},{100 * f['p90_m']:.2f}")
+    return {name: "\n".join(lines) + "\n" for name, lines in
+            (("success.csv", rows), ("ablation.csv", ablation), ("keypoint_gate.csv", gate))}

@@ -17,6 +17,25 @@ def test_the_committed_report_is_the_one_the_metrics_give():
         "docs/results.md is stale: regenerate it (python -m pipelines.report)"
     assert stale_plots(ROOT / "metrics", ROOT / "docs" / "img") == [], \
         "docs/img is stale: regenerate it (python -m pipelines.report)"
+    from rndf.evaluation.report_plots import dvc_plot_tables
+
+    for name, text in dvc_plot_tables(ROOT / "metrics", ROOT / "models").items():
+        assert (ROOT / "metrics" / "plots" / name).read_text() == text, \
+            f"metrics/plots/{name} is stale: regenerate it (python -m pipelines.report)"
+
+
+def test_dvc_plots_show_renders_success_with_its_interval_on_a_categorical_axis():
+    import subprocess
+    import sys
+
+    dvc = str(Path(sys.executable).parent / "dvc")
+    out = subprocess.run([dvc, "plots", "show", "--json"], cwd=ROOT,   # the definitions in dvc.yaml
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    spec = json.loads(out.stdout)["data"]["metrics/plots/success.csv"][0]["content"]
+    assert spec["encoding"]["y"]["type"] == "nominal" and spec["encoding"]["y"]["field"] == "cell"
+    marks = [layer["mark"] if isinstance(layer["mark"], str) else layer["mark"]["type"] for layer in spec["layer"]]
+    assert marks == ["bar", "errorbar"] and spec["layer"][1]["encoding"]["x2"]["field"] == "hi"
 
 
 def _cell(root: Path, task: str, pose: str, method: str, outcomes: list[bool], seconds: float = 1.0) -> None:
