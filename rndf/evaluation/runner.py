@@ -125,7 +125,7 @@ def evaluate(cfg: DictConfig) -> dict:
         raise RndfError("eval.workers > 1 does not record trials (eval.record=true): record with eval.workers=1")
     torch.set_num_threads(int(cfg.eval.threads))
     task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
-    with reading_test_split("pipelines.evaluate"):   # the evaluation is the test split's one reader
+    with reading_test_split("rndf.evaluation.runner"):   # the evaluation is the test split's one reader
         parents, children = evaluation_instances(cfg, "parent"), evaluation_instances(cfg, "child")
     predict = build_predictor(cfg, task)
     scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)

@@ -13,7 +13,7 @@ from rndf.objects.splits import SPLITS, holder_of_test_split, reading_test_split
 
 REPO = Path(__file__).resolve().parents[2]
 # the evaluation and the re-judging of its records: the only code that may hold reading_test_split
-TEST_SPLIT_READERS = {"pipelines/evaluate.py", "rndf/evaluation/rejudge.py"}
+TEST_SPLIT_READERS = {"rndf/evaluation/runner.py", "rndf/evaluation/rejudge.py"}
 
 
 def test_split_counts_from_the_profile_or_a_total():

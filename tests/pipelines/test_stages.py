@@ -221,7 +221,7 @@ def test_the_dvc_remote_moves_a_stage_output_between_two_clones(tmp_path):
     run(["git", "init", "-q"], origin)
     run(["git", "config", "user.email", "test@rndf"], origin)
     run(["git", "config", "user.name", "rndf test"], origin)
-    assert str(origin.parent / "rndf-dvc-storage") in run([dvc, "remote", "list"], origin).stdout   # the default
+    assert run([dvc, "config", "remote.storage.url"], origin).stdout.strip() == str(tmp_path / "rndf-dvc-storage")
     run([sys.executable, "-m", "pipelines.export_params", "profile=quick", "categories=[mug]"], origin)
     run([dvc, "repro", "-q", "objects@mug"], origin)
     run(["git", "add", "-A"], origin)
