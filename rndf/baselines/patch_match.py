@@ -33,17 +33,41 @@ class Registration:
     rmse: float
 
 
-def _cloud(points: np.ndarray, voxel: float):
-    import open3d as o3d
+class PreparedCloud:
+    """A cloud ready to register: voxel-downsampled with normals and FPFH features, computed once
+    however many registrations use it (a test cloud meets every demo; a demo's, every trial)."""
 
-    if len(points) < 10:
-        raise RndfError(f"a cloud of {len(points)} points cannot be registered (object out of view?)")
-    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, dtype=np.float64)))
-    down = pc.voxel_down_sample(voxel)
-    down.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=2 * voxel, max_nn=30))
-    fpfh = o3d.pipelines.registration.compute_fpfh_feature(
-        down, o3d.geometry.KDTreeSearchParamHybrid(radius=5 * voxel, max_nn=100))
-    return down, fpfh
+    def __init__(self, points: np.ndarray, voxel: float):
+        import open3d as o3d
+
+        if len(points) < 10:
+            raise RndfError(f"a cloud of {len(points)} points cannot be registered (object out of view?)")
+        pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, dtype=np.float64)))
+        self.voxel = float(voxel)
+        self.down = pc.voxel_down_sample(voxel)
+        self.down.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=2 * voxel, max_nn=30))
+        self.fpfh = o3d.pipelines.registration.compute_fpfh_feature(
+            self.down, o3d.geometry.KDTreeSearchParamHybrid(radius=5 * voxel, max_nn=100))
+        self.points = np.asarray(self.down.points)
+        self.features = np.asarray(self.fpfh.data).T
+        self._tree = None
+
+    @property
+    def feature_tree(self):
+        """A k-d tree over the features (for the seeded RANSAC's nearest neighbours)."""
+        from scipy.spatial import cKDTree
+
+        if self._tree is None:
+            self._tree = cKDTree(self.features)
+        return self._tree
+
+
+def _prepared(cloud, voxel: float) -> PreparedCloud:
+    if isinstance(cloud, PreparedCloud):
+        if cloud.voxel != float(voxel):
+            raise RndfError(f"a cloud prepared at voxel {cloud.voxel} registered at voxel {voxel}")
+        return cloud
+    return PreparedCloud(cloud, voxel)
 
 
 RANSAC_KINDS = ("open3d", "seeded")
@@ -66,14 +90,16 @@ def kabsch(src: np.ndarray, tgt: np.ndarray) -> np.ndarray:
     return T
 
 
-def mutual_matches(src_features: np.ndarray, tgt_features: np.ndarray, min_share: float = 0.1) -> np.ndarray:
+def mutual_matches(src_features: np.ndarray, tgt_features: np.ndarray, min_share: float = 0.1,
+                   src_tree=None, tgt_tree=None) -> np.ndarray:
     """(K, 2) index pairs (source, target) that are each other's nearest neighbour in feature space;
     where fewer than `min_share` of the source points have one (a smooth or symmetric object's
-    features are alike), every source point with its nearest target (as Open3D falls back)."""
+    features are alike), every source point with its nearest target (as Open3D falls back).
+    `src_tree`, `tgt_tree`: k-d trees over the features, when already built."""
     from scipy.spatial import cKDTree
 
-    to_tgt = cKDTree(tgt_features).query(src_features)[1]
-    to_src = cKDTree(src_features).query(tgt_features)[1]
+    to_tgt = (tgt_tree or cKDTree(tgt_features)).query(src_features)[1]
+    to_src = (src_tree or cKDTree(src_features)).query(tgt_features)[1]
     s = np.flatnonzero(to_src[to_tgt] == np.arange(len(src_features)))
     if len(s) < min_share * len(src_features):
         s = np.arange(len(src_features))
@@ -117,20 +143,21 @@ def seeded_ransac(src: np.ndarray, tgt: np.ndarray, matches: np.ndarray, dist: f
     return kabsch(ps[inliers][None], pt[inliers][None])[0]
 
 
-def register(source: np.ndarray, target: np.ndarray, voxel: float = 0.005, seed: int = 0,
+def register(source, target, voxel: float = 0.005, seed: int = 0,
              ransac_iters: int = 20000, ransac: str = "open3d") -> Registration:
-    """Rigid transform taking `source` (N, 3) onto `target` (M, 3)."""
+    """Rigid transform taking `source` onto `target`: (N, 3) clouds or `PreparedCloud`s."""
     import open3d as o3d
 
     if ransac not in RANSAC_KINDS:
         raise RndfError(f"patch match ransac must be one of {', '.join(RANSAC_KINDS)}, not '{ransac}'")
     reg = o3d.pipelines.registration
-    src, src_f = _cloud(source, voxel)
-    tgt, tgt_f = _cloud(target, voxel)
+    source, target = _prepared(source, voxel), _prepared(target, voxel)
+    src, src_f, tgt, tgt_f = source.down, source.fpfh, target.down, target.fpfh
     dist = 1.5 * voxel
     if ransac == "seeded":
-        matches = mutual_matches(np.asarray(src_f.data).T, np.asarray(tgt_f.data).T)
-        coarse = seeded_ransac(np.asarray(src.points), np.asarray(tgt.points), matches, dist, ransac_iters, seed)
+        matches = mutual_matches(source.features, target.features, src_tree=source.feature_tree,
+                                 tgt_tree=target.feature_tree)
+        coarse = seeded_ransac(source.points, target.points, matches, dist, ransac_iters, seed)
     else:
         o3d.utility.random.seed(int(seed))
         coarse = reg.registration_ransac_based_on_feature_matching(
@@ -141,16 +168,25 @@ def register(source: np.ndarray, target: np.ndarray, voxel: float = 0.005, seed:
     return Registration(np.asarray(fine.transformation), float(fine.fitness), float(fine.inlier_rmse))
 
 
+def demo_clouds(demos: Sequence, voxel: float) -> list[tuple[PreparedCloud, PreparedCloud]]:
+    """Each demo's (placed parent, starting child) clouds prepared for registration."""
+    return [(PreparedCloud(d.parent_final_cloud, voxel), PreparedCloud(d.child_start_cloud, voxel)) for d in demos]
+
+
 def patch_match_relation(demos: Sequence, parent_points: np.ndarray, child_points: np.ndarray,
-                         voxel: float = 0.005, seed: int = 0, ransac_iters: int = 20000, ransac: str = "open3d"
+                         voxel: float = 0.005, seed: int = 0, ransac_iters: int = 20000, ransac: str = "open3d",
+                         prepared: Sequence[tuple[PreparedCloud, PreparedCloud]] | None = None
                          ) -> tuple[np.ndarray, dict]:
-    """T_B for the test clouds from the best-fitting demonstration; also what was chosen."""
+    """T_B for the test clouds from the best-fitting demonstration; also what was chosen.
+    `prepared`: `demo_clouds(demos, voxel)`, when the demos meet many trials."""
     if not demos:
         raise RndfError("patch match needs at least one demonstration")
+    prepared = demo_clouds(demos, voxel) if prepared is None else prepared
+    parent, child = PreparedCloud(parent_points, voxel), PreparedCloud(child_points, voxel)
     best = None
-    for k, d in enumerate(demos):
-        a = register(d.parent_final_cloud, parent_points, voxel, seed + 2 * k, ransac_iters, ransac)
-        c = register(d.child_start_cloud, child_points, voxel, seed + 2 * k + 1, ransac_iters, ransac)
+    for k, (d_parent, d_child) in enumerate(prepared):
+        a = register(d_parent, parent, voxel, seed + 2 * k, ransac_iters, ransac)
+        c = register(d_child, child, voxel, seed + 2 * k + 1, ransac_iters, ransac)
         score = a.fitness * c.fitness
         if best is None or score > best[0]:
             best = (score, k, a, c)

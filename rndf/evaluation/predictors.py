@@ -86,13 +86,16 @@ class PatchMatchPredictor:
     uses_truth, records = False, False
 
     def __init__(self, demos, voxel: float, ransac_iters: int, ransac: str):
+        from rndf.baselines.patch_match import demo_clouds
+
         self.demos, self.voxel, self.ransac_iters, self.ransac = demos, voxel, ransac_iters, ransac
+        self.prepared = demo_clouds(demos, voxel)     # once: every trial registers onto the same demos
 
     def predict(self, obs: Observation, recorder=None) -> Prediction:
         from rndf.baselines.patch_match import patch_match_relation
 
         T_B, info = patch_match_relation(self.demos, obs.parent_points, obs.child_points, self.voxel, obs.seed,
-                                         self.ransac_iters, self.ransac)
+                                         self.ransac_iters, self.ransac, self.prepared)
         return Prediction(T_B, info)
 
 

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from rndf.baselines.patch_match import _cloud, kabsch, mutual_matches, register, seeded_ransac
+from rndf.baselines.patch_match import (PreparedCloud, kabsch, mutual_matches, register,
+                                        seeded_ransac)
 from rndf.errors import RndfError
 from rndf.geometry import transform_points
 
@@ -52,11 +53,9 @@ def test_seeded_ransac_recovers_the_motion_and_gives_the_same_pose_twice():
     first = register(source, target, voxel=0.005, seed=7, ransac_iters=4000, ransac="seeded")
     again = register(source, target, voxel=0.005, seed=7, ransac_iters=4000, ransac="seeded")
     # the RANSAC's pose repeats exactly; Open3D's ICP after it sums in parallel threads (rounding)
-    src, src_f = _cloud(source, 0.005)
-    tgt, tgt_f = _cloud(target, 0.005)
-    matches = mutual_matches(np.asarray(src_f.data).T, np.asarray(tgt_f.data).T)
-    coarse = [seeded_ransac(np.asarray(src.points), np.asarray(tgt.points), matches, 0.0075, 4000, 7)
-              for _ in range(2)]
+    src, tgt = PreparedCloud(source, 0.005), PreparedCloud(target, 0.005)
+    matches = mutual_matches(src.features, tgt.features)
+    coarse = [seeded_ransac(src.points, tgt.points, matches, 0.0075, 4000, 7) for _ in range(2)]
     assert np.array_equal(coarse[0], coarse[1]) and not np.array_equal(coarse[0], np.eye(4))
     assert np.allclose(first.transform, again.transform, rtol=0, atol=1e-12)
     assert first.fitness > 0.9
@@ -65,3 +64,8 @@ def test_seeded_ransac_recovers_the_motion_and_gives_the_same_pose_twice():
     assert np.median(np.linalg.norm(moved - truth, axis=1)) < 0.001
     with pytest.raises(RndfError, match="ransac must be one of"):
         register(source, target, ransac="fast")
+    # clouds prepared once register as the raw clouds do (a demo meets every trial)
+    prepared = register(src, tgt, voxel=0.005, seed=7, ransac_iters=4000, ransac="seeded")
+    assert np.allclose(prepared.transform, first.transform, rtol=0, atol=1e-9) and prepared.fitness == first.fitness
+    with pytest.raises(RndfError, match="prepared at voxel 0.005 registered at voxel 0.01"):
+        register(src, tgt, voxel=0.01)
