@@ -249,3 +249,19 @@ def test_each_multirun_job_writes_its_own_outputs_under_the_stages_name(tmp_path
     assert seeds == [1, 2] and not (tmp_path / "outputs" / "evaluate").exists()
     hydra_cfg = yaml.safe_load((sweep / "0" / ".hydra" / "hydra.yaml").read_text())
     assert hydra_cfg["hydra"]["job"]["name"] == "evaluate"
+
+
+@pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
+def test_a_sweep_runs_its_jobs_through_a_hydra_launcher(tmp_path, objects_dir, launcher):
+    """Parallel local sweeps (hydra-joblib-launcher) and the cluster path (hydra-submitit-launcher,
+    the `cluster` extra; its local executor runs the jobs as a Slurm executor would)."""
+    import json
+
+    if launcher.startswith("submitit"):
+        pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+    extra = ["hydra.launcher.n_jobs=2"] if launcher == "joblib" else ["hydra.launcher.timeout_min=5"]
+    stage("evaluate", "--multirun", f"hydra/launcher={launcher}", *extra, "eval.seed=1,2", "method=oracle",
+          "task=bowl_on_mug", "eval.n_trials=1", f"objects_dir={objects_dir}", cwd=tmp_path)
+    sweep = tmp_path / "hydra_multi"
+    assert [json.loads((sweep / str(j) / "oracle_upright" / "metrics.json").read_text())["seed"]
+            for j in (0, 1)] == [1, 2]
