@@ -43,3 +43,21 @@ def test_inside_tells_the_solid_from_the_free_space_around_it(scene_cfg, objects
     outer = outer[~mesh.contains(outer) & (outer[:, 2] > 0.005)]     # above the table
     assert views.inside(transform_points(pose, inner), "bottle").mean() > 0.9
     assert views.inside(transform_points(pose, outer), "bottle").mean() < 0.05
+
+
+def test_the_one_camera_scene_sees_a_partial_cloud(scene_cfg, objects_dir):
+    from scipy.spatial import cKDTree
+
+    from tests.conftest import compose_config
+    from omegaconf import OmegaConf
+
+    one = OmegaConf.to_container(compose_config("evaluate", ["scene=one_camera"]).scene, resolve=True)
+    assert one["cameras"]["yaws_deg"] == [20.0] and one["table"] == scene_cfg["table"]
+    _, _, four_cloud, _ = _bottle_views(scene_cfg, objects_dir)
+    _, _, one_cloud, views = _bottle_views(one, objects_dir)
+    assert len(views.cameras) == 1 and 0.1 * len(four_cloud) < len(one_cloud) < 0.6 * len(four_cloud)
+    # the one view's points are points of the object the four see, on its camera's side
+    assert np.percentile(cKDTree(four_cloud).query(one_cloud)[0], 95) < 0.003
+    centre = four_cloud.mean(0)
+    facing = (one_cloud - centre)[:, :2] @ (views.cameras[0].position - centre)[:2]   # in the table plane
+    assert np.mean(facing > 0) > 0.8
