@@ -88,11 +88,24 @@ def previous_defaults_section(matrix: Path, previous: Path) -> list[str]:
     return lines + [""]
 
 
+# benchmarks/relation_speed.py's stages in the order of the chain (its JSON keeps them sorted)
+STAGE_ORDER = ("parent localisation", "child localisation", "registration", "refinement", "clearance",
+               "physics check", "inference (all of the above but physics)", "trial")
+
+
+def _setting_order(s: dict) -> list[str]:
+    """The settings in the order the command gave them (`--setting NAME:...`; the JSON sorts them)."""
+    import re
+
+    given = re.findall(r"--setting\s+['\"]?([^:'\"\s]+):", s.get("command", ""))
+    return [n for n in given if n in s["settings"]] + [n for n in s["settings"] if n not in given]
+
+
 def speed_section(speed: Path) -> list[str]:
     lines = []
     for path in sorted(speed.glob("relation_speed_*.json")):
         s = json.loads(path.read_text())
-        names = list(s["settings"])
+        names = _setting_order(s)
         lines += [f"## Seconds per stage: {path.stem}", "",
                   f"`{s['command']}`", "",
                   f"{s['trials']} {s['pose']} trials per task on the {s['split']} split, {s['threads']} torch "
@@ -101,7 +114,8 @@ def speed_section(speed: Path) -> list[str]:
             lines += [f"### {task}", "", "| stage | " + " | ".join(names) + " | " +
                       " | ".join(f"{n} / {names[0]}" for n in names[1:]) + " |",
                       "|---" * (1 + 2 * len(names) - 1) + "|"]
-            for stage in runs[names[0]]["median_seconds"]:
+            stages = runs[names[0]]["median_seconds"]
+            for stage in sorted(stages, key=lambda k: STAGE_ORDER.index(k) if k in STAGE_ORDER else len(STAGE_ORDER)):
                 vals = [runs[n]["median_seconds"][stage] for n in names]
                 if all(v is None for v in vals):
                     continue
