@@ -26,7 +26,7 @@ mkdir -p outputs/main
 for t in "${tasks[@]}"; do
   for m in oracle patch_match $( [ -f models/targets_$t.pt ] && echo rndf ); do
     out=outputs/main/$t/${m}_upright
-    python -m pipelines.evaluate task=$t eval.method=$m eval.pose=upright eval.n_trials=3 eval.seed=123 \
+    python -m pipelines.evaluate task=$t method=$m eval.pose=upright eval.n_trials=3 eval.seed=123 \
       profile=quick data_root=$root eval.out_dir=$out 2>&1 | quiet > /dev/null
     tail -n 1 $out/table.md >> $table.tmp
   done
