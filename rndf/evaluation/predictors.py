@@ -20,8 +20,8 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from rndf.errors import RndfError
+from rndf.tasks.registry import Registry
 
-METHODS = ("rndf", "rndf_ebm", "patch_match", "oracle")
 QUERY_KEYS = ("parent_query_origin", "child_query_origin", "parent_query_pose", "child_query_pose")
 
 
@@ -229,21 +229,37 @@ def _relation(cfg: DictConfig, task):
                     refiner=refiner)
 
 
+# eval.method -> the builder of its predictor from the evaluate config and the task; a new method
+# registers here (and gets a conf/method/<name>.yaml preset): docs/extending.md, "A new method"
+PREDICTORS: Registry[Callable[[DictConfig, object], Predictor]] = Registry("eval.method")
+REUSES_LOCALISATIONS = ("rndf", "rndf_ebm")     # the methods eval.predictions_from can feed
+
+
+@PREDICTORS.register("rndf")
+@PREDICTORS.register("rndf_ebm")
+def _rndf(cfg: DictConfig, task) -> Predictor:
+    recorded = recorded_localisations(cfg, task) if cfg.eval.predictions_from else None
+    return RNDFPredictor(_relation(cfg, task), recorded, cfg.eval.predictions_from)
+
+
+@PREDICTORS.register("patch_match")
+def _patch_match(cfg: DictConfig, task) -> Predictor:
+    from rndf.demos import read_demos
+
+    pm = cfg.eval.patch_match
+    return PatchMatchPredictor(read_demos(cfg.eval.demos_dir, task=task.name), pm.voxel, pm.ransac_iters, pm.ransac)
+
+
+@PREDICTORS.register("oracle")
+def _oracle(cfg: DictConfig, task) -> Predictor:
+    return OraclePredictor(task, OmegaConf.to_container(cfg.scene, resolve=True))
+
+
 def build_predictor(cfg: DictConfig, task) -> Predictor:
     """The predictor of `cfg.eval.method` (conf/method/<name>.yaml) for `task`."""
     method = cfg.eval.method
-    if method not in METHODS:
-        raise RndfError(f"eval.method must be one of {', '.join(METHODS)}, not '{method}'")
-    if cfg.eval.predictions_from and method not in ("rndf", "rndf_ebm"):
-        raise RndfError(f"eval.predictions_from reuses R-NDF localisations: it needs eval.method rndf or "
-                        f"rndf_ebm, not {method}")
-    if method in ("rndf", "rndf_ebm"):
-        recorded = recorded_localisations(cfg, task) if cfg.eval.predictions_from else None
-        return RNDFPredictor(_relation(cfg, task), recorded, cfg.eval.predictions_from)
-    if method == "patch_match":
-        from rndf.demos import read_demos
-
-        pm = cfg.eval.patch_match
-        return PatchMatchPredictor(read_demos(cfg.eval.demos_dir, task=task.name), pm.voxel, pm.ransac_iters,
-                                   pm.ransac)
-    return OraclePredictor(task, OmegaConf.to_container(cfg.scene, resolve=True))
+    builder = PREDICTORS[method]
+    if cfg.eval.predictions_from and method not in REUSES_LOCALISATIONS:
+        raise RndfError(f"eval.predictions_from reuses R-NDF localisations: it needs eval.method "
+                        f"{' or '.join(REUSES_LOCALISATIONS)}, not {method}")
+    return builder(cfg, task)
