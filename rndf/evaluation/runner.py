@@ -108,7 +108,8 @@ def _recording_for(cfg: DictConfig, task, out: Path, prov: dict):
 
 
 def evaluate(cfg: DictConfig) -> dict:
-    import numpy as np
+    """Judge eval.n_trials trials (or the shard eval.trials) of eval.method on the task; the metrics
+    (with their markdown table under "table")."""
     import torch
 
     from rndf.evaluation.relational import run_trials
