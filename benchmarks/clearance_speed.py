@@ -14,12 +14,14 @@ and prints the clearance step's seconds per trial of each and their ratio.
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from rndf.evaluation.records import TrialRecord
+from rndf.evaluation.trial_log import read_records
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -30,11 +32,11 @@ def run(args, witnesses: int, out: Path) -> list[dict]:
            f"eval.predictions_from={args.source}", f"eval.out_dir={out}", "eval.threads=1", "eval.resume=false",
            f"eval.clearance.witnesses={witnesses}", f"hydra.run.dir={out}/hydra"]
     subprocess.run(cmd, cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
-    return [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    return read_records(out / "trials.jsonl")
 
 
-def clearance_seconds(records: list[dict]) -> np.ndarray:
-    return np.array([r["info"]["placement"]["seconds"] for r in records if "placement" in r.get("info", {})])
+def clearance_seconds(records: list[TrialRecord]) -> np.ndarray:
+    return np.array([r.steps.clearance["seconds"] for r in records if r.steps.clearance is not None])
 
 
 def main() -> None:

@@ -27,6 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
+from rndf.evaluation.records import TrialRecord
+from rndf.evaluation.trial_log import read_records
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -40,8 +43,8 @@ def _run(args: argparse.Namespace, workers: int, out: Path) -> float:
     return time.perf_counter() - t0
 
 
-def _records(out: Path) -> dict[int, dict]:
-    return {r["trial"]: r for r in map(json.loads, (out / "trials.jsonl").read_text().splitlines())}
+def _records(out: Path) -> dict[int, TrialRecord]:
+    return {r.trial: r for r in read_records(out / "trials.jsonl")}
 
 
 def main() -> None:
@@ -60,9 +63,9 @@ def main() -> None:
     one = _run(args, 1, args.one_dir)
     many = _run(args, args.workers, args.out_dir)
     a, b = _records(args.one_dir), _records(args.out_dir)
-    differ = sorted(t for t in set(a) | set(b) if t not in a or t not in b or a[t]["success"] != b[t]["success"])
-    pose_diff = max((float(np.abs(np.subtract(a[t]["T_B"], b[t]["T_B"])).max()) for t in set(a) & set(b)
-                     if "T_B" in a[t] and "T_B" in b[t]), default=0.0)
+    differ = sorted(t for t in set(a) | set(b) if t not in a or t not in b or a[t].success != b[t].success)
+    pose_diff = max((float(np.abs(np.subtract(a[t].T_B, b[t].T_B)).max()) for t in set(a) & set(b)
+                     if a[t].T_B is not None and b[t].T_B is not None), default=0.0)
     result = {"command": "python " + " ".join(shlex.quote(x) for x in sys.argv),
               "task": args.task, "pose": args.pose, "method": args.method, "trials": args.trials,
               "threads": args.threads, "workers": args.workers, "cpus": os.cpu_count(),

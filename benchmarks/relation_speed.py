@@ -23,7 +23,6 @@ import platform
 import re
 import shlex
 import sys
-import json
 import time
 from pathlib import Path
 
@@ -31,15 +30,18 @@ import numpy as np
 
 from hydra import compose, initialize_config_dir
 
+from rndf.evaluation.records import TrialRecord
+from rndf.evaluation.trial_log import read_records
+
 ROOT = Path(__file__).resolve().parents[1]
-STAGES = (("parent localisation", lambda r: r["info"].get("parent_localise_seconds")),
-          ("child localisation", lambda r: r["info"].get("child_localise_seconds")),
-          ("registration", lambda r: r["info"].get("registration", {}).get("seconds")),
-          ("refinement", lambda r: r["info"].get("refine_seconds")),
-          ("clearance", lambda r: r["info"].get("placement", {}).get("seconds")),
-          ("physics check", lambda r: r.get("judge_seconds")),
-          ("inference (all of the above but physics)", lambda r: r.get("inference_seconds")),
-          ("trial", lambda r: r.get("seconds")))
+STAGES = (("parent localisation", lambda r: (r.steps.localisation or {}).get("parent_seconds")),
+          ("child localisation", lambda r: (r.steps.localisation or {}).get("child_seconds")),
+          ("registration", lambda r: (r.steps.registration or {}).get("seconds")),
+          ("refinement", lambda r: (r.steps.refinement or {}).get("seconds")),
+          ("clearance", lambda r: (r.steps.clearance or {}).get("seconds")),
+          ("physics check", lambda r: r.judge_seconds),
+          ("inference (all of the above but physics)", lambda r: r.inference_seconds),
+          ("trial", lambda r: r.seconds))
 
 
 def parse_setting(spec: str) -> tuple[str, list[str]]:
@@ -66,13 +68,13 @@ def run(task: str, name: str, overrides: list[str], args) -> list[dict]:
     t0 = time.perf_counter()
     evaluate(cfg)
     wall = time.perf_counter() - t0
-    records = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
+    records = read_records(out / "trials.jsonl")
     print(f"{task} / {name}: {len(records)} trials in {wall:.0f} s", flush=True)
     return records
 
 
-def median(records: list[dict], get) -> float | None:
-    v = [x for r in records if "info" in r and (x := get(r)) is not None]
+def median(records: list[TrialRecord], get) -> float | None:
+    v = [x for r in records if r.T_B is not None and (x := get(r)) is not None]
     return float(np.median(v)) if v else None
 
 
@@ -88,11 +90,11 @@ def table(task: str, runs: dict[str, list[dict]]) -> str:
         fmt = ["-" if v is None else f"{v:.3f}" for v in vals]
         ratio = ["-" if v is None or not vals[0] else f"{v / vals[0]:.2f}x" for v in vals[1:]]
         rows.append(f"| {label} | " + " | ".join(fmt) + " | " + " | ".join(ratio) + " |")
-    base = {r["trial"]: bool(r.get("success")) for r in runs[first]}
+    base = {r.trial: r.success for r in runs[first]}
     rows.append("")
     for n in names:
-        ok = [bool(r.get("success")) for r in runs[n]]
-        differ = sorted(r["trial"] for r in runs[n] if bool(r.get("success")) != base.get(r["trial"]))
+        ok = [r.success for r in runs[n]]
+        differ = sorted(r.trial for r in runs[n] if r.success != base.get(r.trial))
         rows.append(f"- {n}: success {100 * np.mean(ok):.0f} % ({sum(ok)} / {len(ok)})"
                     + ("" if n == first else f"; trials whose outcome differs from {first}: {differ or 'none'}"))
     return "\n".join(rows)
@@ -129,11 +131,11 @@ def main() -> None:
             write_json(args.metrics, summary)
 
 
-def summarise(records: list[dict]) -> dict:
+def summarise(records: list[TrialRecord]) -> dict:
     """One setting's medians per stage (seconds), success rate and outcome per trial."""
     return {"median_seconds": {label: median(records, get) for label, get in STAGES},
-            "success_rate": float(np.mean([bool(r.get("success")) for r in records])),
-            "success_by_trial": {str(r["trial"]): bool(r.get("success")) for r in records}}
+            "success_rate": float(np.mean([r.success for r in records])),
+            "success_by_trial": {str(r.trial): r.success for r in records}}
 
 
 if __name__ == "__main__":

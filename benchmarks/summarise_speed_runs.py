@@ -19,6 +19,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from relation_speed import parse_setting, summarise  # noqa: E402
 
+from rndf.evaluation.trial_log import read_records  # noqa: E402
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -31,7 +33,7 @@ def main() -> None:
     for d in args.dirs:
         for trials in sorted(d.glob("*/*/trials.jsonl")):
             m = json.loads((trials.parent / "metrics.json").read_text())
-            records = [json.loads(line) for line in trials.read_text().splitlines()]
+            records = read_records(trials)
             out["runs"].append({"task": trials.parent.parent.name, "setting": trials.parent.name,
                                 "pose": m["pose"], "split": m["split"], "seed": m["seed"],
                                 "n_trials": len(records), **summarise(records)})

@@ -29,6 +29,7 @@ import torch
 from omegaconf import OmegaConf
 
 from _release_on_train import release_on_train
+from rndf.evaluation.records import QueryFrames
 from rndf.evaluation.relational import frame_errors, observe_pair, trial_setup
 from rndf.inference.relation import localize
 from rndf.io import rng_for
@@ -66,7 +67,7 @@ def main() -> None:
                     res = localize(ndfs[role], clouds[role], targets.query, getattr(targets, f"target_{role}"),
                                    s, seed=2 * seed + j, distance=getattr(targets, f"distance_{role}"))
                     seconds[w].append(time.perf_counter() - t0)
-                    err = frame_errors(task, setup, {f"{role}_query_origin": res.pose[:3, 3]})
+                    err = frame_errors(task, setup, QueryFrames(localised={role: np.asarray(res.pose).tolist()}))
                     errors[role, w].append(err[f"{role}_frame_err_m"])
             print(f"trial {i}: " + "  ".join(f"{w} " + "/".join(f"{errors[r, w][-1] * 100:.1f}" for r in ndfs)
                                              for w in weights) + " cm (parent/child)", flush=True)

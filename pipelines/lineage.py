@@ -42,7 +42,7 @@ def main() -> None:
         for t in trees:
             print(render(t))
             problems = t.problems()
-            print(f"-> every link matches" if not problems else
+            print("-> every link matches" if not problems else
                   "-> " + "; ".join(problems) + " (regenerate with `dvc repro`, or see `dvc status`)")
     if args.config:
         for path in args.paths:

@@ -28,38 +28,40 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from rndf.errors import RndfError
-from rndf.evaluation.relational import FRAME_ERRORS, RELATION_ERRORS, medians, spec_success_rate
+from rndf.evaluation.records import Judgement, TrialRecord
+from rndf.evaluation.relational import RELATION_ERRORS, medians, spec_success_rate
 
 MODES = ("error", "no_penetration", "contact", "upright", "in_place")
 
 
-def failure_mode(record: Mapping) -> str | None:
-    """The first criterion a trial failed, in the check's order; None for a success."""
-    if record.get("success"):
+def failure_mode(judged: Judgement, error: str | None = None) -> str | None:
+    """The first criterion a judged pose failed, in the check's order; None for a success."""
+    if judged.success:
         return None
-    if "error" in record:
+    if error is not None:
         return "error"
     for c in ("no_penetration", "contact", "upright", "in_place"):
-        if not record.get(c):
+        if not judged.criterion(c):
             return c
     return "error"   # judged failed without a failed criterion: count it, do not hide it
 
 
-def read_trials(run_dir: str | Path) -> list[dict]:
-    from rndf.evaluation.trial_log import PARTIAL, parse_records, read_partial_log
+def read_trials(run_dir: str | Path) -> list[TrialRecord]:
+    """A run's records: its trials.jsonl, or the partial log of a run still going."""
+    from rndf.evaluation.trial_log import PARTIAL, read_partial_log, read_records
 
     d = Path(run_dir)
     path, partial = d / "trials.jsonl", d / PARTIAL
     if not path.is_file() and partial.is_file():
         return read_partial_log(partial)[1]
     if path.is_file():
-        return parse_records(path.read_text().splitlines())
+        return read_records(path)
     raise RndfError(f"{d}: no trials.jsonl or {PARTIAL}; run pipelines.evaluate with eval.out_dir={d}")
 
 
-def add_relation_errors(records: Sequence[dict], task_name: str, objects_dir: str | Path) -> None:
-    """Fill in `relation_err_m` / `_deg` (and those of `before_refinement`) where a record lacks
-    them, from its instances (by name under objects_dir/<category>/), poses and T_B."""
+def add_relation_errors(records: Sequence[TrialRecord], task_name: str, objects_dir: str | Path) -> None:
+    """Fill in the relation errors (and those of `before_refinement`) where a record lacks them,
+    from its instances (by name under objects_dir/<category>/), poses and T_B."""
     from rndf.evaluation.relational import TrialSetup, relation_errors
     from rndf.objects.instance import ObjectInstance
     from rndf.tasks import load_task
@@ -75,16 +77,14 @@ def add_relation_errors(records: Sequence[dict], task_name: str, objects_dir: st
         return instances[category, name]
 
     for r in records:
-        if "T_B" not in r:
+        if r.T_B is None:
             continue
-        setup = TrialSetup(instance(task.parent, r["parent"]), instance(task.child, r["child"]),
-                           np.asarray(r["parent_pose"]), np.asarray(r["child_pose"]), np.asarray(r["parent_pose"]))
-        if "relation_err_m" not in r:
-            r.update(relation_errors(task, setup, r["T_B"]))
-        unrefined = r.get("info", {}).get("T_B_before_refinement")
-        before = r.get("before_refinement")
-        if unrefined is not None and before is not None and "relation_err_m" not in before:
-            before.update(relation_errors(task, setup, unrefined))
+        setup = TrialSetup(instance(task.parent, r.parent), instance(task.child, r.child),
+                           np.asarray(r.parent_pose), np.asarray(r.child_pose), np.asarray(r.parent_pose))
+        for judged, T_B in ((r.judged, r.T_B), (r.before_refinement, r.poses.judged_unrefined)):
+            if judged is not None and T_B is not None and judged.relation_err_m is None:
+                for k, v in relation_errors(task, setup, T_B).items():
+                    setattr(judged, k, v)
 
 
 def task_of(run_dir: str | Path) -> str:
@@ -94,34 +94,37 @@ def task_of(run_dir: str | Path) -> str:
     return json.loads(metrics.read_text())["task"]
 
 
-def failure_modes(records: Sequence[Mapping], near: float = 0.015) -> dict:
-    """Counts per mode, localised failures, and median frame errors of successes and failures."""
-    def summary(outcomes: Sequence[Mapping]) -> dict:
-        modes = [failure_mode(r) for r in outcomes]
-        fails = [(r, m) for r, m in zip(outcomes, modes) if m is not None]
-        errs = [(r.get("parent_frame_err_m"), r.get("child_frame_err_m")) for r, _ in fails]
-        localised = sum(p is not None and c is not None and p <= near and c <= near for p, c in errs)
-        return {"n_trials": len(outcomes), "successes": sum(m is None for m in modes),
-                "failures": {m: sum(x == m for x in modes) for m in MODES},
-                "localised_failures": int(localised), "spec_success_rate": spec_success_rate(outcomes),
-                **medians(outcomes, RELATION_ERRORS)}
+def _summary(rows: Sequence[tuple[Judgement, TrialRecord, str | None]], near: float) -> dict:
+    """Counts per mode and localised failures of judged poses, each with its trial's record (the
+    localisation errors) and the error that left it unjudged."""
+    modes = [failure_mode(j, e) for j, _, e in rows]
+    fails = [r for (_, r, _), m in zip(rows, modes) if m is not None]
+    localised = sum(r.parent_frame_err_m is not None and r.child_frame_err_m is not None
+                    and r.parent_frame_err_m <= near and r.child_frame_err_m <= near for r in fails)
+    judged = [j for j, _, _ in rows]
+    return {"n_trials": len(rows), "successes": sum(m is None for m in modes),
+            "failures": {m: sum(x == m for x in modes) for m in MODES},
+            "localised_failures": int(localised), "spec_success_rate": spec_success_rate(judged),
+            **medians(judged, RELATION_ERRORS)}
 
+
+def failure_modes(records: Sequence[TrialRecord], near: float = 0.015) -> dict:
+    """Counts per mode, localised failures, and median frame errors of successes and failures."""
     def med(key: str, ok: bool) -> float | None:
-        v = [r[key] for r in records if key in r and bool(r.get("success")) == ok]
+        v = [x for r in records if (x := getattr(r, key)) is not None and r.success == ok]
         return float(np.median(v)) if v else None
 
-    out = summary(records)
+    out = _summary([(r.judged, r, r.error) for r in records], near)
     out["near_m"] = near
     out["median_err_m"] = {f"{side}_{'success' if ok else 'failure'}": med(f"{side}_frame_err_m", ok)
                            for side in ("parent", "child") for ok in (True, False)}
-    if any("before_refinement" in r for r in records):
+    if any(r.before_refinement is not None for r in records):
         # the unrefined outcome with the trial's localisation errors (the same localisations); a
         # trial that failed before any prediction failed both ways
-        before = [{**{k: r[k] for k in FRAME_ERRORS if k in r}, **r["before_refinement"]} if "before_refinement" in r
-                  else {"success": False, "error": r.get("error", "no unrefined outcome recorded")} for r in records]
-        out["before_refinement"] = summary(before)
-        now = [bool(r.get("success")) for r in records]
-        then = [bool(b.get("success")) for b in before]
+        before = [(r.before_refinement, r, None) if r.before_refinement is not None else
+                  (Judgement(), r, r.error or "no unrefined outcome recorded") for r in records]
+        out["before_refinement"] = _summary(before, near)
+        now, then = [r.success for r in records], [j.success for j, _, _ in before]
         out["gained"] = int(sum(a and not b for a, b in zip(now, then)))
         out["lost"] = int(sum(b and not a for a, b in zip(now, then)))
     return out

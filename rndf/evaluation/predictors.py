@@ -2,7 +2,7 @@
 
     predictor = build_predictor(cfg, task)          # conf/method/<name>.yaml chose eval.method
     pred = predictor.predict(Observation(parent_points, child_points, seed, trial, views))
-    pred.T_B, pred.info                             # the child's motion; what each step did
+    pred.T_B, pred.poses, pred.steps                # the child's motion; T_B and measures per step
 
 A predictor sees the segmented clouds, the depth views they came from and a seed. Only a predictor
 that declares `uses_truth` (the oracle, which checks the harness) is given the trial's true set-up;
@@ -20,9 +20,8 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from rndf.errors import RndfError
+from rndf.evaluation.records import QueryFrames, StagePoses, StepRecords, TrialRecord
 from rndf.tasks.registry import Registry
-
-QUERY_KEYS = ("parent_query_origin", "child_query_origin", "parent_query_pose", "child_query_pose")
 
 
 @dataclass(frozen=True)
@@ -41,7 +40,9 @@ class Observation:
 @dataclass
 class Prediction:
     T_B: np.ndarray                    # 4x4 world motion of the child
-    info: dict = field(default_factory=dict)   # per-step records (kept in the trial's record)
+    poses: StagePoses = field(default_factory=StagePoses)     # T_B after each step that ran
+    frames: QueryFrames = field(default_factory=QueryFrames)  # the localised query frames
+    steps: StepRecords = field(default_factory=StepRecords)   # what each step measured
 
 
 class Predictor(Protocol):
@@ -66,19 +67,25 @@ class OraclePredictor:
         setup = obs.truth
         rel = oracle_relation(self.scene, setup.parent, setup.child, self.task.relation,
                               np.random.default_rng(obs.seed))
-        return Prediction(setup.parent_pose @ rel @ np.linalg.inv(setup.child_pose), {})
+        T_B = setup.parent_pose @ rel @ np.linalg.inv(setup.child_pose)
+        return Prediction(T_B, StagePoses(predicted=T_B.tolist()))
 
 
 class CallablePredictor:
-    """A function `fn(obs) -> (T_B, info)` as a predictor (tests, quick experiments)."""
+    """A function `fn(obs)` (with_recorder: `fn(obs, recorder)`) as a predictor (tests, quick
+    experiments): it returns a `Prediction`, or `(T_B, measures)` (kept as `steps.method`)."""
 
     def __init__(self, fn: Callable[[Observation], tuple], uses_truth: bool = False, records: bool = False,
                  with_recorder: bool = False):
         self.fn, self.uses_truth, self.records, self.with_recorder = fn, uses_truth, records, with_recorder
 
     def predict(self, obs: Observation, recorder=None) -> Prediction:
-        T_B, info = self.fn(obs, recorder) if self.with_recorder else self.fn(obs)
-        return Prediction(np.asarray(T_B, float), dict(info))
+        out = self.fn(obs, recorder) if self.with_recorder else self.fn(obs)
+        if isinstance(out, Prediction):
+            return out
+        T_B, measures = out
+        T_B = np.asarray(T_B, float)
+        return Prediction(T_B, StagePoses(predicted=T_B.tolist()), steps=StepRecords(method=dict(measures)))
 
 
 class PatchMatchPredictor:
@@ -96,7 +103,7 @@ class PatchMatchPredictor:
 
         T_B, info = patch_match_relation(self.demos, obs.parent_points, obs.child_points, self.voxel, obs.seed,
                                          self.ransac_iters, self.ransac, self.prepared)
-        return Prediction(T_B, info)
+        return Prediction(T_B, StagePoses(predicted=np.asarray(T_B).tolist()), steps=StepRecords(method=dict(info)))
 
 
 class RNDFPredictor:
@@ -109,63 +116,57 @@ class RNDFPredictor:
         self.relation, self.recorded, self.recorded_from = relation, recorded, recorded_from
         self.records = recorded is None
 
-    def _localised(self, obs: Observation):
+    def _localised(self, obs: Observation) -> TrialRecord:
         if obs.trial not in self.recorded:
             raise RndfError(f"eval.predictions_from={self.recorded_from} has no prediction for trial {obs.trial}")
-        T_B, info, record = self.recorded[obs.trial]
+        record = self.recorded[obs.trial]
         if obs.matches_record is None or not obs.matches_record(record):
             raise RndfError(f"eval.predictions_from={self.recorded_from}: trial {obs.trial} was another pair or "
                             "pose (a run of another seed, split or object set)")
-        frames = {r: info[f"{r}_query_pose"] for r in ("parent", "child") if f"{r}_query_pose" in info}
-        return T_B, frames, info
+        return record
 
     def predict(self, obs: Observation, recorder=None) -> Prediction:
         rel = self.relation
         if self.recorded is None:
             run = rel.run(obs.parent_points, obs.child_points, obs.seed, recorder=recorder)
             loc = run.localisation
-            info = {"parent_loss": loc.parent_frame.loss, "child_loss": loc.child_frame.loss,
-                    "parent_localise_seconds": loc.parent_frame.seconds,
-                    "child_localise_seconds": loc.child_frame.seconds}
-            info.update(_frame_info(run.frames))
+            localisation = {"parent_loss": loc.parent_frame.loss, "child_loss": loc.child_frame.loss,
+                            "parent_seconds": loc.parent_frame.seconds, "child_seconds": loc.child_frame.seconds}
+            localised_frames = {role: np.asarray(pose, float).tolist() for role, pose in run.frames.items()}
         else:
-            T_B, frames, recorded_info = self._localised(obs)
-            if rel.patches is not None and len(frames) < 2:
+            record = self._localised(obs)
+            localised_frames = dict(record.frames.localised)
+            if rel.patches is not None and len(localised_frames) < 2:
                 raise RndfError("eval.local_registration needs the localised query poses; the run in "
                                 "eval.predictions_from predates them: evaluate without predictions_from")
-            run = rel.run(obs.parent_points, obs.child_points, obs.seed, localised=(T_B, frames))
-            info = dict(recorded_info, localisations_from=self.recorded_from)
+            frames = {role: np.asarray(pose, float) for role, pose in localised_frames.items()}
+            run = rel.run(obs.parent_points, obs.child_points, obs.seed,
+                          localised=(np.asarray(record.poses.localised, float), frames))
+            localisation = {k: v for k, v in (record.steps.localisation or {}).items() if k != "from"}
+            localisation["from"] = self.recorded_from
+        poses = StagePoses(localised=np.asarray(run.T_B_localised).tolist(), predicted=np.asarray(run.T_B).tolist())
+        out = Prediction(run.T_B, poses, QueryFrames(localised=localised_frames),
+                         StepRecords(localisation=localisation))
         if run.registration is not None:
-            roles = rel.registration.roles
-            info.update(T_B_before_registration=run.T_B_localised.tolist(),
-                        registration={**run.registration, "seconds": run.registration_seconds})
-            for role in roles:
-                for k in (f"{role}_query_pose", f"{role}_query_origin"):
-                    info[f"{k}_before_registration"] = info[k]
-                info.update(_frame_info({role: run.registered_frames[role]}))
+            poses.registered = np.asarray(run.T_B_unrefined).tolist()
+            out.frames.registered = {role: np.asarray(run.registered_frames[role], float).tolist()
+                                     for role in rel.registration.roles}
+            out.steps.registration = {**run.registration, "seconds": run.registration_seconds}
         if run.refinement is not None:
             ref = run.refinement
-            info.update(T_B_before_refinement=run.T_B_unrefined.tolist(), energies=ref.energies,
-                        refine_shift_m=ref.shift_m, refine_rotation_deg=ref.rotation_deg,
-                        refine_seconds=run.refine_seconds)
-        return Prediction(run.T_B, info)
-
-
-def _frame_info(frames: dict) -> dict:
-    out = {}
-    for role, pose in frames.items():
-        pose = np.asarray(pose, float)
-        out[f"{role}_query_origin"] = pose[:3, 3].tolist()
-        out[f"{role}_query_pose"] = pose.tolist()
-    return out
+            poses.refined = np.asarray(run.T_B_refined).tolist()
+            out.steps.refinement = {"energies": ref.energies, "shift_m": ref.shift_m,
+                                    "rotation_deg": ref.rotation_deg, "seconds": run.refine_seconds}
+        return out
 
 
 def recorded_localisations(cfg: DictConfig, task) -> dict:
-    """`eval.predictions_from`: each trial's R-NDF relative pose (and localisation info) from an
-    earlier run of rndf or rndf_ebm on the same setting, index -> (T_B, info, record). The run's
+    """`eval.predictions_from`: each trial's record from an earlier run of rndf or rndf_ebm on the
+    same setting (its `poses.localised`, `frames.localised` and localisation losses are reused),
+    index -> record. The run's
     task, pose mode, seed and split must be this one's; each record's pair and poses are checked
     against the trial when it is used."""
-    from rndf.evaluation.trial_log import parse_records
+    from rndf.evaluation.trial_log import read_records
 
     run = Path(cfg.eval.predictions_from)
     metrics_path, trials_path = run / "metrics.json", run / "trials.jsonl"
@@ -182,17 +183,9 @@ def recorded_localisations(cfg: DictConfig, task) -> dict:
         raise RndfError(f"eval.predictions_from={run}: run with seed {m['seed']} on the {m.get('split')} split, "
                         f"this evaluation has seed {cfg.eval.seed} on {cfg.eval.split}")
     out = {}
-    for r in parse_records(trials_path.read_text().splitlines()):
-        if "T_B" not in r:
-            continue
-        i = r.get("info", {})
-        info = {k: i[k] for k in ("parent_loss", "child_loss", *QUERY_KEYS) if k in i}
-        # a registered run keeps the localised frames as they were found
-        info.update({k: i[f"{k}_before_registration"] for k in QUERY_KEYS if f"{k}_before_registration" in i})
-        # a placed run keeps the unplaced poses; an rndf_ebm run's R-NDF pose is its unrefined one
-        T_B = i.get("T_B_before_registration", i.get("T_B_before_refinement_before_placement", i.get(
-            "T_B_before_refinement", i.get("T_B_before_placement", r["T_B"]))))
-        out[int(r["trial"])] = (np.asarray(T_B, float), info, r)
+    for r in read_records(trials_path):
+        if r.poses.localised is not None:
+            out[r.trial] = r
     return out
 
 

@@ -3,12 +3,10 @@
     python -m rndf.evaluation.rejudge metrics/matrix/mug_on_rack/upright/rndf [DIR ...] \
         [--objects-dir data/objects] [--out F.json]
 
-A record (version 2, `rndf.evaluation.relational.RECORD_VERSION`) holds the instance names, the
+A record (`rndf.evaluation.records.TrialRecord`, versions 2 and 3) holds the instance names, the
 judged parent pose and the released child pose: the check runs again on exactly those (and on the
 unrefined pose of a refining method), without rebuilding the trial from its seed, and each
-criterion, the settled pose and the outcome are compared with the record. Records of version 1
-(no released pose) are rebuilt from (seed, task, pose mode, index) on the instances of the split
-that their names belong to, and must match the recorded pair and poses. The check runs in the
+criterion, the settled pose and the outcome are compared with the record. The check runs in the
 reference scene (`conf/scene/reference.yaml`), the one every committed evaluation used.
 
 Prints per run, as a JSON line: how many trials reproduced every criterion, and the success rate
@@ -28,21 +26,18 @@ import numpy as np
 
 from rndf.errors import RndfError
 from rndf.evaluation.failures import read_trials
-from rndf.objects.instance import ObjectInstance, list_instances
+from rndf.evaluation.records import Judgement
+from rndf.objects.instance import ObjectInstance
 from rndf.objects.splits import reading_test_split
 from rndf.tasks import load_task
-from rndf.tasks.success import CRITERIA, HELD_CRITERIA
+from rndf.tasks.success import CRITERIA
 
 RULES = ("held", "spec", "success")
 
 
-def rules(outcome: dict) -> dict[str, bool]:
-    """The three rules' verdicts on one judged outcome (a record judged before `in_place` existed
-    keeps its own success, which was the held rule then)."""
-    success = all(bool(outcome.get(c)) for c in CRITERIA) if "in_place" in outcome else bool(outcome.get("success"))
-    return {"held": all(bool(outcome.get(c)) for c in HELD_CRITERIA),
-            "spec": bool(outcome.get("contact") and outcome.get("upright") and outcome.get("fell_away")),
-            "success": success}
+def rules(judged: Judgement) -> dict[str, bool]:
+    """The three rules' verdicts on one judged pose."""
+    return {"held": judged.held, "spec": bool(judged.spec_success), "success": bool(judged.success)}
 
 
 class _Instances:
@@ -59,73 +54,39 @@ class _Instances:
         return self.cache[category, name]
 
 
-def _setup_v1(scene, task, mode: str, record: dict, instance: _Instances, seed: int):
-    """A version-1 record's trial rebuilt from its seed, on the split its instances belong to."""
-    from rndf.evaluation.relational import setup_matches, trial_setup
-    from rndf.io import rng_for
-
-    parent = instance(task.parent, record["parent"])
-    split = parent.meta["split"]
-    parents = list_instances(instance.dir / task.parent, split)
-    children = list_instances(instance.dir / task.child, split)
-    setup = trial_setup(scene, mode, parents, children, rng_for(seed, "evaluate", task.name, mode, record["trial"]))
-    if not setup_matches(setup, record):
-        raise RndfError(f"rejudge: trial {record['trial']} is not the pair or poses that seed {seed} gives on the "
-                        f"{split} split of {instance.dir}; pass the run's --objects-dir and --seed")
-    return setup.parent, setup.child, setup.parent_judged
-
-
-def _released(record: dict, parent_pose, T_B, parent_judged) -> np.ndarray:
-    predicted = np.asarray(T_B, float) @ np.asarray(record["child_pose"], float)
-    return np.asarray(parent_judged, float) @ np.linalg.inv(np.asarray(parent_pose, float)) @ predicted
-
-
-def rejudge_run(run_dir: str | Path, objects_dir: str | Path | None = None, seed: int | None = None) -> dict:
+def rejudge_run(run_dir: str | Path, objects_dir: str | Path | None = None) -> dict:
     from omegaconf import OmegaConf
 
+    from rndf.provenance import run_provenance
     from rndf.sim import Scene
     from rndf.tasks.success import check_success
 
     run_dir = Path(run_dir)
     metrics = json.loads((run_dir / "metrics.json").read_text())
-    task, mode = load_task(metrics["task"]), metrics["pose"]
-    from rndf.provenance import run_provenance
-
+    task = load_task(metrics["task"])
     objects_dir = Path(objects_dir or run_provenance(run_dir).get("objects_dir") or "data/objects")
-    seed = int(metrics.get("seed", 123) if seed is None else seed)
     instance = _Instances(objects_dir)
     scene_cfg = OmegaConf.to_container(OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "scene"
                                                       / "reference.yaml"), resolve=True)
     trials = []
     with reading_test_split("rndf.evaluation.rejudge"), Scene(scene_cfg) as scene:
         for r in read_trials(run_dir):
-            if "T_B" not in r:
-                trials.append({"trial": r["trial"], "error": r.get("error"), "reproduced": "error" in r,
-                               "recorded": rules(r), "now": rules({})})
+            if r.T_B is None:
+                trials.append({"trial": r.trial, "error": r.error, "reproduced": r.error is not None,
+                               "recorded": rules(r.judged), "now": rules(Judgement())})
                 continue
-            if r.get("record_version", 1) >= 2:
-                parent, child = instance(task.parent, r["parent"]), instance(task.child, r["child"])
-                parent_judged = r["parent_judged_pose"]
-            else:
-                parent, child, parent_judged = _setup_v1(scene, task, mode, r, instance, seed)
-            row = {"trial": r["trial"]}
-            for key, T_B, recorded in (("", r["T_B"], r),
-                                       ("before_refinement", r.get("info", {}).get("T_B_before_refinement"),
-                                        r.get("before_refinement"))):
-                if T_B is None or recorded is None:
+            parent, child = instance(task.parent, r.parent), instance(task.child, r.child)
+            row = {"trial": r.trial}
+            for key, recorded in (("", r.judged), ("before_refinement", r.before_refinement)):
+                if recorded is None:
                     continue
-                released = (np.asarray(recorded["placed_child_pose"], float) if "placed_child_pose" in recorded
-                            else _released(r, r["parent_pose"], T_B, parent_judged))
-                now = check_success(scene, parent, child, np.asarray(parent_judged, float), released, task.success,
-                                    relation=task.relation).to_dict()
-                # a record judged before in_place existed: its criteria must come again, its success
-                # is the held rule's (the placement criterion may now fail it: that is the comparison)
-                keys = ("success", *CRITERIA) if "in_place" in recorded else HELD_CRITERIA
-                same = all(bool(now[c]) == bool(recorded[c]) for c in keys)
-                if "final_child_pose" in recorded:
-                    same &= bool(np.allclose(now["final_child_pose"], recorded["final_child_pose"], atol=1e-6))
+                now = Judgement.from_result(check_success(
+                    scene, parent, child, np.asarray(r.parent_judged_pose, float),
+                    np.asarray(recorded.placed_child_pose, float), task.success, relation=task.relation))
+                same = all(now.criterion(c) == recorded.criterion(c) for c in ("success", *CRITERIA))
+                same &= bool(np.allclose(now.final_child_pose, recorded.final_child_pose, atol=1e-6))
                 out = {"reproduced": bool(same), "recorded": rules(recorded), "now": rules(now),
-                       "in_place": now["in_place"], "placement": now["placement"]}
+                       "in_place": now.in_place, "placement": now.placement}
                 if key:
                     row[key] = out
                 else:
@@ -156,11 +117,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("runs", nargs="+", type=Path, help="evaluation run directories (metrics.json, trials.jsonl)")
     ap.add_argument("--objects-dir", type=Path, default=None,
                     help="where the run's instances are (default: the run's own, else data/objects)")
-    ap.add_argument("--seed", type=int, default=None, help="version-1 records: the run's eval.seed (default: its own)")
     ap.add_argument("--out", type=Path, default=None, help="write every run's per-trial outcomes here (JSON)")
     args = ap.parse_args(argv)
     try:
-        results = [rejudge_run(d, args.objects_dir, args.seed) for d in args.runs]
+        results = [rejudge_run(d, args.objects_dir) for d in args.runs]
     except RndfError as exc:
         raise SystemExit(f"rejudge: {exc}") from None
     for res in results:

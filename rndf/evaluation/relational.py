@@ -18,21 +18,16 @@ import numpy as np
 
 from rndf.errors import RndfError
 from rndf.evaluation.predictors import Observation, Predictor
+from rndf.evaluation.records import Judgement, QueryFrames, TrialRecord
 from rndf.geometry import make_pose, random_rotation, transform_points, yaw_rotation
 from rndf.io import rng_for
 from rndf.objects.instance import ObjectInstance
 from rndf.sim import Scene, cameras_from_config
 from rndf.tasks.relations import RELATIONS
 from rndf.tasks.spec import TaskSpec
-from rndf.tasks.success import CRITERIA, HELD_CRITERIA, check_success
+from rndf.tasks.success import CRITERIA, check_success
 
 POSE_MODES = ("upright", "arbitrary", "both_arbitrary")
-# 2: each record holds the seed, the judged parent pose, the released and settled child poses
-# (`placed_child_pose`, `final_child_pose`), `in_place` with its `placement` measures and `spec_success`,
-# so `rndf.evaluation.rejudge` can judge it again from the record alone
-RECORD_VERSION = 2
-
-
 
 @dataclass
 class TrialSetup:
@@ -70,10 +65,10 @@ def trial_setup(scene: Scene, mode: str, parents: Sequence[ObjectInstance],
     return TrialSetup(parent, child, parent_pose, child_pose, upright_parent)
 
 
-def setup_matches(setup: TrialSetup, record: Mapping) -> bool:
+def setup_matches(setup: TrialSetup, record: TrialRecord) -> bool:
     """Whether a trial record is of this setup: the same pair of instances at the same poses."""
-    return (record.get("parent"), record.get("child")) == (setup.parent.name, setup.child.name) and bool(
-        np.allclose(record["parent_pose"], setup.parent_pose) and np.allclose(record["child_pose"], setup.child_pose))
+    return (record.parent, record.child) == (setup.parent.name, setup.child.name) and bool(
+        np.allclose(record.parent_pose, setup.parent_pose) and np.allclose(record.child_pose, setup.child_pose))
 
 
 def observe_views(scene: Scene, setup: TrialSetup):
@@ -99,26 +94,25 @@ def observe_pair(scene: Scene, setup: TrialSetup) -> tuple[np.ndarray, np.ndarra
     return observe_views(scene, setup)[:2]
 
 
-def frame_errors(task: TaskSpec, setup: TrialSetup, info: Mapping) -> dict:
+def frame_errors(task: TaskSpec, setup: TrialSetup, frames: QueryFrames) -> dict:
     """Where a relational prediction went wrong, from the true poses and semantic frames.
 
-    For predictors that report the origins of their two localised query sets (`info`
-    `parent_query_origin`, `child_query_origin`, world metres): `child_frame_err_m`, the distance
-    from the child's query origin to the child's relation frame origin (x_AB sits there in the
-    demos: the handle centre, the bowl's or bottle's bottom); `parent_frame_err_m`, the distance
-    from the parent's query origin to the line the child frame must reach (the relation kind's
-    `line`: the peg's axis for `hang`, the parent frame's axis for `rest_on`; along-line placement
-    is left out, it varies between demos by design)."""
+    For predictors that report their localised query frames (`frames`; the registered ones where
+    registered): `child_frame_err_m`, the distance from the child's query origin to the child's
+    relation frame origin (x_AB sits there in the demos: the handle centre, the bowl's or bottle's
+    bottom); `parent_frame_err_m`, the distance from the parent's query origin to the line the
+    child frame must reach (the relation kind's `line`: the peg's axis for `hang`, the parent
+    frame's axis for `rest_on`; along-line placement is left out, it varies between demos by design)."""
     out = {}
-    if "child_query_origin" in info:
+    if (child := frames.origin("child")) is not None:
         origin, _ = setup.child.frame(task.relation.child_frame)
         truth = transform_points(setup.child_pose, origin[None])[0]
-        out["child_frame_err_m"] = float(np.linalg.norm(np.asarray(info["child_query_origin"]) - truth))
-    if "parent_query_origin" in info:
+        out["child_frame_err_m"] = float(np.linalg.norm(child - truth))
+    if (parent := frames.origin("parent")) is not None:
         origin, axis = RELATIONS[task.relation.kind].line(setup.parent, task.relation)
         point = transform_points(setup.parent_pose, origin[None])[0]
         direction = setup.parent_pose[:3, :3] @ (axis / np.linalg.norm(axis))
-        d = np.asarray(info["parent_query_origin"]) - point
+        d = parent - point
         out["parent_frame_err_m"] = float(np.linalg.norm(d - d.dot(direction) * direction))
     return out
 
@@ -152,12 +146,10 @@ def judge_relation(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B, trace=N
                          trace=trace, trace_every=trace_every, relation=task.relation)
 
 
-def _judge_unrefined(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B) -> dict:
-    """The success check of a refining method's pose before its refinement: the same trial
-    judged for R-NDF alone (same localisations), paired with the refined outcome."""
-    out = judge_relation(scene, task, setup, T_B).to_dict()
-    return {k: out[k] for k in ("success", "spec_success", *CRITERIA, "fell_away", "penetration_m",
-                                "placed_child_pose", "final_child_pose", "placement")}
+def judgement(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B, trace=None, trace_every: int = 10) -> Judgement:
+    """`judge_relation` of T_B with the pose's relation errors, as a record keeps it."""
+    result = judge_relation(scene, task, setup, T_B, trace, trace_every)
+    return Judgement.from_result(result, relation_errors(task, setup, T_B))
 
 
 # place(T_B, parent_points, child_points, views) -> (placed T_B, info): the final step after a
@@ -177,16 +169,13 @@ def clearance_placer(settings=None) -> Placer:
     return place
 
 
-def spec_success_rate(records: Sequence[Mapping]) -> float | None:
+def spec_success_rate(judged: Sequence[Judgement]) -> float | None:
     """Success by the supplementary's criteria alone (A5: contact, upright, and the child falling away
     with the parent turned over), without this check's limit on the overlap at the released pose
     (`max_penetration`, 5 mm): the paper's rule, for comparison only. In PyBullet the flip test
     alone passes children sunk 1.5 cm into a peg or a container's floor
-    (benchmarks/sinking_detection.py), so this overstates success. None where not recorded."""
-    judged = [r for r in records if "fell_away" in r or "error" in r]
-    if not judged or len(judged) < len(records):
-        return None
-    return float(np.mean([bool(r.get("contact") and r.get("upright") and r.get("fell_away")) for r in judged]))
+    (benchmarks/sinking_detection.py), so this overstates success. None without trials."""
+    return float(np.mean([j.spec_success for j in judged])) if judged else None
 
 
 def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> list[float]:
@@ -199,34 +188,31 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> list[fl
     return [float(ci.low), float(ci.high)]
 
 
-def held_success_rate(records: Sequence[Mapping]) -> float | None:
+def held_success_rate(judged: Sequence[Judgement]) -> float | None:
     """Success without the placement criterion (contact, upright, the overlap limit and the flip
-    test: held by the parent, anywhere): shows what `in_place` changes. None where not recorded."""
-    if not records or any("in_place" not in r and "error" not in r for r in records):
-        return None
-    return float(np.mean([all(bool(r.get(c)) for c in HELD_CRITERIA) for r in records]))
+    test: held by the parent, anywhere): shows what `in_place` changes. None without trials."""
+    return float(np.mean([j.held for j in judged])) if judged else None
 
 
 def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, parents, children,
-              seed: int, index: int, recorder=None, place: Placer | None = None) -> dict:
+              seed: int, index: int, recorder=None, place: Placer | None = None) -> TrialRecord:
     """One trial; any failure (bad cloud, failed inference) is recorded, never raised.
 
-    `place`, when given, is applied to the prediction before it is judged (and to a refining
-    method's unrefined pose, `T_B_before_refinement`, before that is judged); the pose it was
-    given is kept in `info` as `T_B_before_placement` (and `..._before_refinement_before_placement`).
+    `place`, when given, is applied to the prediction before it is judged (`poses.placed`) and to a
+    refining method's unrefined pose before that is judged (`poses.unrefined_placed`).
 
     With a `recorder` (`rndf.recording.TrialRecording`, or one of the recorders it holds) the
     clouds, the optimisation (for predictors that record: `records`), the prediction, the
     physics of the success check and the outcome are recorded."""
     rng = rng_for(seed, "evaluate", task.name, mode, index)
     t0 = time.perf_counter()
-    record: dict = {"record_version": RECORD_VERSION, "trial": index, "seed": int(seed), "success": False}
+    record = TrialRecord(trial=index, seed=int(seed))
     child_points, T_B = np.zeros((0, 3)), None
     try:
         setup = trial_setup(scene, mode, parents, children, rng)
-        record.update(parent=setup.parent.name, child=setup.child.name,
-                      parent_pose=setup.parent_pose.tolist(), child_pose=setup.child_pose.tolist(),
-                      parent_judged_pose=setup.parent_judged.tolist())
+        record.parent, record.child = setup.parent.name, setup.child.name
+        record.parent_pose, record.child_pose = setup.parent_pose.tolist(), setup.child_pose.tolist()
+        record.parent_judged_pose = setup.parent_judged.tolist()
         parent_points, child_points, views = observe_views(scene, setup)
         if recorder is not None:
             recorder.clouds(parent_points, child_points)
@@ -235,64 +221,63 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
                           truth=setup if predict.uses_truth else None,
                           matches_record=lambda rec: setup_matches(setup, rec))
         pred = predict.predict(obs, recorder if predict.records else None)
-        T_B, info = pred.T_B, dict(pred.info)
+        poses, steps = pred.poses, pred.steps
+        if poses.predicted is None:
+            poses.predicted = np.asarray(pred.T_B).tolist()
+        T_B = np.asarray(pred.T_B, float)
         if place is not None:
-            info = dict(info, T_B_before_placement=np.asarray(T_B).tolist())
-            T_B, info["placement"] = place(T_B, parent_points, child_points, views)
-            if "T_B_before_refinement" in info:
-                unplaced = info["T_B_before_refinement"]
-                placed, info["placement_before_refinement"] = place(unplaced, parent_points, child_points, views)
-                info.update(T_B_before_refinement=np.asarray(placed).tolist(),
-                            T_B_before_refinement_before_placement=unplaced)
-        record["inference_seconds"] = time.perf_counter() - t1
-        record["T_B"] = np.asarray(T_B).tolist()
-        record["info"] = info
-        record.update(frame_errors(task, setup, info))
-        record.update(relation_errors(task, setup, T_B))
+            T_B, steps.clearance = place(T_B, parent_points, child_points, views)
+            poses.placed = np.asarray(T_B).tolist()
+            if poses.unrefined is not None:
+                placed, steps.unrefined_clearance = place(np.asarray(poses.unrefined, float), parent_points,
+                                                          child_points, views)
+                poses.unrefined_placed = np.asarray(placed).tolist()
+        record.inference_seconds = time.perf_counter() - t1
+        record.T_B, record.poses, record.frames, record.steps = np.asarray(T_B).tolist(), poses, pred.frames, steps
+        errors = frame_errors(task, setup, pred.frames)
+        record.parent_frame_err_m, record.child_frame_err_m = (errors.get(k) for k in FRAME_ERRORS)
         trace = None
         if recorder is not None:
             if hasattr(recorder, "prediction"):
                 recorder.prediction(T_B)
             trace = getattr(recorder, "sim_trace", None)
         t2 = time.perf_counter()
-        result = judge_relation(scene, task, setup, T_B, trace, getattr(recorder, "trace_every", 10))
-        record.update(result.to_dict(), judge_seconds=time.perf_counter() - t2)
-        if "T_B_before_refinement" in info:
-            unrefined = info["T_B_before_refinement"]
-            record["before_refinement"] = {**_judge_unrefined(scene, task, setup, unrefined),
-                                           **relation_errors(task, setup, unrefined)}
+        record.judged = judgement(scene, task, setup, T_B, trace, getattr(recorder, "trace_every", 10))
+        record.judge_seconds = time.perf_counter() - t2
+        if (unrefined := poses.judged_unrefined) is not None:
+            record.before_refinement = judgement(scene, task, setup, unrefined)
     except Exception as exc:   # noqa: BLE001 - a failed trial is data, not a crash
-        record["error"] = f"{type(exc).__name__}: {exc}"
+        record.error = f"{type(exc).__name__}: {exc}"
         if not isinstance(exc, RndfError):
-            record["traceback"] = traceback.format_exc(limit=5)
-        for c in CRITERIA:
-            record.setdefault(c, False)
+            record.traceback = traceback.format_exc(limit=5)
+        record.judged = Judgement()
     if recorder is not None:
-        recorder.outcome(T_B, child_points, record)
+        recorder.outcome(T_B, child_points, record.outcome())
         closed = recorder.close()
-        record["recordings"] = [str(p) for p in (closed if isinstance(closed, list) else [closed])]
-    record["seconds"] = time.perf_counter() - t0
+        record.recordings = [str(p) for p in (closed if isinstance(closed, list) else [closed])]
+    record.seconds = time.perf_counter() - t0
     return record
 
 
-def energy_curve(records: Sequence[dict]) -> dict:
+def energy_curve(records: Sequence[TrialRecord]) -> dict:
     """A refining method's energies along its steps: the mean over the trials at each step (the
     start first), the fraction of trials whose energy fell at every step, and the refinement's
     seconds per trial where recorded; {} without energies."""
-    curves = [r["info"]["energies"] for r in records if r.get("info", {}).get("energies")]
+    refined = [r.steps.refinement for r in records if r.steps.refinement]
+    curves = [ref["energies"] for ref in refined if ref.get("energies")]
     if not curves or len({len(c) for c in curves}) != 1:
         return {}
     e = np.asarray(curves, float)
-    refine = [r["info"]["refine_seconds"] for r in records if "refine_seconds" in r.get("info", {})]
+    refine = [ref["seconds"] for ref in refined if "seconds" in ref]
     return {"energy_curve": e.mean(0).tolist(),
             "energy_fell_every_step": float(np.mean(np.all(np.diff(e, axis=1) < 0, axis=1))),
             "energy_trials": len(curves), **({"refine_seconds_per_trial": float(np.mean(refine))} if refine else {})}
 
 
-def placement_summary(records: Sequence[dict]) -> dict:
+def placement_summary(records: Sequence[TrialRecord]) -> dict:
     """The clearance step over the trials: how many it moved, the median push of those, how many it
     cleared, its seconds per trial; {} where no trial was placed."""
-    placed = [r["info"]["placement"] for r in records if "placement" in r.get("info", {})]
+    placed = [r.steps.clearance for r in records if r.steps.clearance is not None]
     if not placed:
         return {}
     pushes = [float(np.linalg.norm(p["push_m"])) for p in placed]
@@ -303,10 +288,10 @@ def placement_summary(records: Sequence[dict]) -> dict:
                           "seconds_per_trial": float(np.mean([p["seconds"] for p in placed]))}}
 
 
-def registration_summary(records: Sequence[dict]) -> dict:
+def registration_summary(records: Sequence[TrialRecord]) -> dict:
     """The local registration over the trials: how many it registered (a demo accepted), the median
     shift of each frame in those, its seconds per trial; {} where no trial was registered."""
-    done = [r["info"]["registration"] for r in records if "registration" in r.get("info", {})]
+    done = [r.steps.registration for r in records if r.steps.registration is not None]
     if not done:
         return {}
     accepted = [d for d in done if d.get("accepted")]
@@ -320,50 +305,54 @@ def _if_known(key: str, value) -> dict:
     return {} if value is None else {key: value}
 
 
-FRAME_ERRORS = ("parent_frame_err_m", "child_frame_err_m")
-RELATION_ERRORS = ("relation_err_m", "relation_err_deg")
+FRAME_ERRORS = ("parent_frame_err_m", "child_frame_err_m")       # TrialRecord fields
+RELATION_ERRORS = ("relation_err_m", "relation_err_deg")         # Judgement fields
 
 
-def medians(records: Sequence[Mapping], keys: Sequence[str]) -> dict:
-    """`median_<key>` over the records that have the key; keys no record has are left out."""
-    return {f"median_{k}": float(np.median(v)) for k in keys if (v := [r[k] for r in records if k in r])}
+def medians(items: Sequence[object], keys: Sequence[str]) -> dict:
+    """`median_<key>` of each attribute over the items where it is known; keys none knows are left out."""
+    return {f"median_{k}": float(np.median(v)) for k in keys
+            if (v := [x for i in items if (x := getattr(i, k, None)) is not None])}
 
 
-def summarise(records: Sequence[dict], task: str, mode: str, method: str) -> dict:
+def rate(judged: Sequence[Judgement], criterion: str) -> float:
+    return float(np.mean([j.criterion(criterion) for j in judged])) if judged else 0.0
+
+
+def summarise(records: Sequence[TrialRecord], task: str, mode: str, method: str) -> dict:
     n = len(records)
-    rate = lambda key: float(np.mean([bool(r.get(key)) for r in records])) if n else 0.0  # noqa: E731
-    inference = [r["inference_seconds"] for r in records if "inference_seconds" in r]
-    diagnostics = medians(records, (*FRAME_ERRORS, *RELATION_ERRORS))
+    judged = [r.judged for r in records]
+    inference = [r.inference_seconds for r in records if r.inference_seconds is not None]
+    diagnostics = {**medians(records, FRAME_ERRORS), **medians(judged, RELATION_ERRORS)}
     paired = {}
-    if judged := [r for r in records if "before_refinement" in r]:
-        b_rate = lambda key: float(np.mean([bool(r["before_refinement"].get(key)) for r in judged]))  # noqa: E731
-        now, then = [bool(r.get("success")) for r in judged], [bool(r["before_refinement"]["success"]) for r in judged]
-        unrefined = [r["before_refinement"] for r in judged]
-        paired = {"before_refinement": {"n_trials": len(judged), "success_rate": b_rate("success"),
+    if refined := [r for r in records if r.before_refinement is not None]:
+        unrefined = [r.before_refinement for r in refined]
+        now, then = [r.success for r in refined], [u.success for u in unrefined]
+        paired = {"before_refinement": {"n_trials": len(refined), "success_rate": rate(unrefined, "success"),
                                         **_if_known("spec_success_rate", spec_success_rate(unrefined)),
-                                        "rates": {c: b_rate(c) for c in CRITERIA},
+                                        "rates": {c: rate(unrefined, c) for c in CRITERIA},
                                         **medians(unrefined, RELATION_ERRORS),
                                         "gained": int(sum(a and not b for a, b in zip(now, then))),
                                         "lost": int(sum(b and not a for a, b in zip(now, then)))}}
     return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired, **energy_curve(records),
             **registration_summary(records), **placement_summary(records),
-            "success_rate": rate("success"),
-            "success_ci95": wilson_interval(sum(bool(r.get("success")) for r in records), n),
-            **_if_known("spec_success_rate", spec_success_rate(records)),
-            **_if_known("held_success_rate", held_success_rate(records)),
-            "rates": {c: rate(c) for c in CRITERIA},
-            "failures": {c: int(sum(not r.get(c) for r in records)) for c in CRITERIA},
-            "errors": int(sum("error" in r for r in records)),
-            "seconds_per_trial": float(np.mean([r["seconds"] for r in records])) if n else 0.0,
+            "success_rate": rate(judged, "success"),
+            "success_ci95": wilson_interval(sum(r.success for r in records), n),
+            **_if_known("spec_success_rate", spec_success_rate(judged)),
+            **_if_known("held_success_rate", held_success_rate(judged)),
+            "rates": {c: rate(judged, c) for c in CRITERIA},
+            "failures": {c: int(sum(not j.criterion(c) for j in judged)) for c in CRITERIA},
+            "errors": int(sum(r.error is not None for r in records)),
+            "seconds_per_trial": float(np.mean([r.seconds for r in records])) if n else 0.0,
             "inference_seconds_per_trial": float(np.mean(inference)) if inference else 0.0, **diagnostics}
 
 
 def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children, scene_cfg: Mapping,
                n_trials: int, seed: int, on_trial: Callable[[dict], None] | None = None,
                recorder_for: Callable[[int], object] | None = None,
-               done: Mapping[int, dict] | None = None, place: Placer | None = None,
-               map_trials: Callable[[list[int]], Iterable[dict]] | None = None,
-               indices: Sequence[int] | None = None) -> list[dict]:
+               done: Mapping[int, TrialRecord] | None = None, place: Placer | None = None,
+               map_trials: Callable[[list[int]], Iterable[TrialRecord]] | None = None,
+               indices: Sequence[int] | None = None) -> list[TrialRecord]:
     """Trials 0..n_trials-1; those in `done` (index -> record, from an interrupted run of the same
     setting) are taken as they are: a trial's randomness depends only on (seed, task, mode, index).
     `place`: see `run_trial`. `map_trials(indices)`, when given, judges the trials elsewhere (other
@@ -375,11 +364,11 @@ def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children,
     done = done or {}
     wanted = list(range(n_trials)) if indices is None else list(indices)
     todo = [i for i in wanted if i not in done]
-    fresh: dict[int, dict] = {}
+    fresh: dict[int, TrialRecord] = {}
 
-    def judged(records: Iterable[dict]) -> None:
+    def judged(records: Iterable[TrialRecord]) -> None:
         for rec in records:
-            fresh[int(rec["trial"])] = rec
+            fresh[rec.trial] = rec
             if on_trial is not None:
                 on_trial(rec)
 

@@ -38,7 +38,9 @@ def _trials(run_dir: Path) -> dict[int, bool]:
     path = run_dir / "trials.jsonl"
     if not path.is_file():
         return {}
-    return {int(r["trial"]): bool(r["success"]) for r in map(json.loads, path.read_text().splitlines())}
+    from rndf.evaluation.trial_log import read_records
+
+    return {r.trial: r.success for r in read_records(path)}
 
 
 def matrix_section(matrix: Path) -> list[str]:

@@ -17,7 +17,8 @@ from pathlib import Path
 from omegaconf import DictConfig, OmegaConf
 
 from rndf.evaluation.predictors import build_predictor
-from rndf.evaluation.trial_log import PARTIAL
+from rndf.evaluation.records import TrialRecord
+from rndf.evaluation.trial_log import PARTIAL, record_line
 from rndf.provenance import RUN_PROVENANCE
 
 
@@ -141,12 +142,12 @@ def evaluate(cfg: DictConfig) -> dict:
     n_trials = int(cfg.eval.n_trials)
     indices = trial_indices(cfg.eval.get("trials"), n_trials)
     with open_partial(partial, key, done) as log, _trial_pool(cfg, workers, parents, children) as map_trials:
-        def on_trial(rec: dict) -> None:
-            log.write(json.dumps(rec, sort_keys=True) + "\n")
+        def on_trial(rec: TrialRecord) -> None:
+            log.write(record_line(rec))
             log.flush()
-            missed = [c for c in CRITERIA if not rec.get(c)]
-            print(f"trial {rec['trial'] + 1}/{n_trials}: " + ("success" if rec["success"] else
-                  f"failed ({rec.get('error') or ', '.join(missed)})") + f", {rec['seconds']:.1f} s", flush=True)
+            missed = [c for c in CRITERIA if not rec.judged.criterion(c)]
+            print(f"trial {rec.trial + 1}/{n_trials}: " + ("success" if rec.success else
+                  f"failed ({rec.error or ', '.join(missed)})") + f", {rec.seconds:.1f} s", flush=True)
 
         records = run_trials(task, cfg.eval.pose, predict, parents, children, scene_cfg, n_trials,
                              int(cfg.eval.seed), on_trial=on_trial, recorder_for=recorder_for, done=done,
@@ -158,7 +159,7 @@ def evaluate(cfg: DictConfig) -> dict:
     if cfg.eval.get("trials"):
         run_prov.update(trials=str(cfg.eval.trials), n_trials_of_run=n_trials)
     metrics = write_run(out, records, task.name, cfg.eval.pose, cfg.eval.method, int(cfg.eval.seed),
-                        str(cfg.eval.split), sum(r["trial"] in done for r in records), run_prov)
+                        str(cfg.eval.split), sum(r.trial in done for r in records), run_prov)
     partial.unlink(missing_ok=True)
     return metrics
 
@@ -179,7 +180,7 @@ def trial_indices(spec, n_trials: int) -> list[int] | None:
     return list(range(start, end))
 
 
-def write_run(out: Path, records: list[dict], task: str, pose: str, method: str, seed: int, split: str,
+def write_run(out: Path, records: list[TrialRecord], task: str, pose: str, method: str, seed: int, split: str,
               resumed: int, run_prov: dict) -> dict:
     """An evaluation run dir from its records: trials.jsonl, metrics.json (the figures),
     table.md and provenance.json; the metrics with the table."""
@@ -189,7 +190,7 @@ def write_run(out: Path, records: list[dict], task: str, pose: str, method: str,
     metrics = summarise(records, task, pose, method)
     metrics.update(seed=seed, split=split, resumed_trials=resumed)
     with atomic_path(out / "trials.jsonl") as tmp:
-        tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n" for r in records))
+        tmp.write_text("".join(record_line(r) for r in records))
     write_json(out / RUN_PROVENANCE, run_prov)
     write_json(out / "metrics.json", metrics)
     table = markdown_table([metrics])
@@ -235,7 +236,7 @@ def _worker_init(resolved: dict, threads: int, parents, children) -> None:
                    scene=Scene(scene_cfg))
 
 
-def _worker_trial(index: int) -> dict:
+def _worker_trial(index: int) -> TrialRecord:
     from rndf.evaluation.relational import run_trial
 
     w = _WORKER
@@ -268,7 +269,7 @@ def resume_key(cfg: DictConfig, prov: dict) -> str:
     return config_hash({"config": resolved, "inputs": prov["inputs"]})
 
 
-def read_partial(path: Path, key: str) -> dict[int, dict]:
+def read_partial(path: Path, key: str) -> dict[int, TrialRecord]:
     """Trials of an interrupted run with the same resume key (index -> record); {} otherwise."""
     from rndf.evaluation.trial_log import read_partial_log
 
@@ -278,14 +279,14 @@ def read_partial(path: Path, key: str) -> dict[int, dict]:
     if header.get("resume_key") != key:
         print(f"evaluate: {path} is from another setting (config or inputs differ); starting afresh")
         return {}
-    return {int(rec["trial"]): rec for rec in records}
+    return {rec.trial: rec for rec in records}
 
 
-def judged_trials(out: Path, key: str, source: str | None) -> dict[int, dict]:
+def judged_trials(out: Path, key: str, source: str | None) -> dict[int, TrialRecord]:
     """Trials already judged in `out` with the same resume key: a killed run's partial log, else a
     finished run's trials.jsonl if the same code (`source`, the sources' hash; None: never) made it
     (index -> record)."""
-    from rndf.evaluation.trial_log import parse_records
+    from rndf.evaluation.trial_log import read_records
 
     done = read_partial(out / PARTIAL, key)
     if done:
@@ -301,18 +302,18 @@ def judged_trials(out: Path, key: str, source: str | None) -> dict[int, dict]:
         same = False
     if not same:
         return {}
-    done = {int(rec["trial"]): rec for rec in parse_records(trials.read_text().splitlines())}
+    done = {rec.trial: rec for rec in read_records(trials)}
     print(f"evaluate: {out} is a finished run of the same setting: {len(done)} trials reused")
     return done
 
 
 @contextmanager
-def open_partial(path: Path, key: str, done: dict[int, dict]):
+def open_partial(path: Path, key: str, done: dict[int, TrialRecord]):
     """The partial log, rewritten (atomically) with its header and the resumed trials, then appended to."""
     from rndf.io import atomic_path
 
     with atomic_path(path) as tmp:
-        tmp.write_text("".join(json.dumps(r, sort_keys=True) + "\n"
-                               for r in [{"resume_key": key}, *(done[i] for i in sorted(done))]))
+        tmp.write_text(json.dumps({"resume_key": key}, sort_keys=True) + "\n"
+                       + "".join(record_line(done[i]) for i in sorted(done)))
     with path.open("a") as log:
         yield log

@@ -21,7 +21,7 @@ from rndf.errors import RndfError
 def merge_shards(shards: list[str | Path], out: str | Path) -> dict:
     """Write the merged run into `out`; its metrics (with the table)."""
     from rndf.evaluation.runner import write_run
-    from rndf.evaluation.trial_log import parse_records
+    from rndf.evaluation.trial_log import read_records
     from rndf.io import ensure_dir
     from rndf.provenance import RUN_PROVENANCE
 
@@ -33,10 +33,10 @@ def merge_shards(shards: list[str | Path], out: str | Path) -> dict:
             raise RndfError(f"shards: {d} is not a finished evaluation run (metrics.json, trials.jsonl, provenance.json)")
         metas.append(json.loads((d / "metrics.json").read_text()))
         provs.append(json.loads((d / RUN_PROVENANCE).read_text()))
-        for r in parse_records((d / "trials.jsonl").read_text().splitlines()):
-            if r["trial"] in records:
-                raise RndfError(f"shards: trial {r['trial']} is in two shards (the second: {d})")
-            records[r["trial"]] = r
+        for r in read_records(d / "trials.jsonl"):
+            if r.trial in records:
+                raise RndfError(f"shards: trial {r.trial} is in two shards (the second: {d})")
+            records[r.trial] = r
     if len({p["resume_key"] for p in provs}) > 1:
         raise RndfError("shards: the shards are runs of different settings (their resume keys differ)")
     n = provs[0].get("n_trials_of_run", len(records))

@@ -30,9 +30,11 @@ def render_trial(run_dir: str | Path, trial: int, out: str | Path, objects_dir: 
     if not (metrics_path.is_file() and trials_path.is_file()):
         raise RndfError(f"{run_dir} is not an evaluation run dir (no metrics.json and trials.jsonl)")
     task = load_task(json.loads(metrics_path.read_text())["task"])
-    records = {r["trial"]: r for r in map(json.loads, trials_path.read_text().splitlines())}
+    from rndf.evaluation.trial_log import read_records
+
+    records = {r.trial: r for r in read_records(trials_path)}
     record = records.get(trial)
-    if record is None or "final_child_pose" not in record:
+    if record is None or record.judged.final_child_pose is None:
         raise RndfError(f"{run_dir}: trial {trial} has no settled state recorded (trials: 0-{len(records) - 1})")
     objects = Path(objects_dir or run_provenance(run_dir).get("objects_dir") or "data/objects")
 
@@ -42,12 +44,12 @@ def render_trial(run_dir: str | Path, trial: int, out: str | Path, objects_dir: 
             raise RndfError(f"instance {name} is not under {objects / category}; pass --objects-dir")
         return ObjectInstance.load(path)
 
-    parent, child = instance(task.parent, record["parent"]), instance(task.child, record["child"])
-    parent_pose = np.asarray(record["parent_judged_pose"], float)
+    parent, child = instance(task.parent, record.parent), instance(task.child, record.child)
+    parent_pose = np.asarray(record.parent_judged_pose, float)
     scene_cfg = OmegaConf.to_container(OmegaConf.load(SCENE_CONFIG), resolve=True)
     with Scene(scene_cfg) as scene:
         scene.add_object(parent, parent_pose, fixed=True, rgba=(0.55, 0.6, 0.7, 1))
-        scene.add_object(child, np.asarray(record["final_child_pose"], float), fixed=True, rgba=(0.85, 0.35, 0.25, 1))
+        scene.add_object(child, np.asarray(record.judged.final_child_pose, float), fixed=True, rgba=(0.85, 0.35, 0.25, 1))
         focus = parent_pose[:3, 3] + np.array([0.0, 0.0, 0.5 * float(parent.meta["bounds"][1][2])])
         camera = Camera.look_at(focus, distance, yaw, pitch, width=size[0], height=size[1], fov_deg=45.0)
         image = scene.render_rgb(camera)

@@ -6,11 +6,19 @@ import numpy as np
 import pytest
 
 from rndf.errors import RndfError
-from rndf.evaluation.predictors import CallablePredictor
+from rndf.evaluation.predictors import CallablePredictor, Prediction
+from rndf.evaluation.records import Judgement, QueryFrames, StagePoses, StepRecords, TrialRecord
 from rndf.evaluation.relational import run_trials, summarise
 from rndf.objects.instance import list_instances
 from rndf.tasks import load_task
 from tests.conftest import compose_config
+
+
+def _without_seconds(d):
+    """A record's JSON without its timings (the one thing that differs between runs)."""
+    if isinstance(d, dict):
+        return {k: _without_seconds(v) for k, v in d.items() if "seconds" not in k}
+    return d
 
 
 def _oracle(task, scene_cfg):
@@ -24,7 +32,7 @@ def test_oracle_relation_succeeds_in_every_pose_mode(mode, objects_dir, scene_cf
     task = load_task("bowl_on_mug")
     parents, children = list_instances(objects_dir / "mug"), list_instances(objects_dir / "bowl")
     records = run_trials(task, mode, _oracle(task, scene_cfg), parents, children, scene_cfg, 3, seed=5)
-    assert all(r["success"] for r in records), [r.get("error") for r in records]
+    assert all(r.success for r in records), [r.error for r in records]
     m = summarise(records, task.name, mode, "oracle")
     assert m["success_rate"] == 1.0 and m["n_trials"] == 3 and m["rates"]["contact"] == 1.0
 
@@ -42,11 +50,10 @@ def test_same_seed_same_outcomes_and_failures_are_recorded(objects_dir, scene_cf
 
     a = run_trials(task, "upright", CallablePredictor(shifted), parents, children, scene_cfg, 4, seed=1)
     b = run_trials(task, "upright", CallablePredictor(shifted), parents, children, scene_cfg, 4, seed=1)
-    strip = lambda rs: [{k: v for k, v in r.items() if "seconds" not in k} for r in rs]  # noqa: E731
-    assert strip(a) == strip(b)
-    failed = [r for r in a if "error" in r]
-    assert failed and all(not r["success"] for r in failed)
-    assert "inference failed on purpose" in failed[0]["error"]
+    assert [_without_seconds(r.to_json()) for r in a] == [_without_seconds(r.to_json()) for r in b]
+    failed = [r for r in a if r.error is not None]
+    assert failed and all(not r.success for r in failed)
+    assert "inference failed on purpose" in failed[0].error
 
 
 def test_bad_inputs_are_clear_errors(tmp_path, objects_dir):
@@ -84,7 +91,7 @@ def _posed_pair(task_name, objects_dir, seed):
 @pytest.mark.parametrize("task_name", ["mug_on_rack", "bowl_on_mug"])
 def test_frame_errors_are_zero_on_the_relation_and_measure_a_lateral_miss(task_name, objects_dir):
     from rndf.evaluation.relational import frame_errors
-    from rndf.geometry import transform_points
+    from rndf.geometry import make_pose, random_rotation, transform_points
     from rndf.tasks.oracle import hang_relation
 
     task, setup, rng = _posed_pair(task_name, objects_dir, seed=0)
@@ -96,15 +103,22 @@ def test_frame_errors_are_zero_on_the_relation_and_measure_a_lateral_miss(task_n
     else:                              # 3 cm up the rim's axis
         p_origin, axis = parent.frame(task.relation.parent_frame)
         goal = transform_points(parent_pose, (p_origin + 0.03 * axis / np.linalg.norm(axis))[None])[0]
-    info = {"parent_query_origin": goal, "child_query_origin": transform_points(child_pose, c_origin[None])[0]}
-    errs = frame_errors(task, setup, info)
+    child_origin = transform_points(child_pose, c_origin[None])[0]
+
+    def frames(parent_origin, child_origin):     # query frames at these origins (their rotation is not judged)
+        return QueryFrames(localised={"parent": make_pose(random_rotation(rng), parent_origin).tolist(),
+                                      "child": make_pose(random_rotation(rng), child_origin).tolist()})
+    errs = frame_errors(task, setup, frames(goal, child_origin))
     assert errs["parent_frame_err_m"] < 1e-9 and errs["child_frame_err_m"] < 1e-9
     across = np.cross(parent_pose[:3, :3] @ axis, [1.0, 0.0, 0.0])
     across = 0.02 * across / np.linalg.norm(across)
-    errs = frame_errors(task, setup, {"parent_query_origin": goal + across,
-                                      "child_query_origin": info["child_query_origin"] + [0, 0.01, 0]})
+    errs = frame_errors(task, setup, frames(goal + across, child_origin + [0, 0.01, 0]))
     assert np.isclose(errs["parent_frame_err_m"], 0.02) and np.isclose(errs["child_frame_err_m"], 0.01)
-    assert frame_errors(task, setup, {}) == {}
+    # the registered frame is the one judged
+    moved = frames(goal, child_origin)
+    moved.registered = {"child": make_pose(np.eye(3), child_origin + [0.03, 0, 0]).tolist()}
+    assert np.isclose(frame_errors(task, setup, moved)["child_frame_err_m"], 0.03)
+    assert frame_errors(task, setup, QueryFrames()) == {}
 
 
 def test_a_refining_method_is_also_judged_before_its_refinement(objects_dir, scene_cfg):
@@ -116,11 +130,11 @@ def test_a_refining_method_is_also_judged_before_its_refinement(objects_dir, sce
         T_B = oracle.predict(obs).T_B
         away = np.eye(4)
         away[:3, 3] = [0.0, 0.12, 0.0]               # beside the mug: no contact
-        return T_B, {"T_B_before_refinement": (away @ T_B).tolist()}
+        return Prediction(T_B, StagePoses(localised=(away @ T_B).tolist(), refined=T_B.tolist()))
     records = run_trials(task, "upright", CallablePredictor(refined, uses_truth=True), parents, children,
                          scene_cfg, 2, seed=5)
-    assert all(r["success"] and not r["before_refinement"]["success"] for r in records)
-    assert not any(r["before_refinement"]["contact"] for r in records)
+    assert all(r.success and not r.before_refinement.success for r in records)
+    assert not any(r.before_refinement.contact for r in records)
     m = summarise(records, task.name, "upright", "rndf_ebm")
     assert m["before_refinement"]["success_rate"] == 0.0 and m["success_rate"] == 1.0
     assert m["before_refinement"]["gained"] == 2 and m["before_refinement"]["lost"] == 0
@@ -128,7 +142,7 @@ def test_a_refining_method_is_also_judged_before_its_refinement(objects_dir, sce
     # the relation error: zero for the oracle, the 12 cm sideways for the unrefined pose (the rim's axis is up)
     assert m["median_relation_err_m"] < 1e-6 and m["median_relation_err_deg"] < 1e-3
     assert np.isclose(m["before_refinement"]["median_relation_err_m"], 0.12)
-    assert all(np.isclose(r["before_refinement"]["relation_err_m"], 0.12) for r in records)
+    assert all(np.isclose(r.before_refinement.relation_err_m, 0.12) for r in records)
 
 
 @pytest.mark.parametrize("task_name", ["mug_on_rack", "bowl_on_mug", "bottle_in_container"])
@@ -188,15 +202,14 @@ def test_a_killed_run_resumes_from_its_partial_log_and_only_with_the_same_settin
     killed = tmp_path / "killed"
     killed.mkdir()
     c = cfg(killed, "eval.threads=1")
-    marked = {**want[0], "marker": "kept from the partial log"}
+    marked = {**want[0], "seconds": 12345.0}      # a mark: this trial was kept from the partial log
     (killed / PARTIAL).write_text(json.dumps({"resume_key": resume_key(c, provenance(c, None))}) + "\n"
                                   + json.dumps(marked) + "\n" + '{"trial": 1, "succ')
     m = evaluate(c)
     got = trials(killed)
     assert m["resumed_trials"] == 1 and m["n_trials"] == 3 and not (killed / PARTIAL).exists()
-    assert got[0]["marker"] == "kept from the partial log"
-    strip = lambda r: {k: v for k, v in r.items() if "seconds" not in k and k != "marker"}  # noqa: E731
-    assert [strip(r) for r in got] == [strip(r) for r in want]
+    assert got[0]["seconds"] == 12345.0
+    assert [_without_seconds(r) for r in got] == [_without_seconds(r) for r in want]
 
     # another seed is another setting: the log is not used
     other = tmp_path / "other"
@@ -206,7 +219,7 @@ def test_a_killed_run_resumes_from_its_partial_log_and_only_with_the_same_settin
     (other / PARTIAL).write_text(json.dumps({"resume_key": resume_key(seed4, provenance(seed4, None))}) + "\n"
                                  + json.dumps(marked) + "\n")
     m = evaluate(c)
-    assert m["resumed_trials"] == 0 and "marker" not in trials(other)[0]
+    assert m["resumed_trials"] == 0 and trials(other)[0]["seconds"] != 12345.0
 
 
 def test_the_resume_key_leaves_out_how_dvc_trains_the_ndfs(objects_dir):
@@ -259,48 +272,53 @@ def test_a_finished_run_is_reused_only_by_the_same_setting_and_code(tmp_path, ob
 def test_the_energy_curve_is_the_mean_over_trials_and_counts_monotone_descents():
     from rndf.evaluation.relational import energy_curve
 
-    records = [{"info": {"energies": [0.0, -1.0, -2.0], "refine_seconds": 0.5}},
-               {"info": {"energies": [0.0, -3.0, -2.0], "refine_seconds": 1.5}},
-               {"info": {}}, {"error": "RndfError: empty cloud"}]
+    def refined(energies, seconds):
+        return TrialRecord(trial=0, seed=0, steps=StepRecords(refinement={"energies": energies, "seconds": seconds}))
+    records = [refined([0.0, -1.0, -2.0], 0.5), refined([0.0, -3.0, -2.0], 1.5),
+               TrialRecord(trial=2, seed=0), TrialRecord(trial=3, seed=0, error="RndfError: empty cloud")]
     m = energy_curve(records)
     assert m["energy_curve"] == [0.0, -2.0, -2.0] and m["energy_fell_every_step"] == 0.5 and m["energy_trials"] == 2
     assert m["refine_seconds_per_trial"] == 1.0
     assert energy_curve(records[2:]) == {}
-    assert "energy_curve" in summarise([{**r, "seconds": 1.0} for r in records[:2]], "t", "upright", "rndf_ebm")
+    assert "energy_curve" in summarise(records[:2], "t", "upright", "rndf_ebm")
 
 
 def test_the_registration_summary_counts_accepted_trials_and_their_median_shifts():
     from rndf.evaluation.relational import registration_summary
 
-    def reg(parent, child, seconds):
-        return {"info": {"registration": {"accepted": True, "parent": {"shift_m": parent},
-                                          "child": {"shift_m": child}, "seconds": seconds}}, "seconds": 1.0}
+    def trial(registration):
+        return TrialRecord(trial=0, seed=0, seconds=1.0, steps=StepRecords(registration=registration))
 
-    refused = {"info": {"registration": {"accepted": False, "reason": "no demo", "seconds": 4.0}}, "seconds": 1.0}
-    records = [reg(0.01, 0.002, 1.0), reg(0.03, 0.004, 1.0), reg(0.02, 0.009, 2.0), refused, {"info": {}, "seconds": 1.0}]
+    def reg(parent, child, seconds):
+        return trial({"accepted": True, "parent": {"shift_m": parent}, "child": {"shift_m": child}, "seconds": seconds})
+
+    refused = trial({"accepted": False, "reason": "no demo", "seconds": 4.0})
+    records = [reg(0.01, 0.002, 1.0), reg(0.03, 0.004, 1.0), reg(0.02, 0.009, 2.0), refused, trial(None)]
     m = registration_summary(records)["registration"]
     assert m["trials"] == 4 and m["accepted"] == 3 and m["seconds_per_trial"] == 2.0
     assert m["median_parent_shift_m"] == 0.02 and m["median_child_shift_m"] == 0.004
     assert registration_summary(records[3:4])["registration"]["accepted"] == 0
-    assert registration_summary([{"info": {}}]) == {}
+    assert registration_summary([trial(None)]) == {}
     assert summarise(records, "t", "upright", "rndf")["registration"] == m
 
 
 def test_the_specs_success_rate_leaves_out_only_the_overlap_limit():
     from rndf.evaluation.relational import spec_success_rate
 
-    ok = {"success": True, "contact": True, "upright": True, "no_penetration": True, "fell_away": True, "seconds": 1}
-    overlapping = {**ok, "success": False, "no_penetration": False, "penetration_m": 0.008}   # fell away, 8 mm in
-    stuck = {**overlapping, "fell_away": False}
-    tilted = {**ok, "success": False, "upright": False}
-    error = {"success": False, "contact": False, "upright": False, "no_penetration": False, "error": "x", "seconds": 1}
-    records = [ok, overlapping, stuck, tilted, error]
-    assert spec_success_rate(records) == 0.4
+    from dataclasses import replace
+
+    ok = Judgement(success=True, spec_success=True, contact=True, upright=True, no_penetration=True, in_place=True,
+                   fell_away=True)
+    overlapping = replace(ok, success=False, no_penetration=False, penetration_m=0.008)   # fell away, 8 mm in
+    stuck = replace(overlapping, fell_away=False, spec_success=False)
+    tilted = replace(ok, success=False, upright=False, spec_success=False)
+    judged = [ok, overlapping, stuck, tilted, Judgement()]
+    assert spec_success_rate(judged) == 0.4 and spec_success_rate([]) is None
+    records = [TrialRecord(trial=i, seed=0, judged=j, seconds=1.0) for i, j in enumerate(judged)]
+    records[-1].error = "x"
     m = summarise(records, "t", "upright", "rndf")
-    assert m["success_rate"] == 0.2 and m["spec_success_rate"] == 0.4
+    assert m["success_rate"] == 0.2 and m["spec_success_rate"] == 0.4 and m["errors"] == 1
     assert m["success_ci95"] == pytest.approx([0.0362, 0.6245], abs=1e-4)     # Wilson, 1 of 5
-    older = {k: v for k, v in ok.items() if k != "fell_away"}      # recorded before fell_away was kept
-    assert spec_success_rate([ok, older]) is None and "spec_success_rate" not in summarise([older], "t", "upright", "rndf")
 
 
 def test_reused_localisations_give_the_same_poses_and_only_from_the_same_setting(tmp_path, objects_dir):
@@ -325,7 +343,8 @@ def test_reused_localisations_give_the_same_poses_and_only_from_the_same_setting
     assert [r["T_B"] for r in trials(again)] == [r["T_B"] for r in trials(first)]
     placed = tmp_path / "placed"
     m = evaluate(cfg(placed, f"eval.predictions_from={first}"))
-    assert [r["info"]["T_B_before_placement"] for r in trials(placed)] == [r["T_B"] for r in trials(first)]
+    assert [r["poses"]["predicted"] for r in trials(placed)] == [r["T_B"] for r in trials(first)]
+    assert all(r["poses"]["placed"] == r["T_B"] for r in trials(placed))
     assert m["placement"]["trials"] == 2
     # a placed run passes on its unplaced poses
     unplaced = tmp_path / "unplaced"
@@ -362,19 +381,18 @@ def test_local_registration_refines_the_reused_localisations(tmp_path, objects_d
     first = tmp_path / "first"
     evaluate(cfg(first))
     registered = tmp_path / "registered"
-    m = evaluate(cfg(registered, f"eval.predictions_from={first}", "eval.local_registration.enabled=true"))
+    evaluate(cfg(registered, f"eval.predictions_from={first}", "eval.local_registration.enabled=true"))
     assert "models/patches_bowl_on_mug.pt" in json.loads((registered / "provenance.json").read_text())["inputs"]
     for a, b in zip(trials(first), trials(registered)):
-        info = b["info"]
-        assert info["T_B_before_registration"] == a["T_B"]
-        assert info["parent_query_pose_before_registration"] == a["info"]["parent_query_pose"]
-        reg = info["registration"]
+        assert b["poses"]["localised"] == a["T_B"] and b["poses"]["registered"] == b["T_B"]
+        assert b["frames"]["localised"] == a["frames"]["localised"] and a["frames"]["registered"] == {}
+        reg = b["steps"]["registration"]
         if reg["accepted"]:
-            T_p, T_c = np.asarray(info["parent_query_pose"]), np.asarray(info["child_query_pose"])
+            T_p, T_c = (np.asarray(b["frames"]["registered"][role]) for role in ("parent", "child"))
             assert np.allclose(b["T_B"], T_p @ np.linalg.inv(T_c))
-            assert np.allclose(T_p[:3, :3], np.asarray(a["info"]["parent_query_pose"])[:3, :3])  # translation only
+            assert np.allclose(T_p[:3, :3], np.asarray(a["frames"]["localised"]["parent"])[:3, :3])  # translation only
             assert reg["parent"]["shift_m"] <= 0.03 + 1e-9 and reg["child"]["shift_m"] <= 0.03 + 1e-9
-    assert any(r["info"]["registration"]["accepted"] for r in trials(registered))
+    assert any(r["steps"]["registration"]["accepted"] for r in trials(registered))
     again = tmp_path / "again"
     evaluate(cfg(again, f"eval.predictions_from={registered}"))
     assert [r["T_B"] for r in trials(again)] == [r["T_B"] for r in trials(first)]
@@ -384,7 +402,7 @@ def test_local_registration_refines_the_reused_localisations(tmp_path, objects_d
     (old / "metrics.json").write_text((first / "metrics.json").read_text())
     stripped = []
     for r in trials(first):
-        r["info"] = {k: v for k, v in r["info"].items() if not k.endswith("_query_pose")}
+        r["frames"] = {"localised": {}, "registered": {}}
         stripped.append(json.dumps(r))
     (old / "trials.jsonl").write_text("\n".join(stripped) + "\n")
     out = tmp_path / "x"
@@ -395,8 +413,7 @@ def test_local_registration_refines_the_reused_localisations(tmp_path, objects_d
 def test_every_trial_is_rejudged_from_its_record_alone(tmp_path, objects_dir):
     """The record holds the instances, the judged parent pose and the released and settled child
     poses: the check runs again on them and gives each criterion and the settled pose again; a
-    record rewritten to another outcome is caught; a record without the released pose (version 1)
-    is rebuilt from its seed."""
+    record rewritten to another outcome is caught; a version-1 record is a clear error."""
     import json
 
     from rndf.evaluation.runner import evaluate
@@ -409,22 +426,24 @@ def test_every_trial_is_rejudged_from_its_record_alone(tmp_path, objects_dir):
     assert m["success_rate"] == 1.0 and m["held_success_rate"] == 1.0 and m["rates"]["in_place"] == 1.0
     records = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
     for r in records:
-        assert r["record_version"] == 2 and r["seed"] == 4 and r["placement"]["handle_encloses_peg"]
-        assert {"parent_judged_pose", "placed_child_pose", "final_child_pose", "spec_success"} <= set(r)
+        assert r["record_version"] == 3 and r["seed"] == 4 and r["judged"]["placement"]["handle_encloses_peg"]
+        assert r["parent_judged_pose"] and {"placed_child_pose", "final_child_pose", "spec_success"} <= set(r["judged"])
     res = rejudge_run(out)
     assert res["summary"]["reproduced"] == 3 and res["summary"]["success_rate"] == 1.0
     assert res["summary"]["held_rate"] == res["summary"]["spec_rate"] == 1.0
 
     tampered, old = tmp_path / "tampered", tmp_path / "v1"
-    for d, change in ((tampered, lambda r: {**r, "final_child_pose": (np.asarray(r["final_child_pose"]) + 0.01).tolist()}),
-                      (old, lambda r: {k: v for k, v in r.items() if k not in (
-                          "record_version", "placed_child_pose", "final_child_pose", "parent_judged_pose")})):
+    def moved(r):
+        settled = (np.asarray(r["judged"]["final_child_pose"]) + 0.01).tolist()
+        return {**r, "judged": {**r["judged"], "final_child_pose": settled}}
+    for d, change in ((tampered, moved), (old, lambda r: {k: v for k, v in r.items() if k != "record_version"})):
         d.mkdir()
         for name in ("metrics.json", "provenance.json"):
             (d / name).write_text((out / name).read_text())
         (d / "trials.jsonl").write_text("".join(json.dumps(change(r)) + "\n" for r in records))
     assert rejudge_run(tampered)["summary"]["reproduced"] == 0
-    assert rejudge_run(old)["summary"]["reproduced"] == 3
+    with pytest.raises(RndfError, match="trial record version 1"):
+        rejudge_run(old)
     rejudge_main([str(out), "--out", str(tmp_path / "r.json")])
     assert json.loads((tmp_path / "r.json").read_text())[0]["summary"]["n_trials"] == 3
 
@@ -441,7 +460,7 @@ def test_trials_judged_in_two_processes_are_those_of_one(tmp_path, objects_dir):
                                                  "eval.method=oracle", "eval.pose=both_arbitrary", f"eval.out_dir={out}",
                                                  "eval.n_trials=4", "eval.seed=9", *extra]))
         recs = [json.loads(line) for line in (out / "trials.jsonl").read_text().splitlines()]
-        return m, [{k: v for k, v in r.items() if "seconds" not in k} for r in recs]
+        return m, [_without_seconds(r) for r in recs]
 
     m1, one = run(tmp_path / "one", "eval.workers=1", "eval.threads=1")
     m2, two = run(tmp_path / "two", "eval.workers=2", "eval.threads=2")
@@ -460,11 +479,45 @@ def test_trials_judged_elsewhere_join_the_resumed_ones_in_trial_order():
 
     def elsewhere(indices):
         asked.extend(indices)
-        return ({"trial": i, "success": True, "from": "worker"} for i in indices)
+        return (TrialRecord(trial=i, seed=0, child="worker") for i in indices)
 
-    done = {1: {"trial": 1, "success": False, "from": "log"}, 3: {"trial": 3, "success": True, "from": "log"}}
+    done = {1: TrialRecord(trial=1, seed=0, child="log"), 3: TrialRecord(trial=3, seed=0, child="log")}
     recs = run_trials(task, "upright", None, [], [], {}, 5, seed=0, on_trial=seen.append, done=done,
                       map_trials=elsewhere)
-    assert asked == [0, 2, 4] and [r["trial"] for r in seen] == [0, 2, 4]
-    assert [(r["trial"], r["from"]) for r in recs] == [(0, "worker"), (1, "log"), (2, "worker"), (3, "log"),
-                                                       (4, "worker")]
+    assert asked == [0, 2, 4] and [r.trial for r in seen] == [0, 2, 4]
+    assert [(r.trial, r.child) for r in recs] == [(0, "worker"), (1, "log"), (2, "worker"), (3, "log"), (4, "worker")]
+
+
+@pytest.mark.parametrize("run", ["bowl_on_mug/upright/rndf_ebm", "mug_on_rack/arbitrary/patch_match"])
+def test_version_2_records_are_read_and_summarise_to_their_committed_metrics(run):
+    """The committed runs' records are version 2 (flat outcome keys, `info["T_B_before_*"]`): read
+    as records they give the same figures, and each step's pose lands where the chain put it."""
+    import json
+    from pathlib import Path
+
+    from rndf.evaluation.trial_log import read_records
+
+    d = Path(__file__).resolve().parents[2] / "metrics" / "matrix" / run
+    raw = [json.loads(line) for line in (d / "trials.jsonl").read_text().splitlines()]
+    assert {r["record_version"] for r in raw} == {2}
+    records = read_records(d / "trials.jsonl")
+    committed = json.loads((d / "metrics.json").read_text())
+    m = summarise(records, committed["task"], committed["pose"], committed["method"])
+    assert m == {k: v for k, v in committed.items() if k not in ("seed", "split", "resumed_trials")}
+    for r, old in zip(records, raw):
+        info = old.get("info", {})
+        assert r.T_B == old.get("T_B") and r.judged.success == old["success"]
+        if r.T_B is None:
+            continue
+        assert r.poses.placed == r.T_B and r.poses.predicted == info["T_B_before_placement"]
+        if committed["method"] == "rndf_ebm":
+            assert r.poses.refined == r.poses.predicted and r.poses.localised == info["T_B_before_registration"]
+            assert r.poses.unrefined_placed == info["T_B_before_refinement"]
+            assert r.poses.registered == info["T_B_before_refinement_before_placement"]
+            assert r.frames.registered["child"] == info["child_query_pose"]
+            assert r.frames.localised["child"] == info["child_query_pose_before_registration"]
+            assert r.before_refinement.success == old["before_refinement"]["success"]
+        else:
+            assert r.poses.localised is None and r.frames == QueryFrames() and r.steps.clearance == info["placement"]
+            assert r.steps.method == {k: v for k, v in info.items() if k not in ("T_B_before_placement", "placement")}
+        assert TrialRecord.from_json(json.loads(json.dumps(r.to_json()))) == r

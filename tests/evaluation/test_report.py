@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from rndf.evaluation.records import Judgement, TrialRecord
 from rndf.evaluation.report import results_markdown
 from rndf.evaluation.report_plots import stale_plots, write_plots
 
@@ -45,8 +46,9 @@ def _cell(root: Path, task: str, pose: str, method: str, outcomes: list[bool], s
     (d / "metrics.json").write_text(json.dumps({
         "success_rate": sum(outcomes) / n, "success_ci95": [0.1, 0.9], "held_success_rate": 1.0,
         "spec_success_rate": 1.0, "n_trials": n, "seconds_per_trial": seconds}))
-    (d / "trials.jsonl").write_text("".join(json.dumps({"trial": i, "success": ok}) + "\n"
-                                            for i, ok in enumerate(outcomes)))
+    (d / "trials.jsonl").write_text("".join(
+        json.dumps(TrialRecord(trial=i, seed=0, judged=Judgement(success=ok)).to_json()) + "\n"
+        for i, ok in enumerate(outcomes)))
 
 
 def test_the_report_tables_every_cell_and_the_trials_that_changed(tmp_path):

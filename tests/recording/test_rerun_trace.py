@@ -44,7 +44,7 @@ def test_recorded_trial_reads_back_with_every_init_and_iteration(tmp_path, objec
     path = tmp_path / "rec" / "trial_0000.rrd"
     records = run_trials(task, "upright", predict, mugs, bowls, scene_cfg, 1, seed=0,
                          recorder_for=lambda i: TrialRecorder(path, every=4))
-    assert records[0]["recordings"] == [str(path)] and "error" not in records[0]
+    assert records[0].recordings == [str(path)] and records[0].error is None
     summary = summarise_rrd(path)
     for role in ("parent", "child"):
         for k in range(S.n_inits):
