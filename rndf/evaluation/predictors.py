@@ -35,6 +35,7 @@ class Observation:
     # whether an earlier run's record of a trial (pair, poses) is this trial: lets a predictor
     # reuse recorded localisations without being shown the true set-up
     matches_record: Callable[[dict], bool] | None = None
+    support_z: float | None = None     # the table top's height: where objects rest
 
 
 @dataclass
@@ -128,10 +129,15 @@ class RNDFPredictor:
     def predict(self, obs: Observation, recorder=None) -> Prediction:
         rel = self.relation
         if self.recorded is None:
-            run = rel.run(obs.parent_points, obs.child_points, obs.seed, recorder=recorder)
+            run = rel.run(obs.parent_points, obs.child_points, obs.seed, recorder=recorder, support_z=obs.support_z)
             loc = run.localisation
             localisation = {"parent_loss": loc.parent_frame.loss, "child_loss": loc.child_frame.loss,
                             "parent_seconds": loc.parent_frame.seconds, "child_seconds": loc.child_frame.seconds}
+            for role, res in (("parent", loc.parent_frame), ("child", loc.child_frame)):
+                if len(res.init_losses) > 1:   # every hypothesis: its final loss and its up against the demos'
+                    up = (res.init_poses[:, :3, :3] @ rel.targets.query_up())[:, 2]
+                    localisation[f"{role}_hypotheses"] = {"losses": np.asarray(res.init_losses).tolist(),
+                                                          "up_cos": up.tolist(), "chosen": int(res.best_init)}
             localised_frames = {role: np.asarray(pose, float).tolist() for role, pose in run.frames.items()}
         else:
             record = self._localised(obs)

@@ -219,7 +219,7 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
         t1 = time.perf_counter()
         obs = Observation(parent_points, child_points, int(rng.integers(1 << 30)), index, views,
                           truth=setup if predict.uses_truth else None,
-                          matches_record=lambda rec: setup_matches(setup, rec))
+                          matches_record=lambda rec: setup_matches(setup, rec), support_z=scene.table_top)
         pred = predict.predict(obs, recorder if predict.records else None)
         poses, steps = pred.poses, pred.steps
         if poses.predicted is None:

@@ -26,18 +26,18 @@ def evaluation_instances(cfg: DictConfig, role: str):
     """The `role`'s instances: procedural ones of eval.split, or the task's `mesh_dir` imported
     with the same loader."""
     from rndf.errors import RndfError
-    from rndf.objects.importer import import_directory
+    from rndf.objects.importer import cached_import
     from rndf.objects.instance import list_instances
 
     side = cfg.task[role]
     category = side.category
     if side.get("mesh_dir"):    # a task's own file may leave mesh_dir out (TaskSpec needs only the category)
         cat_cfg = OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "category" / f"{category}.yaml")
-        out = Path(cfg.eval.out_dir) / "imported"
-        import_directory(category, side.mesh_dir, out, height_range=cat_cfg.import_height, val_fraction=0.0, test_fraction=1.0,
-                         coacd_cfg=OmegaConf.to_container(cfg.objects["import"].coacd),
-                         shell=cfg.objects["import"].shell)
-        found = list_instances(out / category)
+        imported = cached_import(category, side.mesh_dir, Path(cfg.data_root) / "imported",
+                                 height_range=list(cat_cfg.import_height), val_fraction=0.0, test_fraction=1.0,
+                                 coacd_cfg=OmegaConf.to_container(cfg.objects["import"].coacd),
+                                 shell=float(cfg.objects["import"].shell))
+        found = list_instances(imported)
     else:
         found = list_instances(Path(cfg.objects_dir) / category, cfg.eval.split)
     if not found:

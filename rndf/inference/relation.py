@@ -15,6 +15,7 @@ from typing import Sequence
 
 import numpy as np
 import torch
+from scipy.spatial.transform import Rotation
 
 from rndf.errors import RndfError
 from rndf.geometry import make_pose, transform_points
@@ -41,6 +42,13 @@ class LocalizeSettings:
     prune_after: int | list[int] | None = None  # after this many iterations only the prune_keep best inits go on (lists: in stages)
     prune_keep: int | list[int] | None = None
     frame_inits: int = 0           # this many inits from the demos' query poses on the predicted object frame
+    # the roles (parent, child) whose frame inits also start turned upside down (180 degrees about the
+    # query frame's x and its y axis): hypotheses an up-down ambiguity of the descriptors would hide
+    flip_roles: list[str] = field(default_factory=list)
+    # a parent resting on the support plane: each init's final loss + up_weight x (1 - cos)/2 of its
+    # query frame's up against the demos' (they rest too) picks the result (0: the loss alone)
+    up_weight: float = 0.0
+    support_gap: float = 0.01      # metres: a parent cloud reaching this close to the support plane rests on it
     seed: int = 0
 
     @classmethod
@@ -103,6 +111,16 @@ class RelationTargets:
                    p["target_parent"].double().numpy(), p["target_child"].double().numpy(), p["meta"],
                    **distances)
 
+    def query_up(self) -> np.ndarray:
+        """World up in the query set's frame, where the demos had it (their parents rest on the
+        table): the mean over the demos' query poses of R^T z, normalised."""
+        poses = self.meta.get("demo_query_poses")
+        if not poses:
+            raise RndfError(f"targets of {self.task} record no demo query poses; rebuild them "
+                            "(python -m pipelines.build_targets)")
+        up = np.sum([np.asarray(p, float)[:3, :3].T[:, 2] for p in poses.values()], axis=0)
+        return up / np.linalg.norm(up)
+
     def check_models(self, parent_ndf: NDF, child_ndf: NDF) -> None:
         for role, ndf, cat, tgt in (("parent", parent_ndf, self.parent_category, self.target_parent),
                                     ("child", child_ndf, self.child_category, self.target_child)):
@@ -151,11 +169,14 @@ def descriptors_at(ndf: NDF, points: np.ndarray, query_world: np.ndarray) -> np.
 
 def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray,
              s: LocalizeSettings, seed: int, callback=None, also: Sequence[MatchTerm] = (),
-             distance: np.ndarray | None = None, frames: np.ndarray | None = None) -> LocalizationResult:
+             distance: np.ndarray | None = None, frames: np.ndarray | None = None, flips: bool = False,
+             prior=None) -> LocalizationResult:
     """`localize_frame` with the settings `s` on a subsampled cloud. `distance` (M,): the query
     points' target distances to the cloud, used when `s.surface_weight` > 0. `frames` (k, 4, 4):
     the query set's poses in the predicted object frame (`RelationTargets.frame_query_*`), the
-    first `s.frame_inits` of them initial poses."""
+    first `s.frame_inits` of them initial poses; with `flips`, each of them upside down too (two
+    more inits each). `prior((n, 3, 3) rotations) -> (n,)` costs added to the inits' final
+    losses to pick the result (None: the lowest loss)."""
     rng = np.random.default_rng(seed)
     also = [MatchTerm(m.ndf, _subsample(m.points, s.n_points, rng), m.target, m.weight) for m in also]
     points = _subsample(points, s.n_points, rng)
@@ -171,6 +192,20 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
                             "add them (python -m pipelines.build_targets task=<task> attach_only=true), or, for NDFs "
                             "without a frame head, localise from random inits (eval/localize=random)")
         frame_inits = np.asarray(frames, float)[:s.frame_inits]
+    n_inits = s.n_inits
+    if flips and frame_inits is not None:
+        frame_inits = np.concatenate([frame_inits @ make_pose(Rotation.from_rotvec(axis).as_matrix(), np.zeros(3))
+                                      for axis in ([0, 0, 0], [np.pi, 0, 0], [0, np.pi, 0])])
+        n_inits += len(frame_inits) - min(s.frame_inits, len(frames))
+    res = _localize(ndf, points, query, target, s, n_inits, rng, callback, also, frame_inits)
+    if prior is not None:
+        best = int(np.argmin(res.init_losses + np.asarray(prior(res.init_poses[:, :3, :3]), float)))
+        res.pose, res.loss, res.best_init = res.init_poses[best], float(res.init_losses[best]), best
+    return res
+
+
+def _localize(ndf, points, query, target, s: LocalizeSettings, n_inits: int, rng, callback, also,
+              frame_inits) -> LocalizationResult:
     max_offset = None
     if s.reach is not None:
         # the cloud's radius about its centroid, robust to a few stray points of the segmentation
@@ -187,12 +222,12 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
         if frame_inits is not None:
             frame_inits = frame_inits @ make_pose(None, offset)     # the subset's own (centred) frame
         res = localize_frame(ndf, points, query[keep], target[keep],
-                             n_inits=s.n_inits, n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)),
+                             n_inits=n_inits, n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)),
                              callback=callback, also=also, max_offset=max_offset,
                              prune_after=s.prune_after, prune_keep=s.prune_keep, lr_final=s.lr_final,
                              frame_inits=frame_inits)
         return _shift_query_origin(res, offset)
-    return localize_frame(ndf, points, query, target, n_inits=s.n_inits,
+    return localize_frame(ndf, points, query, target, n_inits=n_inits,
                           n_iters=s.n_iters, lr=s.lr, seed=int(rng.integers(1 << 30)), callback=callback,
                           also=also, max_offset=max_offset, prune_after=s.prune_after, prune_keep=s.prune_keep,
                           lr_final=s.lr_final, frame_inits=frame_inits)
@@ -367,27 +402,41 @@ class RelationResult:
 
 def infer_relation(parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets, parent_points,
                    child_points, settings: LocalizeSettings | None = None, seed: int = 0,
-                   recorder=None) -> RelationResult:
+                   recorder=None, support_z: float | None = None) -> RelationResult:
     """T_B (4x4) that moves the child so that it relates to the parent as in the demonstrations.
 
-    `recorder` (a `rndf.recording.TrialRecorder`) records both optimisations."""
+    `recorder` (a `rndf.recording.TrialRecorder`) records both optimisations. `support_z`: the
+    height of the plane objects rest on (a table top, world z up); a parent cloud that reaches it
+    (`settings.support_gap`) rests there, and `settings.up_weight` then prefers the parent frames
+    whose up is the demos' (`RelationTargets.query_up`)."""
     import time
 
     t0 = time.perf_counter()
     s = settings or LocalizeSettings()
     targets.check_models(parent_ndf, child_ndf)
+    parent_points = np.asarray(parent_points)
     cb = (lambda role: recorder.localization_callback(role, s.n_iters)) if recorder else (lambda role: None)
-    on_parent = localize(parent_ndf, np.asarray(parent_points), targets.query, targets.target_parent, s,
+    prior = None
+    if s.up_weight > 0 and support_z is not None and parent_rests(parent_points, support_z, s.support_gap):
+        up = targets.query_up()
+        prior = lambda R: s.up_weight * 0.5 * (1.0 - (R @ up)[:, 2])     # noqa: E731
+    on_parent = localize(parent_ndf, parent_points, targets.query, targets.target_parent, s,
                          seed=2 * seed, callback=cb("parent"), distance=targets.distance_parent,
-                         frames=targets.frame_query_parent)
+                         frames=targets.frame_query_parent, flips="parent" in s.flip_roles, prior=prior)
     on_child = localize(child_ndf, np.asarray(child_points), targets.query, targets.target_child, s,
                         seed=2 * seed + 1, callback=cb("child"), distance=targets.distance_child,
-                        frames=targets.frame_query_child)
+                        frames=targets.frame_query_child, flips="child" in s.flip_roles)
     if recorder is not None:
         recorder.localized("parent", on_parent, targets.query)
         recorder.localized("child", on_child, targets.query)
     T_B = on_parent.pose @ np.linalg.inv(on_child.pose)
     return RelationResult(T_B, on_parent, on_child, time.perf_counter() - t0)
+
+
+def parent_rests(points: np.ndarray, support_z: float, gap: float) -> bool:
+    """Whether a cloud reaches within `gap` of the support plane at height `support_z` (its lowest
+    points, robust to a few stray ones): the object rests on it rather than being held in the air."""
+    return bool(np.quantile(np.asarray(points, float)[:, 2], 0.005) - support_z < gap)
 
 
 def evaluation_settings(targets: RelationTargets) -> LocalizeSettings:
@@ -470,14 +519,15 @@ class Relation:
                    targets, settings, patches=patches)
 
     def run(self, parent_points, child_points, seed: int = 0, views=None, recorder=None,
-            localised: tuple[np.ndarray, dict] | None = None) -> RelationRun:
+            localised: tuple[np.ndarray, dict] | None = None, support_z: float | None = None) -> RelationRun:
         """Every step of the chain, recorded. `localised` = (T_B, {role: query pose}) skips the
-        localisations (an earlier run's); `recorder` records them otherwise."""
+        localisations (an earlier run's); `recorder` records them otherwise. `support_z`: the
+        height objects rest on (`infer_relation`)."""
         import time
 
         if localised is None:
             res = infer_relation(self.parent_ndf, self.child_ndf, self.targets, parent_points, child_points,
-                                 self.settings, seed, recorder)
+                                 self.settings, seed, recorder, support_z)
             run = RelationRun(res.T_B, res.T_B, {"parent": res.parent_frame.pose, "child": res.child_frame.pose}, res)
         else:
             T_B, frames = localised
@@ -504,10 +554,12 @@ class Relation:
         self.last = run
         return run
 
-    def infer_relation(self, parent_points, child_points, seed: int = 0, views=None) -> np.ndarray:
+    def infer_relation(self, parent_points, child_points, seed: int = 0, views=None,
+                       support_z: float | None = None) -> np.ndarray:
         """T_B (4x4). With demo patches, the localised frames are registered onto the clouds
         (`rndf.inference.local_registration`); with a refiner, the energy refines the pose. With
         `views`, the `rndf.sim.DepthViews` the clouds were taken from (objects labelled `parent`
         and `child`), the clearance step follows (`rndf.inference.clearance`): the child is pushed
-        out of the parent by the shortest translation that clears it. `last` keeps every step."""
-        return self.run(parent_points, child_points, seed, views).T_B
+        out of the parent by the shortest translation that clears it. `support_z`: the height of
+        the plane objects rest on (a table top), for the parent's up prior. `last` keeps every step."""
+        return self.run(parent_points, child_points, seed, views, support_z=support_z).T_B

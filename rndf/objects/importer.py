@@ -214,13 +214,38 @@ def import_mesh(path: Path, category: str, up_axis: str, mesh_scale: float | Non
     return mesh, parts, frames, info
 
 
+def import_key(category: str, source_dir: str | Path, **settings) -> str:
+    """What an import of `source_dir` depends on: every mesh's and frames sidecar's bytes and the
+    import settings (`import_directory`'s keyword arguments)."""
+    from rndf.provenance import config_hash
+
+    files = {}
+    for path in find_meshes(source_dir):
+        side = path.with_name(f"{path.stem}.frames.json")
+        files[path.name] = [sha256_file(path), sha256_file(side) if side.is_file() else None]
+    return config_hash({"category": category, "files": files, "settings": settings})
+
+
+def cached_import(category: str, source_dir: str | Path, cache_dir: str | Path, **settings) -> Path:
+    """The instances of `source_dir` imported with `settings` (`import_directory`'s keyword
+    arguments), under `cache_dir/<key>/<category>`: imported once, reused while the meshes and
+    the settings are the same (an import solidifies and decomposes every mesh: minutes)."""
+    key = import_key(category, source_dir, **settings)
+    out = Path(cache_dir) / key[:16]
+    manifest = out / category / "manifest.json"
+    if manifest.is_file() and json.loads(manifest.read_text())["source"].get("key") == key:
+        return out / category
+    import_directory(category, source_dir, out, **settings, key=key)
+    return out / category
+
+
 def import_directory(category: str, source_dir: str | Path, out_dir: str | Path, up_axis: str = "z",
                      mesh_scale: float | None = None, height_range: Sequence[float] = (0.1, 0.1),
                      test_fraction: float = 0.2, seed: int = 0, max_instances: int | None = None,
                      val_fraction: float = 0.1,
-                     coacd_cfg: dict | None = None, shell: float | None = None) -> dict:
+                     coacd_cfg: dict | None = None, shell: float | None = None, key: str | None = None) -> dict:
     """Import every mesh under `source_dir` into `out_dir/<category>/` (replacing it as a whole);
-    `coacd_cfg`, `shell`: see `import_mesh`."""
+    `coacd_cfg`, `shell`: see `import_mesh`; `key`: `import_key`'s, kept in the manifest."""
     check_category(category)
     coacd_cfg, shell = _given_or_conf(coacd_cfg, shell)
     files = find_meshes(source_dir)
@@ -241,5 +266,6 @@ def import_directory(category: str, source_dir: str | Path, out_dir: str | Path,
                             "frames": frames, "params": info})
             names[split].append(name)
         manifest = write_manifest(tmp, category, {"kind": "import", "dir": str(source_dir),
-                                                  "up_axis": up_axis, "seed": seed}, names)
+                                                  "up_axis": up_axis, "seed": seed,
+                                                  **({"key": key} if key else {})}, names)
     return manifest

@@ -243,3 +243,58 @@ def test_targets_carry_the_query_frames_and_attaching_them_equals_a_fresh_build(
     # NDFs without a frame head: no frames
     plain = build_targets(task.name, *setup[2:], demos, n_query=30, rounds=0, settings=FAST)
     assert plain.frame_query_parent is None and plain.frame_query_child is None
+
+
+@pytest.fixture(scope="module")
+def upright_mug_scene(objects_dir, scene_cfg):
+    """The release bowl_on_mug relation and an upright mug (on the table) with a bowl in the air."""
+    from rndf.evaluation.relational import observe_views, trial_setup
+    from rndf.inference.relation import Relation
+    from rndf.sim import Scene
+
+    scene = Scene(scene_cfg)
+    setup = trial_setup(scene, "arbitrary", list_instances(objects_dir / "mug", "val"),
+                        list_instances(objects_dir / "bowl", "val"), np.random.default_rng(0))
+    parent, child, _ = observe_views(scene, setup)
+    return Relation.load("bowl_on_mug"), parent, child, scene.table_top
+
+
+def _up_cos(rel, res) -> float:
+    return float((res.parent_frame.pose[:3, :3] @ rel.targets.query_up())[2])
+
+
+def test_an_upside_down_parent_frame_is_corrected_by_the_flip_hypotheses_and_the_up_prior(upright_mug_scene):
+    import copy
+    import dataclasses
+
+    rel, parent, child, table = upright_mug_scene
+    plain = infer_relation(rel.parent_ndf, rel.child_ndf, rel.targets, parent, child, rel.settings, 0, support_z=table)
+    assert _up_cos(rel, plain) > 0.95
+    # a frame head that finds the mug upside down: its only init stays there
+    flipped = copy.copy(rel.targets)
+    flipped.frame_query_parent = rel.targets.frame_query_parent @ np.diag([1.0, -1.0, -1.0, 1.0])
+    wrong = infer_relation(rel.parent_ndf, rel.child_ndf, flipped, parent, child, rel.settings, 0, support_z=table)
+    assert _up_cos(rel, wrong) < -0.9
+    hyp = dataclasses.replace(rel.settings, flip_roles=["parent"], up_weight=0.1)
+    fixed = infer_relation(rel.parent_ndf, rel.child_ndf, flipped, parent, child, hyp, 0, support_z=table)
+    assert len(fixed.parent_frame.init_losses) == 3 and len(fixed.child_frame.init_losses) == 1
+    assert _up_cos(rel, fixed) > 0.95
+    assert np.linalg.norm(fixed.T_B[:3, 3] - plain.T_B[:3, 3]) < 0.005
+
+
+def test_the_up_prior_leaves_a_parent_in_the_air_and_the_child_alone(upright_mug_scene):
+    import dataclasses
+
+    from rndf.inference.relation import parent_rests
+
+    rel, parent, child, table = upright_mug_scene
+    assert parent_rests(parent, table, 0.01) and not parent_rests(parent + [0, 0, 0.2], table, 0.01)
+    hyp = dataclasses.replace(rel.settings, flip_roles=["parent"], up_weight=10.0)
+    # every hypothesis pays the prior but none is preferred for it in the air: the lowest loss wins
+    lifted = parent + [0, 0, 0.2]
+    chosen = infer_relation(rel.parent_ndf, rel.child_ndf, rel.targets, lifted, child, hyp, 0, support_z=table)
+    assert chosen.parent_frame.best_init == int(np.argmin(chosen.parent_frame.init_losses))
+    # the child (in an arbitrary orientation) is localised as without the prior
+    base = infer_relation(rel.parent_ndf, rel.child_ndf, rel.targets, parent, child, rel.settings, 0, support_z=table)
+    with_prior = infer_relation(rel.parent_ndf, rel.child_ndf, rel.targets, parent, child, hyp, 0, support_z=table)
+    assert np.allclose(with_prior.child_frame.pose, base.child_frame.pose)

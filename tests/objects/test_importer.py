@@ -161,3 +161,22 @@ def test_a_lidded_mugs_handle_frame_is_in_the_handle_not_the_cup(tmp_path, range
     origin, axis = inst.frame("handle")
     assert np.linalg.norm(origin - expected) < 0.01, (origin, expected)
     assert abs(abs(axis[1]) - 1) < 1e-6
+
+
+def test_an_import_is_cached_until_a_mesh_its_frames_or_a_setting_changes(tmp_path, monkeypatch):
+    import rndf.objects.importer as importer
+
+    src = tmp_path / "src"
+    src.mkdir()
+    trimesh.creation.box(extents=(5, 4, 3)).export(src / "box.obj")
+    calls = []
+    real = importer.import_directory
+    monkeypatch.setattr(importer, "import_directory", lambda *a, **k: calls.append(1) or real(*a, **k))
+    first = importer.cached_import("container", src, tmp_path / "cache", mesh_scale=0.02, coacd_cfg=FAST_COACD)
+    assert importer.cached_import("container", src, tmp_path / "cache", mesh_scale=0.02, coacd_cfg=FAST_COACD) == first
+    assert len(calls) == 1 and [i.name for i in list_instances(first)] == ["container_0000"]
+    (src / "box.frames.json").write_text(json.dumps({"frames": {"floor": {"origin": [0, 0, -1], "axis": [0, 0, 1]}}}))
+    second = importer.cached_import("container", src, tmp_path / "cache", mesh_scale=0.02, coacd_cfg=FAST_COACD)
+    assert second != first and len(calls) == 2
+    importer.cached_import("container", src, tmp_path / "cache", mesh_scale=0.03, coacd_cfg=FAST_COACD)
+    assert len(calls) == 3
