@@ -171,6 +171,17 @@ objects:
   out_dir: data/objects
   val_fraction: 0.1
   test_fraction: 0.2
+  corruption:
+    fraction: 0.0
+    splits:
+    - train
+    - val
+    kinds:
+    - faceted
+    - open_bottom
+    - open_rim
+    - holes
+    shell: 0.003
   import:
     shell: 0.003
     coacd:

@@ -44,6 +44,11 @@ objects:
   # (train: demos and training; val: every choice; test: the evaluation alone; rndf/objects/splits.py)
   val_fraction: 0.1
   test_fraction: 0.2
+  # generated instances whose visual mesh gets one defect of real assets, repaired as the importer
+  # repairs (rndf/objects/corrupt.py): this fraction of the instances of these splits; the
+  # collision parts stay clean. 0: none (the procedural test split stays clean either way by default)
+  corruption: {fraction: 0.0, splits: [train, val], kinds: [faceted, open_bottom, open_rim, holes],
+               shell: "${objects.import.shell}"}
   import:                  # user meshes (make_objects source_dir=...)
     shell: 0.003           # metres: thickness given to open or single-sided surfaces
     coacd: {threshold: 0.05, max_convex_hull: 32, resolution: 1000, mcts_iterations: 100}

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from pipelines._run import stage_main
 
@@ -24,7 +24,8 @@ def make_objects(cfg: DictConfig) -> dict:
                                 max_instances=cfg.n, coacd_cfg=cfg.objects["import"].coacd,
                                 shell=cfg.objects["import"].shell)
     return make_procedural(cfg.category.name, cfg.category.generator, cfg.out_dir, counts,
-                           cfg.seed, prof.visual_segments, prof.collision_segments)
+                           cfg.seed, prof.visual_segments, prof.collision_segments,
+                           OmegaConf.to_container(cfg.objects.corruption))
 
 
 @stage_main("make_objects")

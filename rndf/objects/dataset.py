@@ -27,11 +27,16 @@ def write_manifest(cat_dir: Path, category: str, source: dict, names: dict[str, 
 
 
 def make_procedural(category: str, ranges: Mapping, out_dir: str | Path, counts: Mapping[str, int],
-                    seed: int, visual_segments: int = 48, collision_segments: int = 16) -> dict:
+                    seed: int, visual_segments: int = 48, collision_segments: int = 16,
+                    corruption: Mapping | None = None) -> dict:
     """Generate `counts` (split -> number: train, val, test) instances into `out_dir/<category>/`,
     replacing it as a whole: the first are train, then val, then test.
 
     Instance i depends only on (seed, category, i): growing the last split keeps earlier instances.
+    `corruption` ({fraction, splits, kinds, shell}, conf/config.yaml `objects.corruption`): that
+    fraction of the instances of those splits get one of the kinds' defects in their visual mesh,
+    repaired as the importer repairs (`rndf.objects.corrupt`); their collision parts stay clean.
+    The draw has its own random stream, so the shapes are those of an uncorrupted run.
     """
     check_category(category)
     ensure_dir(out_dir)
@@ -43,11 +48,34 @@ def make_procedural(category: str, ranges: Mapping, out_dir: str | Path, counts:
             name = f"{category}_{i:04d}"
             shape = generate(category, ranges, rng_for(seed, category, i), visual_segments,
                              collision_segments)
-            write_shape(tmp, name, shape, {"split": split, "source": "procedural", "seed": seed,
-                                           "index": i})
+            meta = {"split": split, "source": "procedural", "seed": seed, "index": i}
+            defect = _corruption_of(corruption, split, rng_for(seed, category, i, "corrupt"))
+            write_shape(tmp, name, shape, meta, visual=None if defect is None else
+                        _corrupted(shape, defect, corruption, meta))
             names[split].append(name)
-        manifest = write_manifest(tmp, category, {"kind": "procedural", "seed": seed,
-                                                  "ranges": {k: list(v) for k, v in ranges.items()},
-                                                  "visual_segments": visual_segments,
-                                                  "collision_segments": collision_segments}, names)
+        source = {"kind": "procedural", "seed": seed, "ranges": {k: list(v) for k, v in ranges.items()},
+                  "visual_segments": visual_segments, "collision_segments": collision_segments}
+        if corruption and float(corruption["fraction"]) > 0:
+            source["corruption"] = dict(corruption)
+        manifest = write_manifest(tmp, category, source, names)
     return manifest
+
+
+def _corruption_of(corruption: Mapping | None, split: str, rng) -> tuple[str, object] | None:
+    """(kind, rng) for an instance that gets a defect, else None."""
+    if not corruption or float(corruption["fraction"]) <= 0 or split not in corruption["splits"]:
+        return None
+    if rng.uniform() >= float(corruption["fraction"]):
+        return None
+    kinds = list(corruption["kinds"])
+    return kinds[int(rng.integers(len(kinds)))], rng
+
+
+def _corrupted(shape, defect, corruption: Mapping, meta: dict):
+    from rndf.objects.corrupt import corrupt_visual
+    from rndf.objects.meshio import manifold_arrays
+
+    kind, rng = defect
+    v, f, info = corrupt_visual(*manifold_arrays(shape.visual), kind, rng, float(corruption["shell"]))
+    meta["corruption"] = {k: (round(float(x), 7) if isinstance(x, float) else x) for k, x in info.items()}
+    return v, f

@@ -93,9 +93,11 @@ def write_instance(out_dir: Path, name: str, visual: tuple[np.ndarray, np.ndarra
                           out_dir / f"{name}_collision.obj", meta)
 
 
-def write_shape(out_dir: Path, name: str, shape: Shape, extra_meta: dict) -> ObjectInstance:
+def write_shape(out_dir: Path, name: str, shape: Shape, extra_meta: dict,
+                visual: tuple[np.ndarray, np.ndarray] | None = None) -> ObjectInstance:
+    """A generated instance; `visual` (verts, faces) replaces the shape's visual mesh (a corrupted one)."""
     meta = {"category": shape.category,
             "params": {k: round(float(v), 7) for k, v in sorted(shape.params.items())},
             "frames": {k: f.to_json() for k, f in shape.frames.items()}, **extra_meta}
-    return write_instance(out_dir, name, manifold_arrays(shape.visual),
+    return write_instance(out_dir, name, manifold_arrays(shape.visual) if visual is None else visual,
                           [manifold_arrays(p) for p in shape.parts], meta)
