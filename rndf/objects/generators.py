@@ -49,11 +49,22 @@ def make_mug(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sha
     a_z = p("handle_half_height")  # centre-line ellipse semi-axis, vertical
     r_h = p("handle_radius")       # tube radius
     z_frac = p("handle_height")    # where the handle centre sits, as a fraction of the free span
+    # drawn after the ranges above, so that zero-width ranges give the mugs those alone give
+    squareness = p("handle_squareness")   # superellipse exponent of the centre line: 2 = ellipse
+    recess = p("base_recess")              # depth of the underside's recess inside a foot ring
+    foot = p("foot_width")                 # radial width of that foot ring
 
     def r_out(z):
         return r_bot + (r_top - r_bot) * z / h
 
-    body_profile = [(0, 0), (r_bot, 0), (r_top, h), (r_top - t, h), (r_out(tb) - t, tb), (0, tb)]
+    recess = min(recess, tb - 0.002)
+    if recess > 1e-4 and foot > 1e-4:      # a foot ring: the underside recessed inside it
+        r_in = max(r_bot - foot, 0.004)
+        body_profile = [(0, recess), (r_in, recess), (r_in, 0), (r_bot, 0), (r_top, h), (r_top - t, h),
+                        (r_out(tb) - t, tb), (0, tb)]
+    else:
+        recess = 0.0
+        body_profile = [(0, 0), (r_bot, 0), (r_top, h), (r_top - t, h), (r_out(tb) - t, tb), (0, tb)]
     cavity = [(0, tb), (r_out(tb) - t, tb), (r_out(h + 0.01) - t, h + 0.01), (0, h + 0.01)]
     lo, hi = a_z + r_h + 0.003, h - a_z - r_h - 0.003
     z_c = lo + z_frac * max(hi - lo, 0.0)
@@ -61,7 +72,11 @@ def make_mug(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sha
     # the arc ends where the centre line reaches the middle of the wall
     end = np.pi / 2 + np.arcsin(min(t / (2 * a_x), 0.9))
     theta = np.linspace(-end, end, 13)
-    centre_line = np.stack([x_c + a_x * np.cos(theta), np.zeros_like(theta), z_c + a_z * np.sin(theta)], 1)
+
+    def superellipse(u):   # |cos|^(2/n), |sin|^(2/n) with signs: n = 2 an ellipse, larger squarer
+        return np.sign(u) * np.abs(u) ** (2.0 / squareness)
+    centre_line = np.stack([x_c + a_x * superellipse(np.cos(theta)), np.zeros_like(theta),
+                            z_c + a_z * superellipse(np.sin(theta))], 1)
     handle = tube_along_curve(centre_line, r_h)
     body, hollow = _revolve(body_profile, visual_segments), _revolve(cavity, visual_segments)
     visual = union([body, *handle]) - hollow
@@ -83,7 +98,8 @@ def make_mug(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sha
         "rim": Frame(np.array([0.0, 0.0, h]), np.array([0.0, 0.0, 1.0])),
         "bottom": Frame(np.zeros(3), np.array([0.0, 0.0, -1.0])),
     }
-    derived = {"handle_hole_width": a_x - r_h, "handle_hole_height": 2 * (a_z - r_h), "handle_z": z_c}
+    derived = {"handle_hole_width": a_x - r_h, "handle_hole_height": 2 * (a_z - r_h), "handle_z": z_c,
+               "base_recess_used": recess}
     return Shape("mug", visual, parts, frames, {**p.values, **derived})
 
 

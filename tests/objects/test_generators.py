@@ -64,9 +64,25 @@ def test_convex_parts_reproduce_the_visual_solid(category, ranges):
         assert (in_visual == in_parts).mean() >= 0.95
 
 
-def test_mug_handle_hole_passes_a_1cm_rod(ranges):
+def _widened_mug(ranges) -> dict:
+    """Mug ranges with square-ish handles and recessed bases on foot rings."""
+    return {**ranges["mug"], "handle_squareness": [2.0, 6.0], "base_recess": [0.0, 0.006], "foot_width": [0.003, 0.012]}
+
+
+def test_widened_mugs_stand_on_a_foot_ring_around_a_recessed_base(ranges):
     for seed in SEEDS:
-        shape = generate("mug", ranges["mug"], np.random.default_rng(seed), 48, 16)
+        shape = generate("mug", _widened_mug(ranges), np.random.default_rng(seed), 48, 16)
+        assert shape.visual.genus() == 1, f"seed {seed}"
+        recess = shape.params["base_recess_used"]
+        v, _ = manifold_arrays(shape.visual)
+        centre = v[np.linalg.norm(v[:, :2], axis=1) < 0.003]
+        assert np.isclose(v[:, 2].min(), 0.0) and np.isclose(centre[:, 2].min(), recess, atol=1e-9)
+
+
+@pytest.mark.parametrize("widened", [False, True])
+def test_mug_handle_hole_passes_a_1cm_rod(ranges, widened):
+    for seed in SEEDS:
+        shape = generate("mug", _widened_mug(ranges) if widened else ranges["mug"], np.random.default_rng(seed), 48, 16)
         origin, axis = shape.frames["handle"].origin, shape.frames["handle"].axis
         assert abs(np.linalg.norm(axis) - 1) < 1e-9
         # a 1 cm diameter rod, 30 cm long, along the handle axis through the hole centre
