@@ -90,8 +90,13 @@ def make_mug(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sha
         visual = union([body, *handle]) - hollow
     k = radial_match(visual_segments, collision_segments)
     wall_cell = [(r_out(tb) - t, tb), (r_out(tb), tb), (r_top, h), (r_top - t, h)]
-    parts = [frustum(0.0, tb, k * r_bot, k * r_out(tb), collision_segments),
-             *revolve_cell_parts(wall_cell, collision_segments, k), *handle]
+    if recess > 0:      # the foot ring, then the bottom above the recess
+        ring = [(r_in, 0.0), (r_bot, 0.0), (r_out(recess), recess), (r_in, recess)]
+        base = [*revolve_cell_parts(ring, collision_segments, k),
+                frustum(recess, tb, k * r_out(recess), k * r_out(tb), collision_segments)]
+    else:
+        base = [frustum(0.0, tb, k * r_bot, k * r_out(tb), collision_segments)]
+    parts = [*base, *revolve_cell_parts(wall_cell, collision_segments, k), *handle]
     hole_x = x_c + (a_x - r_h) / 2
     frames = {
         "handle": Frame(np.array([hole_x, 0.0, z_c]), np.array([0.0, 1.0, 0.0])),
@@ -109,6 +114,8 @@ def make_bowl(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sh
     r_foot = R * p("foot_ratio")
     t = p("wall")
     k_curve = p("curvature")
+    # drawn after the ranges above, so that zero-width ranges give the bowls those alone give
+    foot_h = p("foot_height")     # a foot ring this tall under the bowl (0: the bowl stands on its base)
     n_levels = 6
 
     zs = h * np.linspace(0.0, 1.0, n_levels + 1) ** 1.5   # denser near the bottom, where it bends
@@ -120,15 +127,28 @@ def make_bowl(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sh
     inner = outer + t * np.stack([-tangent[:, 1], tangent[:, 0]], 1)
     inner[-1] = (outer[-1, 0] - t / tangent[-1, 1], h)    # a level rim at z = h
     profile = [(0, 0), *outer, *inner[::-1], (0, inner[0, 1])]
-    visual = _revolve(profile, visual_segments)
     k = radial_match(visual_segments, collision_segments)
-    parts = [frustum(0.0, inner[0, 1], k * r_foot, k * inner[0, 0], collision_segments)]
+    if foot_h > 1e-4:
+        # the bowl raised onto a ring at its foot: the underside inside the ring stays open
+        ring_in = max(r_foot - max(t, 0.003), 0.004)
+        profile = [(0, foot_h), (ring_in, foot_h), (ring_in, 0), (r_foot, 0),
+                   *[(r, z + foot_h) for r, z in outer], *[(r, z + foot_h) for r, z in inner[::-1]],
+                   (0, inner[0, 1] + foot_h)]
+        outer, inner = outer + [0, foot_h], inner + [0, foot_h]
+    visual = _revolve(profile, visual_segments)
+    if foot_h > 1e-4:
+        ring = [(ring_in, 0.0), (r_foot, 0.0), (r_foot, foot_h), (ring_in, foot_h)]
+        parts = [*revolve_cell_parts(ring, collision_segments, k),
+                 frustum(foot_h, inner[0, 1], k * r_foot, k * inner[0, 0], collision_segments)]
+    else:
+        parts = [frustum(0.0, inner[0, 1], k * r_foot, k * inner[0, 0], collision_segments)]
     for j in range(n_levels):
         cell = [inner[j], outer[j], outer[j + 1], inner[j + 1]]
         parts.extend(revolve_cell_parts(cell, collision_segments, k))
-    frames = {"rim": Frame(np.array([0.0, 0.0, h]), np.array([0.0, 0.0, 1.0])),
+    top = h + foot_h if foot_h > 1e-4 else h
+    frames = {"rim": Frame(np.array([0.0, 0.0, top]), np.array([0.0, 0.0, 1.0])),
               "bottom": Frame(np.zeros(3), np.array([0.0, 0.0, -1.0]))}
-    return Shape("bowl", visual, parts, frames, {**p.values, "height": h})
+    return Shape("bowl", visual, parts, frames, {**p.values, "height": top})
 
 
 def make_bottle(p: ParamDraw, visual_segments: int, collision_segments: int) -> Shape:
@@ -138,20 +158,35 @@ def make_bottle(p: ParamDraw, visual_segments: int, collision_segments: int) -> 
     r_n = r_b * p("neck_ratio")
     h_n = p("neck_height")
     lip = p("lip")
+    # drawn after the ranges above, so that zero-width ranges give the bottles those alone give
+    punt = p("punt")              # depth of the recess in the base (a wine bottle's punt)
+    cap_h = p("cap_height")       # a screw cap this tall over the neck (0: none)
     # a rounded shoulder: radius follows a quarter cosine from the body to the neck
     s = np.linspace(0.0, 1.0, 5)
     shoulder = [(r_n + (r_b - r_n) * np.cos(np.pi / 2 * u), h_b + h_s * u) for u in s]
     z_neck = h_b + h_s
     z_top = z_neck + h_n
-    profile = [(0, 0), (r_b, 0), *shoulder, (r_n, z_top - 0.004), (r_n + lip, z_top - 0.004),
-               (r_n + lip, z_top), (0, z_top)]
+    base = [(0, 0), (r_b, 0)]
+    if punt > 1e-4:   # the base recessed inside a rim of 15 % of the radius
+        base = [(0, punt), (0.85 * r_b, 0), (r_b, 0)]
+    top = [(r_n, z_top - 0.004), (r_n + lip, z_top - 0.004), (r_n + lip, z_top), (0, z_top)]
+    if cap_h > 1e-4:  # a cap over the top of the neck, wider than the lip
+        r_cap = r_n + lip + 0.0015
+        top = [(r_n, z_top - cap_h), (r_cap, z_top - cap_h), (r_cap, z_top + 0.002), (0, z_top + 0.002)]
+        z_top += 0.002
+    profile = [*base, *shoulder, *top]
     visual = _revolve(profile, visual_segments)
     k = radial_match(visual_segments, collision_segments)
     parts = [frustum(0.0, h_b, k * r_b, k * r_b, collision_segments)]
     for (ra, za), (rb_, zb) in zip(shoulder[:-1], shoulder[1:]):
         parts.append(frustum(za, zb, k * ra, k * rb_, collision_segments))
-    parts.append(frustum(z_neck, z_top - 0.004, k * r_n, k * r_n, collision_segments))
-    parts.append(frustum(z_top - 0.004, z_top, k * (r_n + lip), k * (r_n + lip), collision_segments))
+    if cap_h > 1e-4:
+        z_cap = z_top - 0.002 - cap_h
+        parts.append(frustum(z_neck, z_cap, k * r_n, k * r_n, collision_segments))
+        parts.append(frustum(z_cap, z_top, k * r_cap, k * r_cap, collision_segments))
+    else:
+        parts.append(frustum(z_neck, z_top - 0.004, k * r_n, k * r_n, collision_segments))
+        parts.append(frustum(z_top - 0.004, z_top, k * (r_n + lip), k * (r_n + lip), collision_segments))
     frames = {"top": Frame(np.array([0.0, 0.0, z_top]), np.array([0.0, 0.0, 1.0])),
               "bottom": Frame(np.zeros(3), np.array([0.0, 0.0, -1.0]))}
     return Shape("bottle", visual, parts, frames, {**p.values, "height": z_top})

@@ -29,10 +29,21 @@ def _inside_parts(parts: list[Manifold], pts: np.ndarray) -> np.ndarray:
     return inside
 
 
-@pytest.mark.parametrize("category", CATEGORIES)
-def test_instances_are_single_watertight_solids(category, ranges):
+# the ranges that widen the generators (real objects' foot rings, recessed bases, caps, square-ish
+# handles); their defaults are zero-width, giving the shapes the other ranges alone give
+WIDENED = {"mug": {"handle_squareness": [2.0, 6.0], "base_recess": [0.0, 0.006], "foot_width": [0.003, 0.012]},
+           "bowl": {"foot_height": [0.003, 0.012]}, "bottle": {"punt": [0.002, 0.02], "cap_height": [0.002, 0.02]}}
+SHAPES = [(c, False) for c in CATEGORIES] + [(c, True) for c in WIDENED]
+
+
+def _ranges(ranges, category, widened):
+    return {**ranges[category], **(WIDENED[category] if widened else {})}
+
+
+@pytest.mark.parametrize("category, widened", SHAPES)
+def test_instances_are_single_watertight_solids(category, widened, ranges):
     for seed in SEEDS:
-        shape = generate(category, ranges[category], np.random.default_rng(seed), 48, 16)
+        shape = generate(category, _ranges(ranges, category, widened), np.random.default_rng(seed), 48, 16)
         v, f = manifold_arrays(shape.visual)
         mesh = trimesh.Trimesh(v, f, process=False)
         assert mesh.is_watertight and mesh.is_winding_consistent, (category, seed)
@@ -42,11 +53,11 @@ def test_instances_are_single_watertight_solids(category, ranges):
         assert set(shape.frames) == REQUIRED_FRAMES[category]
 
 
-@pytest.mark.parametrize("category", CATEGORIES)
-def test_convex_parts_reproduce_the_visual_solid(category, ranges):
+@pytest.mark.parametrize("category, widened", SHAPES)
+def test_convex_parts_reproduce_the_visual_solid(category, widened, ranges):
     rng = np.random.default_rng(123)
     for seed in SEEDS[:3]:
-        shape = generate(category, ranges[category], np.random.default_rng(seed), 48, 16)
+        shape = generate(category, _ranges(ranges, category, widened), np.random.default_rng(seed), 48, 16)
         for part in shape.parts:
             pv, pf = manifold_arrays(part)
             assert trimesh.Trimesh(pv, pf).is_convex
@@ -66,7 +77,7 @@ def test_convex_parts_reproduce_the_visual_solid(category, ranges):
 
 def _widened_mug(ranges) -> dict:
     """Mug ranges with square-ish handles and recessed bases on foot rings."""
-    return {**ranges["mug"], "handle_squareness": [2.0, 6.0], "base_recess": [0.0, 0.006], "foot_width": [0.003, 0.012]}
+    return _ranges(ranges, "mug", True)
 
 
 def test_widened_mugs_stand_on_a_foot_ring_around_a_recessed_base(ranges):
@@ -77,6 +88,16 @@ def test_widened_mugs_stand_on_a_foot_ring_around_a_recessed_base(ranges):
         v, _ = manifold_arrays(shape.visual)
         centre = v[np.linalg.norm(v[:, :2], axis=1) < 0.003]
         assert np.isclose(v[:, 2].min(), 0.0) and np.isclose(centre[:, 2].min(), recess, atol=1e-9)
+
+
+@pytest.mark.parametrize("category, key, frame", [("bowl", "foot_height", "rim"), ("bottle", "punt", "top")])
+def test_widened_bowls_and_bottles_keep_their_frames_on_the_new_geometry(category, key, frame, ranges):
+    for seed in SEEDS:
+        shape = generate(category, _ranges(ranges, category, True), np.random.default_rng(seed), 48, 16)
+        v, _ = manifold_arrays(shape.visual)
+        centre = v[np.linalg.norm(v[:, :2], axis=1) < 1e-6]
+        assert np.isclose(centre[:, 2].min(), shape.params[key], atol=1e-9), f"seed {seed}"   # the raised underside
+        assert np.isclose(shape.frames[frame].origin[2], v[:, 2].max()), f"seed {seed}"
 
 
 @pytest.mark.parametrize("widened", [False, True])
