@@ -224,6 +224,9 @@ def make_container(p: ParamDraw, visual_segments: int, collision_segments: int) 
     t = p("wall")
     tf = p("floor")
     lean = np.tan(np.deg2rad(p("wall_tilt_deg")))
+    # drawn after the ranges above, so that a zero-width range gives the boxes those alone give
+    if p("round") >= 0.5:      # a round (elliptic) bin instead of a box
+        return _round_bin(p, X, Y, H, t, tf, lean, visual_segments, collision_segments)
 
     def wall(axis: int, sign: float) -> Manifold:
         half = (X / 2, Y / 2)
@@ -243,6 +246,33 @@ def make_container(p: ParamDraw, visual_segments: int, collision_segments: int) 
     walls = [wall(a, s) for a in (0, 1) for s in (-1.0, 1.0)]
     parts = [floor, *walls]
     visual = union(parts)
+    frames = {"floor": Frame(np.array([0.0, 0.0, tf]), np.array([0.0, 0.0, 1.0]))}
+    return Shape("container", visual, parts, frames, p.values)
+
+
+def _round_bin(p: ParamDraw, X: float, Y: float, H: float, t: float, tf: float, lean: float,
+               visual_segments: int, collision_segments: int) -> Shape:
+    """An elliptic bin with semi-axes X/2, Y/2 at the floor, walls `t` thick leaning out by `lean`."""
+    def ring(n: int, z: float, inset: float, k: float = 1.0) -> np.ndarray:
+        a = np.linspace(0, 2 * np.pi, n, endpoint=False)
+        rx, ry = k * (X / 2 + z * lean - inset), k * (Y / 2 + z * lean - inset)
+        return np.stack([rx * np.cos(a), ry * np.sin(a), np.full(n, z)], 1)
+
+    def pieces(n: int, k: float = 1.0) -> list[Manifold]:
+        out = []
+        for i in range(n):
+            j = [i, (i + 1) % n]
+            out.append(hull(np.vstack([ring(n, z, inset, k)[j] for z in (0.0, H) for inset in (0.0, t)])))
+        return out
+    floor_pts = ring(visual_segments, 0.0, 0.0)
+    floor = hull(np.vstack([floor_pts, floor_pts + [0, 0, tf]]))
+    # a bin is wider than a cup and its wall as thin: twice the collision segments keep the parts'
+    # wall on the visual one; coarser polygons scaled to the same mean radius
+    n = 2 * collision_segments
+    k = radial_match(visual_segments, n)
+    coarse = ring(n, 0.0, 0.0, k)
+    parts = [hull(np.vstack([coarse, coarse + [0, 0, tf]])), *pieces(n, k)]
+    visual = union([floor, *pieces(visual_segments)])
     frames = {"floor": Frame(np.array([0.0, 0.0, tf]), np.array([0.0, 0.0, 1.0]))}
     return Shape("container", visual, parts, frames, p.values)
 

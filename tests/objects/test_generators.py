@@ -32,7 +32,8 @@ def _inside_parts(parts: list[Manifold], pts: np.ndarray) -> np.ndarray:
 # the ranges that widen the generators (real objects' foot rings, recessed bases, caps, square-ish
 # handles); their defaults are zero-width, giving the shapes the other ranges alone give
 WIDENED = {"mug": {"handle_squareness": [2.0, 6.0], "base_recess": [0.0, 0.006], "foot_width": [0.003, 0.012]},
-           "bowl": {"foot_height": [0.003, 0.012]}, "bottle": {"punt": [0.002, 0.02], "cap_height": [0.002, 0.02]}}
+           "bowl": {"foot_height": [0.003, 0.012]}, "bottle": {"punt": [0.002, 0.02], "cap_height": [0.002, 0.02]},
+           "container": {"round": [0.5, 1.0]}}
 SHAPES = [(c, False) for c in CATEGORIES] + [(c, True) for c in WIDENED]
 
 
