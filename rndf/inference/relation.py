@@ -42,9 +42,10 @@ class LocalizeSettings:
     prune_after: int | list[int] | None = None  # after this many iterations only the prune_keep best inits go on (lists: in stages)
     prune_keep: int | list[int] | None = None
     frame_inits: int = 0           # this many inits from the demos' query poses on the predicted object frame
-    # the roles (parent, child) whose frame inits also start turned upside down (180 degrees about the
-    # query frame's x and its y axis): hypotheses an up-down ambiguity of the descriptors would hide
+    # the roles (parent, child) whose frame inits also start turned by each of `turns_deg` about the
+    # query frame's x and its y axis (180: upside down): hypotheses an ambiguity of the descriptors hides
     flip_roles: list[str] = field(default_factory=list)
+    turns_deg: list[float] = field(default_factory=lambda: [180.0])
     # a parent resting on the support plane: each init's final loss + up_weight x (1 - cos)/2 of its
     # query frame's up against the demos' (they rest too) picks the result (0: the loss alone)
     up_weight: float = 0.0
@@ -174,8 +175,8 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
     """`localize_frame` with the settings `s` on a subsampled cloud. `distance` (M,): the query
     points' target distances to the cloud, used when `s.surface_weight` > 0. `frames` (k, 4, 4):
     the query set's poses in the predicted object frame (`RelationTargets.frame_query_*`), the
-    first `s.frame_inits` of them initial poses; with `flips`, each of them upside down too (two
-    more inits each). `prior((n, 3, 3) rotations) -> (n,)` costs added to the inits' final
+    first `s.frame_inits` of them initial poses; with `flips`, each of them turned by each of
+    `s.turns_deg` about its x and its y axis too (two more inits per turn). `prior((n, 3, 3) rotations) -> (n,)` costs added to the inits' final
     losses to pick the result (None: the lowest loss)."""
     rng = np.random.default_rng(seed)
     also = [MatchTerm(m.ndf, _subsample(m.points, s.n_points, rng), m.target, m.weight) for m in also]
@@ -194,8 +195,10 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
         frame_inits = np.asarray(frames, float)[:s.frame_inits]
     n_inits = s.n_inits
     if flips and frame_inits is not None:
-        frame_inits = np.concatenate([frame_inits @ make_pose(Rotation.from_rotvec(axis).as_matrix(), np.zeros(3))
-                                      for axis in ([0, 0, 0], [np.pi, 0, 0], [0, np.pi, 0])])
+        turns = [np.zeros(3)] + [np.deg2rad(a) * np.asarray(axis, float) for a in s.turns_deg
+                                 for axis in ([1, 0, 0], [0, 1, 0])]
+        frame_inits = np.concatenate([frame_inits @ make_pose(Rotation.from_rotvec(r).as_matrix(), np.zeros(3))
+                                      for r in turns])
         n_inits += len(frame_inits) - min(s.frame_inits, len(frames))
     res = _localize(ndf, points, query, target, s, n_inits, rng, callback, also, frame_inits)
     if prior is not None:

@@ -263,21 +263,27 @@ def _up_cos(rel, res) -> float:
     return float((res.parent_frame.pose[:3, :3] @ rel.targets.query_up())[2])
 
 
-def test_an_upside_down_parent_frame_is_corrected_by_the_flip_hypotheses_and_the_up_prior(upright_mug_scene):
+@pytest.mark.parametrize("turn_deg, turns, wrong_up", [(180, [180.0], (-1.0, -0.9)), (90, [90.0, 180.0, 270.0], (-0.3, 0.3))])
+def test_an_upside_down_or_tilted_parent_frame_is_corrected_by_the_hypotheses_and_the_up_prior(
+        upright_mug_scene, turn_deg, turns, wrong_up):
     import copy
     import dataclasses
+
+    from scipy.spatial.transform import Rotation
 
     rel, parent, child, table = upright_mug_scene
     plain = infer_relation(rel.parent_ndf, rel.child_ndf, rel.targets, parent, child, rel.settings, 0, support_z=table)
     assert _up_cos(rel, plain) > 0.95
-    # a frame head that finds the mug upside down: its only init stays there
-    flipped = copy.copy(rel.targets)
-    flipped.frame_query_parent = rel.targets.frame_query_parent @ np.diag([1.0, -1.0, -1.0, 1.0])
-    wrong = infer_relation(rel.parent_ndf, rel.child_ndf, flipped, parent, child, rel.settings, 0, support_z=table)
-    assert _up_cos(rel, wrong) < -0.9
-    hyp = dataclasses.replace(rel.settings, flip_roles=["parent"], up_weight=0.1)
-    fixed = infer_relation(rel.parent_ndf, rel.child_ndf, flipped, parent, child, hyp, 0, support_z=table)
-    assert len(fixed.parent_frame.init_losses) == 3 and len(fixed.child_frame.init_losses) == 1
+    # a frame head that finds the mug upside down or on its side: its only init stays there
+    turned = copy.copy(rel.targets)
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_euler("x", turn_deg, degrees=True).as_matrix()
+    turned.frame_query_parent = rel.targets.frame_query_parent @ T
+    wrong = infer_relation(rel.parent_ndf, rel.child_ndf, turned, parent, child, rel.settings, 0, support_z=table)
+    assert wrong_up[0] <= _up_cos(rel, wrong) <= wrong_up[1]
+    hyp = dataclasses.replace(rel.settings, flip_roles=["parent"], turns_deg=turns, up_weight=0.1)
+    fixed = infer_relation(rel.parent_ndf, rel.child_ndf, turned, parent, child, hyp, 0, support_z=table)
+    assert len(fixed.parent_frame.init_losses) == 1 + 2 * len(turns) and len(fixed.child_frame.init_losses) == 1
     assert _up_cos(rel, fixed) > 0.95
     assert np.linalg.norm(fixed.T_B[:3, 3] - plain.T_B[:3, 3]) < 0.005
 

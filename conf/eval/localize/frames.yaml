@@ -15,9 +15,11 @@ surface_clip: 0.1       # metres
 prune_after: null       # after this many iterations (a list: in stages) only the prune_keep best inits go on
 prune_keep: null
 frame_inits: 1          # inits from the targets' query frames (the rest random)
-# roles whose frame inits also start upside down (180 degrees about the query frame's x and y
-# axes: two more inits each) and the weight of the parent's up prior that chooses among them when
-# the parent rests on the table (rndf.inference.relation.infer_relation; docs/relational.md)
+# roles whose frame inits also start turned by each of turns_deg about the query frame's x and y
+# axes (two more inits per turn; 180: upside down) and the weight of the parent's up prior that
+# chooses among them when the parent rests on the table (rndf.inference.relation.infer_relation;
+# docs/relational.md)
 flip_roles: []
+turns_deg: [180.0]
 up_weight: 0.0
 support_gap: 0.01       # metres: a parent cloud this close to the table top rests on it
