@@ -32,17 +32,31 @@ def evaluation_instances(cfg: DictConfig, role: str):
     side = cfg.task[role]
     category = side.category
     if side.get("mesh_dir"):    # a task's own file may leave mesh_dir out (TaskSpec needs only the category)
-        cat_cfg = OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "category" / f"{category}.yaml")
-        imported = cached_import(category, side.mesh_dir, Path(cfg.data_root) / "imported",
-                                 height_range=list(cat_cfg.import_height), val_fraction=0.0, test_fraction=1.0,
-                                 coacd_cfg=OmegaConf.to_container(cfg.objects["import"].coacd),
-                                 shell=float(cfg.objects["import"].shell))
-        found = list_instances(imported)
+        cache, settings = _import_settings(cfg, role)
+        found = list_instances(cached_import(category, side.mesh_dir, cache, **settings))
     else:
         found = list_instances(Path(cfg.objects_dir) / category, cfg.eval.split)
     if not found:
         raise RndfError(f"no {category} instances to evaluate on")
     return found
+
+
+def _import_settings(cfg: DictConfig, role: str) -> tuple[Path, dict]:
+    """(cache dir, settings) a role's `mesh_dir` is imported with (`rndf.objects.importer.cached_import`)."""
+    category = cfg.task[role].category
+    cat_cfg = OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "category" / f"{category}.yaml")
+    return Path(cfg.data_root) / "imported", {
+        "height_range": list(cat_cfg.import_height), "val_fraction": 0.0, "test_fraction": 1.0,
+        "coacd_cfg": OmegaConf.to_container(cfg.objects["import"].coacd), "shell": float(cfg.objects["import"].shell)}
+
+
+def imported_manifest(cfg: DictConfig, role: str) -> Path:
+    """The manifest of a role's imported `mesh_dir` in the import cache."""
+    from rndf.objects.importer import import_key
+
+    cache, settings = _import_settings(cfg, role)
+    category = cfg.task[role].category
+    return cache / import_key(category, cfg.task[role].mesh_dir, **settings)[:16] / category / "manifest.json"
 
 
 def placer(cfg: DictConfig):
@@ -74,7 +88,9 @@ def provenance(cfg: DictConfig, task) -> dict:
         inputs.append(str(Path(cfg.eval.predictions_from) / "trials.jsonl"))
     for role in ("parent", "child"):
         side = cfg.task[role]
-        if not side.get("mesh_dir"):   # optional, as in evaluation_instances
+        if side.get("mesh_dir"):   # optional, as in evaluation_instances: the imported instances' manifest
+            inputs.append(str(imported_manifest(cfg, role)))
+        else:
             inputs.append(str(Path(cfg.objects_dir) / side.category / "manifest.json"))
     resolved = OmegaConf.to_container(cfg, resolve=True)
     return {**git_revision(), "config_sha256": config_hash(resolved), "source_sha256": source_hash(), "stage": "evaluate",

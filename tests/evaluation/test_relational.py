@@ -521,3 +521,32 @@ def test_version_2_records_are_read_and_summarise_to_their_committed_metrics(run
             assert r.poses.localised is None and r.frames == QueryFrames() and r.steps.clearance == info["placement"]
             assert r.steps.method == {k: v for k, v in info.items() if k not in ("T_B_before_placement", "placement")}
         assert TrialRecord.from_json(json.loads(json.dumps(r.to_json()))) == r
+
+
+def test_an_evaluation_on_imported_meshes_imports_them_once_and_records_them(tmp_path, objects_dir, monkeypatch):
+    import json
+
+    import trimesh
+
+    import rndf.objects.importer as importer
+    from rndf.evaluation.runner import evaluate
+
+    src = tmp_path / "bowls"
+    src.mkdir()
+    trimesh.creation.cylinder(radius=0.06, height=0.05, sections=32).apply_translation((0, 0, 0.025)).export(src / "puck.obj")
+    calls = []
+    real = importer.import_directory
+    monkeypatch.setattr(importer, "import_directory", lambda *a, **k: calls.append(1) or real(*a, **k))
+
+    def run(out):
+        return compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", f"data_root={tmp_path}/data",
+                                           f"eval.out_dir={out}", "eval.n_trials=1", "eval.method=oracle",
+                                           f"task.child.mesh_dir={src}", "objects.import.coacd.threshold=0.2",
+                                           "objects.import.coacd.max_convex_hull=4", "objects.import.coacd.resolution=300",
+                                           "objects.import.coacd.mcts_iterations=20"])
+    evaluate(run(tmp_path / "a"))
+    evaluate(run(tmp_path / "b"))
+    assert len(calls) == 1                          # the second evaluation reads the cache
+    inputs = json.loads((tmp_path / "b" / "provenance.json").read_text())["inputs"]
+    imported = [p for p in inputs if p.startswith(f"{tmp_path}/data/imported/") and p.endswith("/bowl/manifest.json")]
+    assert len(imported) == 1 and f"{objects_dir}/mug/manifest.json" in inputs
