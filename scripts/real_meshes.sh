@@ -4,12 +4,12 @@
 # arbitrary, 20 trials per cell, one torch thread. Development and validation only, never reported
 # as test figures.
 #   scripts/real_meshes.sh                     # cells with a finished metrics.json are skipped
-#   ROOT=outputs/real_meshes/prior EXTRA="eval.some.key=value" scripts/real_meshes.sh
+#   ROOT=metrics/real_meshes/hypotheses EXTRA="eval.localize.flip_roles=[parent] eval.localize.up_weight=0.1" scripts/real_meshes.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
 MESHES=${MESHES:-data/dev_meshes}
-ROOT=${ROOT:-metrics/real_meshes}
+ROOT=${ROOT:-metrics/real_meshes/defaults}
 N=${N:-20}
 METHOD=${METHOD:-rndf}
 read -r -a extra <<< "${EXTRA:-}"
