@@ -32,31 +32,17 @@ def evaluation_instances(cfg: DictConfig, role: str):
     side = cfg.task[role]
     category = side.category
     if side.get("mesh_dir"):    # a task's own file may leave mesh_dir out (TaskSpec needs only the category)
-        cache, settings = _import_settings(cfg, role)
-        found = list_instances(cached_import(category, side.mesh_dir, cache, **settings))
+        cat_cfg = OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "category" / f"{category}.yaml")
+        imported = cached_import(category, side.mesh_dir, Path(cfg.data_root) / "imported",
+                                 height_range=list(cat_cfg.import_height), val_fraction=0.0, test_fraction=1.0,
+                                 coacd_cfg=OmegaConf.to_container(cfg.objects["import"].coacd),
+                                 shell=float(cfg.objects["import"].shell))
+        found = list_instances(imported)
     else:
         found = list_instances(Path(cfg.objects_dir) / category, cfg.eval.split)
     if not found:
         raise RndfError(f"no {category} instances to evaluate on")
     return found
-
-
-def _import_settings(cfg: DictConfig, role: str) -> tuple[Path, dict]:
-    """(cache dir, settings) a role's `mesh_dir` is imported with (`rndf.objects.importer.cached_import`)."""
-    category = cfg.task[role].category
-    cat_cfg = OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "category" / f"{category}.yaml")
-    return Path(cfg.data_root) / "imported", {
-        "height_range": list(cat_cfg.import_height), "val_fraction": 0.0, "test_fraction": 1.0,
-        "coacd_cfg": OmegaConf.to_container(cfg.objects["import"].coacd), "shell": float(cfg.objects["import"].shell)}
-
-
-def imported_manifest(cfg: DictConfig, role: str) -> Path:
-    """The manifest of a role's imported `mesh_dir` in the import cache."""
-    from rndf.objects.importer import import_key
-
-    cache, settings = _import_settings(cfg, role)
-    category = cfg.task[role].category
-    return cache / import_key(category, cfg.task[role].mesh_dir, **settings)[:16] / category / "manifest.json"
 
 
 def placer(cfg: DictConfig):
@@ -70,8 +56,10 @@ def placer(cfg: DictConfig):
     return clearance_placer(ClearanceSettings(**c))
 
 
-def provenance(cfg: DictConfig, task) -> dict:
-    """Git revision, config hash and the sha256 of every file the method reads (lineage walks these)."""
+def provenance(cfg: DictConfig, task, parents, children) -> dict:
+    """Git revision, config hash and the sha256 of every file the method reads (lineage walks these),
+    with the manifest of the directory each role's instances came from (procedural objects, or a
+    `mesh_dir`'s import in the import cache)."""
     from rndf.io import sha256_file
     from rndf.provenance import config_hash, git_revision, source_hash
 
@@ -86,12 +74,8 @@ def provenance(cfg: DictConfig, task) -> dict:
         inputs += [str(p) for p in sorted(Path(cfg.eval.demos_dir).glob("demo_*.mcap"))]
     if cfg.eval.predictions_from:
         inputs.append(str(Path(cfg.eval.predictions_from) / "trials.jsonl"))
-    for role in ("parent", "child"):
-        side = cfg.task[role]
-        if side.get("mesh_dir"):   # optional, as in evaluation_instances: the imported instances' manifest
-            inputs.append(str(imported_manifest(cfg, role)))
-        else:
-            inputs.append(str(Path(cfg.objects_dir) / side.category / "manifest.json"))
+    for instances in (parents, children):
+        inputs.append(str(instances[0].visual_path.parent / "manifest.json"))
     resolved = OmegaConf.to_container(cfg, resolve=True)
     return {**git_revision(), "config_sha256": config_hash(resolved), "source_sha256": source_hash(), "stage": "evaluate",
             "inputs": {p: sha256_file(p) for p in inputs if Path(p).is_file()}}
@@ -148,7 +132,7 @@ def evaluate(cfg: DictConfig) -> dict:
     predict = build_predictor(cfg, task)
     scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
     out = ensure_dir(cfg.eval.out_dir)
-    prov = provenance(cfg, task)
+    prov = provenance(cfg, task, parents, children)
     recorder_for = _recording_for(cfg, task, out, prov) if cfg.eval.record else None
     partial = out / PARTIAL
     key = resume_key(cfg, prov)

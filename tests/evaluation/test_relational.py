@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -203,7 +205,8 @@ def test_a_killed_run_resumes_from_its_partial_log_and_only_with_the_same_settin
     killed.mkdir()
     c = cfg(killed, "eval.threads=1")
     marked = {**want[0], "seconds": 12345.0}      # a mark: this trial was kept from the partial log
-    (killed / PARTIAL).write_text(json.dumps({"resume_key": resume_key(c, provenance(c, None))}) + "\n"
+    key = resume_key(c, provenance(c, None, *_instances_of(c)))
+    (killed / PARTIAL).write_text(json.dumps({"resume_key": key}) + "\n"
                                   + json.dumps(marked) + "\n" + '{"trial": 1, "succ')
     m = evaluate(c)
     got = trials(killed)
@@ -216,10 +219,16 @@ def test_a_killed_run_resumes_from_its_partial_log_and_only_with_the_same_settin
     other.mkdir()
     c = cfg(other, "eval.seed=5")
     seed4 = cfg(other)
-    (other / PARTIAL).write_text(json.dumps({"resume_key": resume_key(seed4, provenance(seed4, None))}) + "\n"
+    key = resume_key(seed4, provenance(seed4, None, *_instances_of(seed4)))
+    (other / PARTIAL).write_text(json.dumps({"resume_key": key}) + "\n"
                                  + json.dumps(marked) + "\n")
     m = evaluate(c)
     assert m["resumed_trials"] == 0 and trials(other)[0]["seconds"] != 12345.0
+
+
+def _instances_of(cfg):
+    """The evaluation's (parents, children) of a config on procedural objects, as provenance takes them."""
+    return [list_instances(Path(cfg.objects_dir) / cfg.task[role].category) for role in ("parent", "child")]
 
 
 def test_the_resume_key_leaves_out_how_dvc_trains_the_ndfs(objects_dir):
@@ -230,7 +239,7 @@ def test_the_resume_key_leaves_out_how_dvc_trains_the_ndfs(objects_dir):
     def key(*extra):
         c = compose_config("evaluate", ["task=bowl_on_mug", f"objects_dir={objects_dir}", "eval.method=oracle",
                                         "eval.n_trials=2", *extra])
-        return resume_key(c, provenance(c, None))
+        return resume_key(c, provenance(c, None, *_instances_of(c)))
 
     assert key("profile.ndf_recipe=release") == key("profile.ndf_recipe=single")
     assert key("profile.ndf_recipe=release") != key("profile.ndf_recipe=release", "eval.seed=5")
