@@ -176,8 +176,9 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
     points' target distances to the cloud, used when `s.surface_weight` > 0. `frames` (k, 4, 4):
     the query set's poses in the predicted object frame (`RelationTargets.frame_query_*`), the
     first `s.frame_inits` of them initial poses; with `flips`, each of them turned by each of
-    `s.turns_deg` about its x and its y axis too (two more inits per turn). `prior((n, 3, 3) rotations) -> (n,)` costs added to the inits' final
-    losses to pick the result (None: the lowest loss)."""
+    `s.turns_deg` about its x and its y axis too (two more inits per turn). `prior((n, 3, 3)
+    rotations) -> (n,)`: costs added to the inits' final losses to pick the result (None: the
+    lowest loss)."""
     rng = np.random.default_rng(seed)
     also = [MatchTerm(m.ndf, _subsample(m.points, s.n_points, rng), m.target, m.weight) for m in also]
     points = _subsample(points, s.n_points, rng)

@@ -20,12 +20,22 @@ from rndf.errors import ConfigError
 KINDS = ("faceted", "open_bottom", "open_rim", "holes")
 
 
-def _keep(verts: np.ndarray, faces: np.ndarray, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    faces = faces[keep]
-    used = np.unique(faces)
-    remap = np.full(len(verts), -1)
-    remap[used] = np.arange(len(used))
-    return verts[used], remap[faces]
+def _without_faces(verts, faces, drop: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh less the faces in `drop` (a mask) and the vertices only they used."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(np.asarray(verts, float), np.asarray(faces), process=False)
+    mesh.update_faces(~drop)
+    mesh.remove_unreferenced_vertices()
+    return np.asarray(mesh.vertices), np.asarray(mesh.faces)
+
+
+def _face_geometry(verts, faces) -> tuple[np.ndarray, np.ndarray]:
+    """(centres, unit normals) of the faces."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(np.asarray(verts, float), np.asarray(faces), process=False)
+    return mesh.triangles_center, mesh.face_normals
 
 
 def faceted(verts, faces, rng: np.random.Generator, min_faces: int = 150, max_faces: int = 600):
@@ -39,20 +49,12 @@ def faceted(verts, faces, rng: np.random.Generator, min_faces: int = 150, max_fa
     return np.asarray(out.vertices, float), np.asarray(out.triangles, np.int64), {"faces": target}
 
 
-def _face_geometry(verts, faces):
-    tri = np.asarray(verts, float)[faces]
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
-    return tri.mean(1), n
-
-
 def open_bottom(verts, faces, rng: np.random.Generator):
     """The downward faces of the base removed: a mesh modelled without its underside."""
     centre, n = _face_geometry(verts, faces)
     lo = np.asarray(verts)[:, 2].min()
     cut = lo + float(rng.uniform(0.001, 0.004))
-    keep = ~((n[:, 2] < -0.7) & (centre[:, 2] < cut))
-    return (*_keep(np.asarray(verts), np.asarray(faces), keep), {"cut_z": cut - lo})
+    return (*_without_faces(verts, faces, (n[:, 2] < -0.7) & (centre[:, 2] < cut)), {"cut_z": cut - lo})
 
 
 def open_rim(verts, faces, rng: np.random.Generator):
@@ -60,8 +62,7 @@ def open_rim(verts, faces, rng: np.random.Generator):
     centre, _ = _face_geometry(verts, faces)
     hi = np.asarray(verts)[:, 2].max()
     band = float(rng.uniform(0.002, 0.006))
-    keep = centre[:, 2] < hi - band
-    return (*_keep(np.asarray(verts), np.asarray(faces), keep), {"band": band})
+    return (*_without_faces(verts, faces, centre[:, 2] >= hi - band), {"band": band})
 
 
 def holes(verts, faces, rng: np.random.Generator, n_range=(2, 6), radius_range=(0.003, 0.008)):
@@ -71,8 +72,7 @@ def holes(verts, faces, rng: np.random.Generator, n_range=(2, 6), radius_range=(
     seeds = centre[rng.choice(len(centre), n, replace=False)]
     radius = rng.uniform(*radius_range, size=n)
     d = np.linalg.norm(centre[:, None] - seeds[None], axis=2)
-    keep = ~(d < radius[None]).any(1)
-    return (*_keep(np.asarray(verts), np.asarray(faces), keep), {"holes": n})
+    return (*_without_faces(verts, faces, (d < radius[None]).any(1)), {"holes": n})
 
 
 CORRUPTIONS = {"faceted": faceted, "open_bottom": open_bottom, "open_rim": open_rim, "holes": holes}
