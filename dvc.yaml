@@ -73,27 +73,24 @@ stages:
     do:
       cmd: >-
         python -m pipelines.train_ndf params_file=params.yaml category=${item} profile=${profile.name} seed=${seed}
-        data_root=${data_root} recipe=${profile.ndf_recipe} hydra.run.dir=outputs/hydra/dvc/train_ndf/${item}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/train_ndf/${item}
       deps:
         - rndf/models/ndf.py
         - rndf/models/vn.py
         - rndf/models/lit.py
         - rndf/models/train.py
         - rndf/models/checkpoint.py
-        - rndf/models/phases.py
         - rndf/data/ndf_dataset.py
         - pipelines/train_ndf.py
         - conf/train_ndf.yaml
-        - conf/release_phases.yaml
+        - conf/category/${item}.yaml
+        - conf/ndf/${item}.yaml
+        - conf/ndf/label_free.yaml
         - ${data_root}/ndf_data/${item}
       params:
         - seed
         - model
         - profile.train_ndf
-        - profile.ndf_recipe
-        - canonical_symmetry
-        - part_frames.${item}
-        - train_steps_scale.${item}
       outs:
         - models/ndf_${item}.ckpt:
             cache: false
@@ -205,6 +202,32 @@ stages:
       metrics:
         - models/ebm_${key}.metrics.json:
             cache: false
+  train_pose_regression:
+    foreach: ${tasks}
+    do:
+      cmd: >-
+        python -m pipelines.train_pose_regression params_file=params.yaml task=${key} profile=${profile.name}
+        seed=${seed} data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/train_pose_regression/${key}
+      deps:
+        - rndf/baselines/pose_regression.py
+        - rndf/baselines/pose_regression_train.py
+        - rndf/data/ebm_samples.py
+        - rndf/demos
+        - pipelines/train_pose_regression.py
+        - conf/train_pose_regression.yaml
+        - conf/task/${key}.yaml
+        - models/ndf_${item.parent}.ckpt
+        - models/ndf_${item.child}.ckpt
+        - ${data_root}/demos/${key}
+      params:
+        - seed
+        - profile.train_pose_regression
+      outs:
+        - models/pose_regression_${key}.ckpt:
+            cache: false
+      metrics:
+        - models/pose_regression_${key}.metrics.json:
+            cache: false
   # The learned methods (conf/method/<name>.yaml) on the test split, one thread per cell (two cells
   # side by side on 2 cores: DVC repro runs one stage at a time, so scripts/matrix.sh runs the
   # commands two at a time and `dvc commit`s them). The NDFs reach a cell through the task's
@@ -280,6 +303,42 @@ stages:
           cache: false
     metrics:
       - metrics/matrix/${item.task}/${item.pose}/${item.method}/metrics.json:
+          cache: false
+  # The Pose Regression baseline (R-NDF supp. A5.3) on the test split. The NDF encoders reach a cell through
+  # the regressor: it records their sha256 and the predictor refuses any other NDF.
+  evaluate_pose_regression:
+    matrix:
+      task: ${tasks}
+      pose: ${evaluation.poses}
+    cmd: >-
+      python -m pipelines.evaluate params_file=params.yaml task=${item.task} eval.pose=${item.pose} method=pose_regression
+      profile=${profile.name} data_root=${data_root} eval.threads=1
+      eval.out_dir=metrics/matrix/${item.task}/${item.pose}/pose_regression
+      hydra.run.dir=outputs/hydra/dvc/evaluate/${item.task}/${item.pose}/pose_regression
+    deps:
+      - rndf/evaluation
+      - rndf/baselines/pose_regression.py
+      - rndf/inference/clearance.py
+      - rndf/models/ndf.py
+      - rndf/models/checkpoint.py
+      - rndf/sim
+      - rndf/tasks
+      - pipelines/evaluate.py
+      - conf/evaluate.yaml
+      - conf/method/pose_regression.yaml
+      - conf/task/${item.task}.yaml
+      - models/pose_regression_${item.task}.ckpt
+      - ${data_root}/objects
+    params:
+      - profile.evaluate
+      - scene
+    outs:
+      - metrics/matrix/${item.task}/${item.pose}/pose_regression/trials.jsonl:
+          cache: false
+      - metrics/matrix/${item.task}/${item.pose}/pose_regression/table.md:
+          cache: false
+    metrics:
+      - metrics/matrix/${item.task}/${item.pose}/pose_regression/metrics.json:
           cache: false
   ablation:
     foreach: ${tasks}

@@ -19,8 +19,8 @@ profile:
     image_width: 320
     image_height: 240
   train_ndf:
-    max_steps: 1200
-    max_minutes: 75
+    max_steps: 4800
+    max_minutes: 300
     batch_size: 8
     n_points: 512
     n_query: 512
@@ -37,12 +37,13 @@ profile:
     - 0.85
     canonical_weight: 0.5
     frame_weight: 1.0
+    part_weight: 0.0
+    part_clip: 1.5
     val_every: 500
     val_batches: 4
     checkpoint_every: 250
     snapshot_every: 1000
     log_every: 25
-  ndf_recipe: release
   keypoints:
     n_pairs: 50
     n_iters: 150
@@ -60,6 +61,15 @@ profile:
     log_every: 10
     grad_clip: 1.0
     keep_best: true
+  train_pose_regression:
+    n_samples: 4096
+    n_val_samples: 512
+    max_steps: 3000
+    max_minutes: 30
+    batch_size: 64
+    lr: 0.001
+    val_every: 250
+    log_every: 25
 scene:
   table:
     top_height: 1.0
@@ -109,6 +119,9 @@ model:
   canonical_head: true
   frame_head: true
   canonical_descriptor_weight: 30.0
+  part_head: 0
+  part_offset: false
+  part_descriptor_weight: 0.0
 seed: 0
 data_root: data
 params_file: null
@@ -139,40 +152,17 @@ evaluation:
   reference_methods:
   - oracle
   - patch_match
-canonical_symmetry:
-  mug: none
-  rack: none
-  bowl: axial
-  bottle: axial
-  container: box
-part_frames:
-  mug:
-  - handle
-  - rim
-  - bottom
-  bowl:
-  - rim
-  - bottom
-  bottle:
-  - top
-  - bottom
-  rack:
-  - peg_base
-  - peg_tip
-  container:
-  - floor
-train_steps_scale:
-  mug: 2.0
-  rack: 1.0
-  bowl: 2.0
-  bottle: 2.0
-  container: 2.0
+  trained_baselines:
+  - pose_regression
 objects:
   out_dir: data/objects
   val_fraction: 0.1
   test_fraction: 0.2
+  widened_splits:
+  - train
+  - val
   corruption:
-    fraction: 0.0
+    fraction: 0.3
     splits:
     - train
     - val
@@ -183,6 +173,7 @@ objects:
     - holes
     shell: 0.003
   import:
+    mesh_scale: auto
     shell: 0.003
     coacd:
       threshold: 0.05

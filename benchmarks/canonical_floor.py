@@ -65,9 +65,10 @@ def main() -> None:
     ap.add_argument("--objects-dir", type=Path, default=ROOT / "data" / "objects")
     ap.add_argument("--split", default="val")
     ap.add_argument("--symmetry", action="append", default=[], type=category_symmetry, metavar="CATEGORY=SYMMETRY",
-                    help="override conf/config.yaml canonical_symmetry, e.g. container=box_long")
+                    help="override conf/category/<c>.yaml canonical_symmetry, e.g. container=box_long")
     args = ap.parse_args()
-    symmetry = dict(OmegaConf.load(ROOT / "conf" / "config.yaml")["canonical_symmetry"])
+    symmetry = {c: str(OmegaConf.load(ROOT / "conf" / "category" / f"{c}.yaml").canonical_symmetry)
+                for c in GATE_FRAMES}
     symmetry.update(args.symmetry)
     print(f"| category | frame | pairs ({args.split}) | median | p90 | within 2.5 cm | rms (x, y, z) |")
     print("|---|---|---|---|---|---|---|")

@@ -55,10 +55,10 @@ def main() -> None:
     if not ndf.cfg.part_head:
         raise SystemExit(f"{args.checkpoint} has no part head (model.part_head=0)")
     # the frames the head was trained on, in its output order: the checkpoint's own config
-    frames = list(ndf.metadata["config"]["part_frames"][ndf.category])
+    frames = list(ndf.metadata["config"]["category"]["part_frames"])
     frame = args.frame or frames[0]
     if frame not in frames:
-        raise SystemExit(f"--frame {frame}: not one of part_frames.{ndf.category} {frames}")
+        raise SystemExit(f"--frame {frame}: not one of the checkpoint's category.part_frames {frames}")
     k = frames.index(frame)
     instances = list_instances(args.objects_dir / ndf.category, "val")
     scene_cfg = OmegaConf.to_container(OmegaConf.load(ROOT / "conf" / "scene" / "reference.yaml"))

@@ -22,34 +22,28 @@ evaluation:
   poses: [upright, arbitrary, both_arbitrary]
   methods: [rndf, rndf_ebm]
   reference_methods: [oracle, patch_match]
-# What of a query's canonical coordinates a rotation-equivariant model can know, per category
-# (the NDF's optional canonical-coordinate loss): none = all three (the generator fixes a
-# heading: mug handle and rack peg at +x); axial = (radius, height) for shapes of revolution;
-# box = (|x|, |y|, z) for shapes mirror-symmetric in x and y, in the generator's axes (as the
-# release container was trained); box_long = the same with x the longer horizontal side, which an
-# equivariant model can tell apart (docs/ndf.md, "Model").
-canonical_symmetry: {mug: none, rack: none, bowl: axial, bottle: axial, container: box}
-# The semantic frames whose distance (with model.part_offset=true: offset vector) the NDF's
-# optional part head learns per category (model.part_head = their number,
-# profile.train_ndf.part_weight > 0; on for mug and container in conf/release_phases.yaml; docs/ndf.md,
-# "Model").
-part_frames: {mug: [handle, rim, bottom], bowl: [rim, bottom], bottle: [top, bottom], rack: [peg_base, peg_tip], container: [floor]}
-# NDF training length per category, x profile.train_ndf.max_steps and max_minutes: twice the
-# profile's steps where the descriptors keep improving past them (mug, bowl, bottle, container;
-# docs/ndf.md, "Training")
-train_steps_scale: {mug: 2.0, rack: 1.0, bowl: 2.0, bottle: 2.0, container: 2.0}
+  # methods with a training stage and an evaluation stage of their own (dvc.yaml train_<name>, evaluate_<name>)
+  trained_baselines: [pose_regression]
 objects:
   out_dir: ${data_root}/objects
   # with make_objects n=N (or imported meshes): the fractions of N in the val and test splits
   # (train: demos and training; val: every choice; test: the evaluation alone; rndf/objects/splits.py)
   val_fraction: 0.1
   test_fraction: 0.2
+  # the splits whose instances draw the category's `widened` ranges (conf/category/<c>.yaml): shapes
+  # real meshes have beyond the reference ranges, for training and for every choice; the test split
+  # draws the reference ranges, the distribution the evaluation matrix measures ([]: every split does)
+  widened_splits: [train, val]
   # generated instances whose visual mesh gets one defect of real assets, repaired as the importer
   # repairs (rndf/objects/corrupt.py): this fraction of the instances of these splits; the
-  # collision parts stay clean. 0: none (the procedural test split stays clean either way by default)
-  corruption: {fraction: 0.0, splits: [train, val], kinds: [faceted, open_bottom, open_rim, holes],
+  # collision parts stay clean (0: none; the test split stays clean)
+  corruption: {fraction: 0.3, splits: [train, val], kinds: [faceted, open_bottom, open_rim, holes],
                shell: "${objects.import.shell}"}
-  import:                  # user meshes (make_objects source_dir=...)
+  import:                  # user meshes (make_objects source_dir=..., task.<role>.mesh_dir=...)
+    # metres per mesh unit: a number; auto = the unit (m, dm, cm, mm, in) that puts the mesh's height
+    # within a factor 1.5 of the category's import_height (its true size), else as null; null = rescaled
+    # to a height drawn from the category's import_height
+    mesh_scale: auto
     shell: 0.003           # metres: thickness given to open or single-sided surfaces
     coacd: {threshold: 0.05, max_convex_hull: 32, resolution: 1000, mcts_iterations: 100}
 

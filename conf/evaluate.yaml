@@ -1,5 +1,5 @@
 # python -m pipelines.evaluate task=mug_on_rack method=rndf eval.pose=upright eval.n_trials=20 eval.seed=123 \
-#   eval.out_dir=DIR           # method: a preset of conf/method/ (rndf, rndf_ebm, patch_match, oracle)
+#   eval.out_dir=DIR           # method: a preset of conf/method/ (rndf, rndf_ebm, patch_match, pose_regression, oracle)
 defaults:
   - config
   - task: mug_on_rack
@@ -22,6 +22,7 @@ eval:
   child_checkpoint: models/ndf_${task.child.category}.ckpt
   targets: models/targets_${task.name}.pt
   ebm: models/ebm_${task.name}.ckpt          # rndf_ebm: the relation energy (pipelines.train_ebm)
+  pose_regression: models/pose_regression_${task.name}.ckpt   # pose_regression: the regressor (pipelines.train_pose_regression)
   # rndf_ebm: energy descent after R-NDF; dof: rigid, rotation (turn about the child centroid only) or translation;
   # max_step_*: a trust region per step (m, rad) in place of the energy's trained bounds (null: those)
   # (conf/refine/<task>.yaml sets each task's own, chosen on its train trials: docs/ebm.md, "At evaluation")
@@ -43,6 +44,14 @@ eval:
                        iterations: 30, tolerance: 1.0e-4, voxel: 0.003, dof: translation, estimation: point_to_point, choose: best, min_fitness: 0.5,
                        score_distance: 0.005,
                        max_shift: 0.03, max_rotation_deg: 45.0, roles: [parent, child]}
+  # what the method observes (rndf/evaluation/observation.py): segmented (a cloud per object from the
+  # simulator's masks) or scene (the fused depth of the whole scene, table included, segmented by
+  # rndf.perception: the table plane, the workspace crop, DBSCAN, roles by the relation's localisation loss)
+  observation: segmented
+  distractors: 0          # scene: other objects on the table (the eval split's instances of the categories neither role has)
+  # scene: rndf.perception.segment.SegmentationConfig (metres)
+  segmentation: {plane_distance: 0.004, plane_iterations: 1000, above_table: 0.003, workspace_half: [0.4, 0.4],
+                 max_height: 0.5, voxel: 0.004, eps: 0.012, min_points: 8, min_cluster_points: 150}
   predictions_from: null  # an rndf / rndf_ebm run dir of the same setting: its localisations are taken, not redone
   threads: 2
   device: auto            # the localisation's torch device: auto (a CUDA GPU when there is one, else cpu), cpu, cuda[:N]

@@ -25,7 +25,8 @@ def make_objects(cfg: DictConfig) -> dict:
                                 shell=cfg.objects["import"].shell)
     return make_procedural(cfg.category.name, cfg.category.generator, cfg.out_dir, counts,
                            cfg.seed, prof.visual_segments, prof.collision_segments,
-                           OmegaConf.to_container(cfg.objects.corruption))
+                           OmegaConf.to_container(cfg.objects.corruption, resolve=True),
+                           OmegaConf.to_container(cfg.category.widened), list(cfg.objects.widened_splits))
 
 
 @stage_main("make_objects")

@@ -35,6 +35,12 @@ def ranges():
 
 
 @pytest.fixture(scope="session")
+def widened_ranges(ranges):
+    """The train and val splits' ranges (conf/category/<c>.yaml `widened` over `generator`)."""
+    return {c: {**ranges[c], **OmegaConf.load(CONF / "category" / f"{c}.yaml").widened} for c in CATEGORIES}
+
+
+@pytest.fixture(scope="session")
 def objects_dir(tmp_path_factory, ranges):
     """Four instances per category (2 train, 1 val, 1 test), seed 0."""
     from rndf.objects.dataset import make_procedural
@@ -52,3 +58,27 @@ def scene(scene_cfg):
 
     with Scene(scene_cfg) as s:
         yield s
+
+
+def bowl_on_mug_demos_and_ndfs(tmp_path, objects_dir, scene_cfg, ndf_cfg):
+    """Two bowl_on_mug demos under tmp_path/demos and untrained NDFs of `ndf_cfg` (an NDFConfig) at
+    tmp_path/ndf_mug.ckpt and ndf_bowl.ckpt, each with a data manifest of its own: what a
+    trainer of a relation's learned files reads."""
+    import torch
+
+    from rndf.demos.make import make_demos
+    from rndf.io import sha256_file
+    from rndf.models import NDF
+    from rndf.models.checkpoint import save_ndf
+    from rndf.objects.instance import list_instances
+    from rndf.tasks import load_task
+
+    make_demos(load_task("bowl_on_mug"), list_instances(objects_dir / "mug"), list_instances(objects_dir / "bowl"),
+               scene_cfg, 2, 1, tmp_path / "demos", {})
+    torch.manual_seed(0)
+    for cat in ("mug", "bowl"):
+        data = tmp_path / "ndf_data" / cat
+        data.mkdir(parents=True)
+        (data / "manifest.json").write_text(f'{{"category": "{cat}"}}')
+        save_ndf(tmp_path / f"ndf_{cat}.ckpt", NDF(ndf_cfg, cat), {"data_dir": str(data)},
+                 sha256_file(data / "manifest.json"), {})

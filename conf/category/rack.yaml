@@ -12,5 +12,14 @@ generator:
   peg_length: [0.1, 0.15]
   peg_tilt_deg: [40.0, 50.0]
   peg_height: [0.5, 0.6]          # fraction of the pole length
+# The train and val splits' ranges (objects.widened_splits): the racks are ours, not users', so
+# every split draws the ranges above
+widened: {}
 density: 800.0
-import_height: [0.25, 0.33]   # metres; user meshes without mesh_scale are rescaled to a height in this range
+import_height: [0.25, 0.33]   # metres: the heights of real ones (objects.import.mesh_scale: auto keeps a true size near it; null rescales into it)
+# What of a query's canonical coordinates a rotation-equivariant model can know (the NDF's
+# canonical-coordinate loss; docs/ndf.md, "Model"): none = all three, axial = (radius, height),
+# box = (|x|, |y|, z), box_long = box with x the longer horizontal side
+canonical_symmetry: none
+# the semantic frames an NDF part head learns the offsets to (conf/ndf/<c>.yaml), as the gate measures them
+part_frames: [peg_base, peg_tip]

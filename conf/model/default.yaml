@@ -18,3 +18,6 @@ pooling: attention
 canonical_head: true
 frame_head: true
 canonical_descriptor_weight: 30.0
+part_head: 0                # > 0: a head for the offsets to this many category.part_frames (conf/ndf/<c>.yaml turns it on)
+part_offset: false
+part_descriptor_weight: 0.0

@@ -15,3 +15,6 @@ pooling: mean
 canonical_head: false
 frame_head: false
 canonical_descriptor_weight: 0.0
+part_head: 0                # > 0: a head for the offsets to this many category.part_frames (conf/ndf/<c>.yaml turns it on)
+part_offset: false
+part_descriptor_weight: 0.0

@@ -4,7 +4,8 @@ localisation that missed or a relative pose that was close and still did not hol
     python -m rndf.evaluation.failures metrics/matrix/mug_on_rack/upright/rndf_ebm [DIR ...] [--near 0.015]
 
 Reads each directory's `trials.jsonl` (or the `trials.partial.jsonl` of a run still going).
-Modes are exclusive, in the check's order: `error` (no prediction), `no_penetration` (the
+Modes are exclusive, in the check's order: `error` (no prediction), `segmentation` (in an
+unsegmented scene, the parent's or the child's cluster was mostly another object), `no_penetration` (the
 released child overlaps or interlocks with the parent), `contact` (it did not end on the parent),
 `upright` (it ended tilted), `in_place` (held, but not where the task puts it: the peg not through
 the handle, the bowl off the rim, the bottle outside the container). A failure is `localised` when both query origins were within `near`
@@ -31,15 +32,19 @@ from rndf.errors import RndfError
 from rndf.evaluation.records import Judgement, TrialRecord
 from rndf.evaluation.relational import RELATION_ERRORS, medians, spec_success_rate
 
-MODES = ("error", "no_penetration", "contact", "upright", "in_place")
+MODES = ("error", "segmentation", "no_penetration", "contact", "upright", "in_place")
 
 
-def failure_mode(judged: Judgement, error: str | None = None) -> str | None:
-    """The first criterion a judged pose failed, in the check's order; None for a success."""
+def failure_mode(judged: Judgement, error: str | None = None, segmentation: dict | None = None) -> str | None:
+    """The first criterion a judged pose failed, in the check's order; None for a success. A trial
+    of an unsegmented scene (`segmentation`, its record) whose parent or child cluster was mostly
+    another object fails as `segmentation`."""
     if judged.success:
         return None
     if error is not None:
         return "error"
+    if segmentation is not None and not segmentation["correct"]:
+        return "segmentation"
     for c in ("no_penetration", "contact", "upright", "in_place"):
         if not judged.criterion(c):
             return c
@@ -97,7 +102,7 @@ def task_of(run_dir: str | Path) -> str:
 def _summary(rows: Sequence[tuple[Judgement, TrialRecord, str | None]], near: float) -> dict:
     """Counts per mode and localised failures of judged poses, each with its trial's record (the
     localisation errors) and the error that left it unjudged."""
-    modes = [failure_mode(j, e) for j, _, e in rows]
+    modes = [failure_mode(j, e, r.steps.segmentation) for j, r, e in rows]
     fails = [r for (_, r, _), m in zip(rows, modes) if m is not None]
     localised = sum(r.parent_frame_err_m is not None and r.child_frame_err_m is not None
                     and r.parent_frame_err_m <= near and r.child_frame_err_m <= near for r in fails)

@@ -195,7 +195,7 @@ def recorded_localisations(cfg: DictConfig, task) -> dict:
     return out
 
 
-def _relation(cfg: DictConfig, task):
+def relation_from_config(cfg: DictConfig, task):
     """The `Relation` the config describes: NDFs on eval.device, targets, eval.localize, the demos'
     patches when eval.local_registration is on, the energy refiner for rndf_ebm."""
     from rndf.devices import resolve_device
@@ -238,7 +238,7 @@ REUSES_LOCALISATIONS = ("rndf", "rndf_ebm")     # the methods eval.predictions_f
 @PREDICTORS.register("rndf_ebm")
 def _rndf(cfg: DictConfig, task) -> Predictor:
     recorded = recorded_localisations(cfg, task) if cfg.eval.predictions_from else None
-    return RNDFPredictor(_relation(cfg, task), recorded, cfg.eval.predictions_from)
+    return RNDFPredictor(relation_from_config(cfg, task), recorded, cfg.eval.predictions_from)
 
 
 @PREDICTORS.register("patch_match")
@@ -247,6 +247,20 @@ def _patch_match(cfg: DictConfig, task) -> Predictor:
 
     pm = cfg.eval.patch_match
     return PatchMatchPredictor(read_demos(cfg.eval.demos_dir, task=task.name), pm.voxel, pm.ransac_iters, pm.ransac)
+
+
+@PREDICTORS.register("pose_regression")
+def _pose_regression(cfg: DictConfig, task) -> Predictor:
+    from rndf.baselines.pose_regression import PoseRegressionPredictor, check_encoders_fit, load_pose_regressor
+    from rndf.devices import resolve_device
+    from rndf.models import load_ndf
+
+    path = cfg.eval.pose_regression
+    model, meta = load_pose_regressor(path, task=task.name)
+    parent = load_ndf(cfg.eval.parent_checkpoint, category=task.parent)
+    child = load_ndf(cfg.eval.child_checkpoint, category=task.child)
+    check_encoders_fit(meta, parent, child, path)
+    return PoseRegressionPredictor(model, parent, child, resolve_device(cfg.eval.device, "eval.device"))
 
 
 @PREDICTORS.register("oracle")

@@ -71,6 +71,7 @@ class StepRecords:
     refinement: dict | None = None       # energies, shift_m, rotation_deg, seconds
     clearance: dict | None = None        # push_m, overlap_m, residual_m, cleared, seconds
     unrefined_clearance: dict | None = None
+    segmentation: dict | None = None     # eval.observation=scene: clusters, roles, precision / recall, correct
     method: dict = field(default_factory=dict)   # anything else the method reported (a baseline's measures)
 
 

@@ -36,6 +36,7 @@ class TrialSetup:
     parent_pose: np.ndarray        # as observed
     child_pose: np.ndarray
     parent_judged: np.ndarray      # where the parent stands when success is judged
+    distractors: tuple = ()        # (instance, pose) of other objects on the table (eval.distractors)
 
 
 def _in_air(inst: ObjectInstance, R: np.ndarray, centre: np.ndarray) -> np.ndarray:
@@ -195,7 +196,7 @@ def held_success_rate(judged: Sequence[Judgement]) -> float | None:
 
 
 def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, parents, children,
-              seed: int, index: int, recorder=None, place: Placer | None = None) -> TrialRecord:
+              seed: int, index: int, recorder=None, place: Placer | None = None, observer=None) -> TrialRecord:
     """One trial; any failure (bad cloud, failed inference) is recorded, never raised.
 
     `place`, when given, is applied to the prediction before it is judged (`poses.placed`) and to a
@@ -203,7 +204,9 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
 
     With a `recorder` (`rndf.recording.TrialRecording`, or one of the recorders it holds) the
     clouds, the optimisation (for predictors that record: `records`), the prediction, the
-    physics of the success check and the outcome are recorded."""
+    physics of the success check and the outcome are recorded. `observer`
+    (`rndf.evaluation.observation.SceneObserver`): what the method observes instead of the two
+    segmented clouds (None: those)."""
     rng = rng_for(seed, "evaluate", task.name, mode, index)
     t0 = time.perf_counter()
     record = TrialRecord(trial=index, seed=int(seed))
@@ -213,7 +216,14 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
         record.parent, record.child = setup.parent.name, setup.child.name
         record.parent_pose, record.child_pose = setup.parent_pose.tolist(), setup.child_pose.tolist()
         record.parent_judged_pose = setup.parent_judged.tolist()
-        parent_points, child_points, views = observe_views(scene, setup)
+        segmentation = None
+        if observer is None:
+            parent_points, child_points, views = observe_views(scene, setup)
+        else:
+            # streams of their own: the trial's set-up and inference seed are those without them
+            setup = observer.setup(scene, setup, rng_for(seed, "evaluate", task.name, mode, index, "distractors"))
+            parent_points, child_points, views, segmentation = observer.observe(
+                scene, setup, int(rng_for(seed, "evaluate", task.name, mode, index, "segmentation").integers(1 << 30)))
         if recorder is not None:
             recorder.clouds(parent_points, child_points)
         t1 = time.perf_counter()
@@ -233,6 +243,7 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
                                                           child_points, views)
                 poses.unrefined_placed = np.asarray(placed).tolist()
         record.inference_seconds = time.perf_counter() - t1
+        steps.segmentation = segmentation
         record.T_B, record.poses, record.frames, record.steps = np.asarray(T_B).tolist(), poses, pred.frames, steps
         errors = frame_errors(task, setup, pred.frames)
         record.parent_frame_err_m, record.child_frame_err_m = (errors.get(k) for k in FRAME_ERRORS)
@@ -352,13 +363,13 @@ def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children,
                recorder_for: Callable[[int], object] | None = None,
                done: Mapping[int, TrialRecord] | None = None, place: Placer | None = None,
                map_trials: Callable[[list[int]], Iterable[TrialRecord]] | None = None,
-               indices: Sequence[int] | None = None) -> list[TrialRecord]:
+               indices: Sequence[int] | None = None, observer=None) -> list[TrialRecord]:
     """Trials 0..n_trials-1; those in `done` (index -> record, from an interrupted run of the same
     setting) are taken as they are: a trial's randomness depends only on (seed, task, mode, index).
     `place`: see `run_trial`. `map_trials(indices)`, when given, judges the trials elsewhere (other
     processes, `pipelines.evaluate`'s `eval.workers`) and yields their records in that order;
     `predict`, `recorder_for` and `place` are then unused. `indices` (of 0..n_trials-1) judges
-    those trials only (a shard of the run)."""
+    those trials only (a shard of the run). `observer`: see `run_trial`."""
     if mode not in POSE_MODES:
         raise RndfError(f"eval.pose must be one of {', '.join(POSE_MODES)}, not '{mode}'")
     done = done or {}
@@ -377,7 +388,7 @@ def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children,
     else:
         with Scene(scene_cfg) as scene:
             judged(run_trial(scene, task, mode, predict, parents, children, seed, i,
-                             recorder_for(i) if recorder_for is not None else None, place) for i in todo)
+                             recorder_for(i) if recorder_for is not None else None, place, observer) for i in todo)
     return [done[i] if i in done else fresh[i] for i in wanted]
 
 

@@ -21,9 +21,9 @@ from rndf.evaluation.relational import wilson_interval
 
 TASKS = ("mug_on_rack", "bowl_on_mug", "bottle_in_container")
 POSES = ("upright", "arbitrary", "both_arbitrary")
-METHODS = ("oracle", "rndf", "rndf_ebm", "patch_match")
+METHODS = ("oracle", "rndf", "rndf_ebm", "patch_match", "pose_regression")
 METHOD_NAMES = {"oracle": "oracle (true poses)", "rndf": "R-NDF", "rndf_ebm": "R-NDF + EBM",
-                "patch_match": "Patch Match"}
+                "patch_match": "Patch Match", "pose_regression": "Pose Regression"}
 
 
 def _pct(x: float | None) -> str:

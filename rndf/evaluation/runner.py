@@ -34,7 +34,8 @@ def evaluation_instances(cfg: DictConfig, role: str):
     if side.get("mesh_dir"):    # a task's own file may leave mesh_dir out (TaskSpec needs only the category)
         cat_cfg = OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "category" / f"{category}.yaml")
         imported = cached_import(category, side.mesh_dir, Path(cfg.data_root) / "imported",
-                                 height_range=list(cat_cfg.import_height), val_fraction=0.0, test_fraction=1.0,
+                                 height_range=list(cat_cfg.import_height), mesh_scale=cfg.objects["import"].mesh_scale,
+                                 val_fraction=0.0, test_fraction=1.0,
                                  coacd_cfg=OmegaConf.to_container(cfg.objects["import"].coacd),
                                  shell=float(cfg.objects["import"].shell))
         found = list_instances(imported)
@@ -127,8 +128,11 @@ def evaluate(cfg: DictConfig) -> dict:
         raise RndfError("eval.workers > 1 does not record trials (eval.record=true): record with eval.workers=1")
     torch.set_num_threads(int(cfg.eval.threads))
     task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    from rndf.evaluation.observation import build_observer
+
     with reading_test_split("rndf.evaluation.runner"):   # the evaluation is the test split's one reader
         parents, children = evaluation_instances(cfg, "parent"), evaluation_instances(cfg, "child")
+        observer = build_observer(cfg, task) if workers == 1 else None
     predict = build_predictor(cfg, task)
     scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
     out = ensure_dir(cfg.eval.out_dir)
@@ -151,7 +155,7 @@ def evaluate(cfg: DictConfig) -> dict:
 
         records = run_trials(task, cfg.eval.pose, predict, parents, children, scene_cfg, n_trials,
                              int(cfg.eval.seed), on_trial=on_trial, recorder_for=recorder_for, done=done,
-                             place=placer(cfg), map_trials=map_trials, indices=indices)
+                             place=placer(cfg), map_trials=map_trials, indices=indices, observer=observer)
     # what made the figures, beside them (so that `dvc metrics show` tables only figures)
     run_prov = {**prov, "resume_key": key, "objects_dir": str(cfg.objects_dir)}
     if cfg.eval.predictions_from:
@@ -232,8 +236,13 @@ def _worker_init(resolved: dict, threads: int, parents, children) -> None:
     task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
     scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
     predict = build_predictor(cfg, task)
+    from rndf.evaluation.observation import build_observer
+    from rndf.objects.splits import reading_test_split
+
+    with reading_test_split("rndf.evaluation.runner"):
+        observer = build_observer(cfg, task)
     _WORKER.update(cfg=cfg, task=task, parents=parents, children=children, predict=predict, place=placer(cfg),
-                   scene=Scene(scene_cfg))
+                   scene=Scene(scene_cfg), observer=observer)
 
 
 def _worker_trial(index: int) -> TrialRecord:
@@ -241,7 +250,7 @@ def _worker_trial(index: int) -> TrialRecord:
 
     w = _WORKER
     return run_trial(w["scene"], w["task"], w["cfg"].eval.pose, w["predict"], w["parents"], w["children"],
-                     int(w["cfg"].eval.seed), index, None, w["place"])
+                     int(w["cfg"].eval.seed), index, None, w["place"], w["observer"])
 
 
 # Each judged trial is appended to PARTIAL as it ends, so a killed run resumes; a finished run's
@@ -250,9 +259,9 @@ def _worker_trial(index: int) -> TrialRecord:
 # differing only in these may resume.
 _NOT_IN_RESUME_KEY = ("n_trials", "trials", "threads", "workers", "device", "out_dir", "resume", "record",
                       "record_formats", "record_every", "record_sim_every")
-# profile keys that only say how DVC trains the NDFs (the checkpoints are inputs, hashed in the key);
-# dropped rather than kept so that the keys of runs from before they existed stay the same
-_PROFILE_NOT_IN_RESUME_KEY = ("ndf_recipe",)
+# profile keys that say how the learned inputs are made (the checkpoints and their data are inputs,
+# hashed in the key): a longer NDF schedule in the profile leaves a run on the same files its key
+_PROFILE_NOT_IN_RESUME_KEY = ("sdf", "ndf_data", "train_ndf", "train_ebm")
 
 
 def resume_key(cfg: DictConfig, prov: dict) -> str:

@@ -179,24 +179,31 @@ def run_length(cfg: DictConfig) -> tuple[int, float]:
     return steps, float(tc.max_minutes) * float(cfg.minutes_scale)
 
 
-def train_ebm(cfg: DictConfig) -> dict:
-    """Train the relation energy of `cfg.task`; returns the release metrics."""
-    from rndf.data.ebm_samples import AugmentConfig, EBMSamples
+def relation_inputs(cfg: DictConfig):
+    """What a trainer of a task's learned relation file reads, set up as every such run starts
+    (threads, seeds): (task spec, parent NDF, child NDF, demos, demo paths)."""
     from rndf.demos import read_demos
     from rndf.models import load_ndf
-    from rndf.provenance import git_revision
     from rndf.tasks.spec import TaskSpec
 
-    t0 = time.perf_counter()
-    provenance = git_revision()
     torch.set_num_threads(int(cfg.threads))
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
     task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
-    tc = cfg.profile.train_ebm
     parent = load_ndf(cfg.parent_checkpoint, category=task.parent)
     child = load_ndf(cfg.child_checkpoint, category=task.child)
     demo_paths = sorted(Path(cfg.demos_dir).glob("demo_*.mcap"))
-    demos = read_demos(cfg.demos_dir, task=task.name)
+    return task, parent, child, read_demos(cfg.demos_dir, task=task.name), demo_paths
+
+
+def train_ebm(cfg: DictConfig) -> dict:
+    """Train the relation energy of `cfg.task`; returns the release metrics."""
+    from rndf.data.ebm_samples import AugmentConfig, EBMSamples
+    from rndf.provenance import git_revision
+
+    t0 = time.perf_counter()
+    provenance = git_revision()
+    task, parent, child, demos, demo_paths = relation_inputs(cfg)
+    tc = cfg.profile.train_ebm
     ebm_cfg = EBMConfig.from_dict(OmegaConf.to_container(cfg.ebm, resolve=True))
     aug = AugmentConfig(**OmegaConf.to_container(cfg.augment, resolve=True), n_child_points=ebm_cfg.n_points)
     steps, max_minutes = run_length(cfg)

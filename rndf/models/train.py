@@ -88,46 +88,21 @@ def init_weights(ndf, payload: dict, path: str | Path, category: str) -> None:
         logging.getLogger(__name__).info("init_from %s: new head(s) %s start fresh", path, ", ".join(grown))
 
 
-# profile.train_ndf options no profile sets (a release phase's overrides or `+profile.train_ndf.<key>=`
-# add them), and their values when absent
-OPTIONAL_TRAINING = {"part_weight": 0.0, "part_clip": 1.5, "stop_at_step": None}
+# profile.train_ndf settings that do not change the weights a step makes (the schedule's length and
+# time cap, logging, snapshots): a run may resume with other values of these
+RUNTIME = ("max_steps", "max_minutes", "snapshot_every", "checkpoint_every", "val_every", "val_batches", "log_every")
 
 
-def optional_training(tc, key: str):
-    """profile.train_ndf.<key> of `tc` for a key of OPTIONAL_TRAINING: its value there, else the default."""
-    return tc.get(key, OPTIONAL_TRAINING[key])
-
-
-def per_category(cfg, key: str, category: str):
-    """`cfg[key][category]`, a per-category setting of conf/config.yaml (DictConfig or resolved dict)."""
-    try:
-        return cfg[key][category]
-    except KeyError:
-        raise RndfError(f"{key} has no entry for '{category}': give the category one in conf/config.yaml "
-                        "(docs/extending.md)") from None
-
-
-def steps_scale(cfg, category: str) -> float:
-    """The category's train_steps_scale in a train_ndf config (DictConfig or resolved dict)."""
-    return float(per_category(cfg, "train_steps_scale", category))
-
-
-def canonical_symmetry(cfg, category: str) -> str:
-    """The category's canonical_symmetry in a train_ndf config (DictConfig or resolved dict); a
-    category may leave it out, meaning none (docs/extending.md)."""
-    return str(cfg["canonical_symmetry"].get(category, "none"))
-
-
-def scheduled_steps(cfg, category: str) -> int:
-    """The cosine schedule's length: max_steps x the category's train_steps_scale."""
-    return int(round(int(cfg["profile"]["train_ndf"]["max_steps"]) * steps_scale(cfg, category)))
-
-
-def planned_steps(cfg, category: str) -> int:
-    """The trainer step a run of this train_ndf config ends at: its scheduled steps, or its
-    stop_at_step when that comes first."""
-    stop, planned = optional_training(cfg["profile"]["train_ndf"], "stop_at_step"), scheduled_steps(cfg, category)
-    return planned if stop is None else min(int(stop), planned)
+def trained_with(resolved: dict) -> dict:
+    """What of a resolved train_ndf config the weights depend on: the model, the training settings
+    but those of RUNTIME, the seed, and the category's canonical symmetry and (with a part head)
+    part frames."""
+    tc = {k: v for k, v in resolved["profile"]["train_ndf"].items() if k not in RUNTIME}
+    out = {"model": NDFConfig.from_dict(resolved["model"]).to_dict(), "train_ndf": tc, "seed": resolved["seed"],
+           "symmetry": resolved["category"]["canonical_symmetry"]}
+    if float(tc["part_weight"]) > 0:
+        out["part_frames"] = list(resolved["category"]["part_frames"])
+    return out
 
 
 def _flat(d: dict, prefix: str = "") -> dict:
@@ -137,25 +112,37 @@ def _flat(d: dict, prefix: str = "") -> dict:
     return out
 
 
-def _stamp_run(run_dir: Path, resolved: dict, category: str, manifest_sha: str, init_sha: str | None,
-               resume: str | None) -> None:
-    """Record what the run in `run_dir` trains (`run.json`); resuming a run of another config is an
-    error. The schedule's length and time cap may change on resume (a warm restart to a longer
-    cosine); a Lightning checkpoint without a record (a recipe's warm restart) resumes as it is."""
-    from rndf.models.phases import trained_with
+def data_config(data_dir: Path) -> dict:
+    """What an NDF data directory was generated from (its manifest less the content hashes): the
+    same on every machine that regenerates it with the same config, although the bytes of the
+    rendered clouds may differ by float rounding between CPU kinds (docs/data.md, "Determinism")."""
+    manifest = json.loads((data_dir / "manifest.json").read_text())
+    return {k: manifest[k] for k in ("category", "counts", "seed", "sizes", "randomisation") if k in manifest}
 
+
+def _stamp_run(run_dir: Path, resolved: dict, data_dir: Path, init_sha: str | None, resume: str | None) -> None:
+    """Record what the run in `run_dir` trains (`run.json`); resuming a run of another config is an
+    error naming the keys that differ. The schedule's length and time cap may change on resume (a
+    warm restart to a longer cosine), and the data may be regenerated from the same config (on
+    another machine: a run goes on where it was copied to); its hash is recorded, and a change is logged."""
     stamp = run_dir / "run.json"
-    weights = trained_with(resolved, category, ignore=("max_steps", "stop_at_step"))
-    weights.pop("scale")   # the schedule's length, as max_steps
-    mine = {"trained_with": weights, "data_manifest_sha256": manifest_sha, "init_from_sha256": init_sha}
+    manifest_sha = sha256_file(data_dir / "manifest.json")
+    mine = {"trained_with": trained_with(resolved), "data": data_config(data_dir), "init_from_sha256": init_sha}
     mine = json.loads(dumps_json(mine))
     if resume and stamp.is_file():
         theirs = json.loads(stamp.read_text())
+        seen = theirs.pop("data_manifest_sha256", [])
         if theirs != mine:
             a, b = _flat(theirs), _flat(mine)
             keys = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
             raise RndfError(f"run_dir {run_dir} holds a run of another config (differs in {', '.join(keys)}): "
                             "give this run its own run_dir=... or start it afresh with resume=false")
+        if manifest_sha not in seen:
+            logging.getLogger(__name__).info("train_ndf: %s was regenerated from the same config (other bytes); "
+                                             "resuming on it", data_dir)
+        mine["data_manifest_sha256"] = [*seen, *([manifest_sha] if manifest_sha not in seen else [])]
+    else:
+        mine["data_manifest_sha256"] = [manifest_sha]
     run_dir.mkdir(parents=True, exist_ok=True)
     write_text(stamp, dumps_json(mine))
 
@@ -167,34 +154,29 @@ def train(cfg: DictConfig) -> dict:
     torch.set_num_threads(int(cfg.threads))
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
     tc = cfg.profile.train_ndf
-    scale = steps_scale(cfg, cfg.category.name)
-    max_steps, max_minutes = scheduled_steps(cfg, cfg.category.name), float(tc.max_minutes) * scale
-    # the scale multiplies a command-line max_steps too: say what the cosine schedule will span
-    logging.getLogger(__name__).info(
-        "train_ndf: %s: %d steps, at most %.0f min (profile.train_ndf.max_steps %d and max_minutes %g "
-        "x train_steps_scale %g)", cfg.category.name, max_steps, max_minutes, int(tc.max_steps),
-        float(tc.max_minutes), scale)
+    max_steps, max_minutes = int(tc.max_steps), float(tc.max_minutes)
+    logging.getLogger(__name__).info("train_ndf: %s: %d steps, at most %.0f min", cfg.category.name, max_steps,
+                                     max_minutes)
     data_dir = Path(cfg.data_dir)
     canonical_weight, frame_weight = float(tc.canonical_weight), float(tc.frame_weight)
-    symmetry = canonical_symmetry(cfg, cfg.category.name)
+    symmetry = str(cfg.category.canonical_symmetry)
     model_cfg = OmegaConf.to_container(cfg.model, resolve=True)
     model = NDFConfig.from_dict(model_cfg)   # the options a model group leaves out at their defaults
     if canonical_weight > 0 and not model.canonical_head:
         raise RndfError("profile.train_ndf.canonical_weight > 0 needs model.canonical_head=true")
     if frame_weight > 0 and not model.frame_head:
         raise RndfError("profile.train_ndf.frame_weight > 0 needs model.frame_head=true")
-    part_weight = float(optional_training(tc, "part_weight"))
+    part_weight = float(tc.part_weight)
     if part_weight <= 0 and float(model.part_descriptor_weight) > 0:
         raise RndfError("model.part_descriptor_weight > 0 puts the part head into the descriptor: train it "
                         "(profile.train_ndf.part_weight > 0) or set the weight to 0")
     extra = ({"objects_dir": Path(cfg.objects.out_dir) / cfg.category.name, "symmetry": symmetry}
              if canonical_weight > 0 or frame_weight > 0 or part_weight > 0 else {})
     if part_weight > 0:
-        part_frames = list(per_category(cfg, "part_frames", cfg.category.name))
+        part_frames = list(cfg.category.part_frames)
         if int(model.part_head) != len(part_frames):
             raise RndfError(f"profile.train_ndf.part_weight > 0 needs model.part_head = the number of "
-                            f"part_frames.{cfg.category.name} ({len(part_frames)}: {part_frames}), "
-                            f"not {model.part_head}")
+                            f"category.part_frames ({len(part_frames)}: {part_frames}), not {model.part_head}")
         extra["part_frames"] = part_frames
     train_set = NDFShards(data_dir, "train", tc.n_points, tc.n_query, seed=int(cfg.seed), **extra)
     val_set = NDFShards(data_dir, "val", tc.n_points, tc.n_query, seed=int(cfg.seed) + 1, **extra)
@@ -210,7 +192,7 @@ def train(cfg: DictConfig) -> dict:
                                      "view_weight": float(tc.view_weight), "view_keep": tuple(tc.view_keep),
                                      "canonical_weight": canonical_weight, "frame_weight": frame_weight,
                                      "part_weight": part_weight,
-                                     "part_clip": float(optional_training(tc, "part_clip")),
+                                     "part_clip": float(tc.part_clip),
                                      "symmetry": symmetry}, cfg.category.name)
 
     run_dir = Path(cfg.run_dir)
@@ -230,12 +212,10 @@ def train(cfg: DictConfig) -> dict:
                                   init_sha)
     ckpt_cb = ModelCheckpoint(dirpath=run_dir / "checkpoints", save_last=True, save_top_k=0,
                               every_n_train_steps=int(tc.checkpoint_every))
-    # stop_at_step: where a phase of a recipe stopped short of its schedule (a time cap or a kill when it was
-    # trained); the cosine schedule still spans max_steps
     from rndf.devices import trainer_settings
 
     trainer = L.Trainer(
-        max_steps=planned_steps(cfg, cfg.category.name), max_time={"minutes": max_minutes},
+        max_steps=max_steps, max_time={"minutes": max_minutes},
         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
         limit_val_batches=int(tc.val_batches), logger=CSVLogger(run_dir, name="logs"),
         callbacks=[ckpt_cb, snapshots, _EpochSeeder(), LearningRateMonitor(logging_interval="step")],
@@ -244,7 +224,7 @@ def train(cfg: DictConfig) -> dict:
         num_sanity_val_steps=0)
     last = run_dir / "checkpoints" / "last.ckpt"
     resume = str(last) if (cfg.resume and last.is_file()) else None
-    _stamp_run(run_dir, resolved, cfg.category.name, manifest_sha, init_sha.get("init_from_sha256"), resume)
+    _stamp_run(run_dir, resolved, data_dir, init_sha.get("init_from_sha256"), resume)
     if init and resume is None:
         # a missing start file: read_checkpoint's clear error
         init_weights(module.ndf, start if start is not None else read_checkpoint(init), init, cfg.category.name)

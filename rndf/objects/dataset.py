@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Mapping
+from typing import Mapping, Sequence
 
 from rndf import CATEGORIES
 from rndf.errors import ConfigError
@@ -28,11 +28,15 @@ def write_manifest(cat_dir: Path, category: str, source: dict, names: dict[str, 
 
 def make_procedural(category: str, ranges: Mapping, out_dir: str | Path, counts: Mapping[str, int],
                     seed: int, visual_segments: int = 48, collision_segments: int = 16,
-                    corruption: Mapping | None = None) -> dict:
+                    corruption: Mapping | None = None, widened: Mapping | None = None,
+                    widened_splits: Sequence[str] = ()) -> dict:
     """Generate `counts` (split -> number: train, val, test) instances into `out_dir/<category>/`,
     replacing it as a whole: the first are train, then val, then test.
 
     Instance i depends only on (seed, category, i): growing the last split keeps earlier instances.
+    `widened` (conf/category/<c>.yaml `widened`): ranges that replace those of `ranges` for the
+    instances of `widened_splits`; the draws are the same, so a split left out gets the shapes of
+    `ranges` alone.
     `corruption` ({fraction, splits, kinds, shell}, conf/config.yaml `objects.corruption`): that
     fraction of the instances of those splits get one of the kinds' defects in their visual mesh,
     repaired as the importer repairs (`rndf.objects.corrupt`); their collision parts stay clean.
@@ -46,8 +50,8 @@ def make_procedural(category: str, ranges: Mapping, out_dir: str | Path, counts:
         for i in range(sum(counts.values())):
             split = split_of(i, counts)
             name = f"{category}_{i:04d}"
-            shape = generate(category, ranges, rng_for(seed, category, i), visual_segments,
-                             collision_segments)
+            own = {**ranges, **(widened or {})} if split in widened_splits else ranges
+            shape = generate(category, own, rng_for(seed, category, i), visual_segments, collision_segments)
             meta = {"split": split, "source": "procedural", "seed": seed, "index": i}
             defect = _corruption_of(corruption, split, rng_for(seed, category, i, "corrupt"))
             write_shape(tmp, name, shape, meta, visual=None if defect is None else
@@ -55,6 +59,9 @@ def make_procedural(category: str, ranges: Mapping, out_dir: str | Path, counts:
             names[split].append(name)
         source = {"kind": "procedural", "seed": seed, "ranges": {k: list(v) for k, v in ranges.items()},
                   "visual_segments": visual_segments, "collision_segments": collision_segments}
+        if widened and any(counts[s] for s in widened_splits):
+            source["widened"] = {"splits": [s for s in SPLITS if s in widened_splits],
+                                 "ranges": {k: list(v) for k, v in widened.items()}}
         if corruption and float(corruption["fraction"]) > 0:
             source["corruption"] = dict(corruption)
         manifest = write_manifest(tmp, category, source, names)

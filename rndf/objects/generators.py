@@ -66,17 +66,25 @@ def make_mug(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sha
         recess = 0.0
         body_profile = [(0, 0), (r_bot, 0), (r_top, h), (r_top - t, h), (r_out(tb) - t, tb), (0, tb)]
     cavity = [(0, tb), (r_out(tb) - t, tb), (r_out(h + 0.01) - t, h + 0.01), (0, h + 0.01)]
-    lo, hi = a_z + r_h + 0.003, h - a_z - r_h - 0.003
-    z_c = lo + z_frac * max(hi - lo, 0.0)
-    x_c = r_out(z_c)
     # the arc ends where the centre line reaches the middle of the wall
     end = np.pi / 2 + np.arcsin(min(t / (2 * a_x), 0.9))
     theta = np.linspace(-end, end, 13)
 
     def superellipse(u):   # |cos|^(2/n), |sin|^(2/n) with signs: n = 2 an ellipse, larger squarer
         return np.sign(u) * np.abs(u) ** (2.0 / squareness)
-    centre_line = np.stack([x_c + a_x * superellipse(np.cos(theta)), np.zeros_like(theta),
-                            z_c + a_z * superellipse(np.sin(theta))], 1)
+
+    def handle_line(a_z: float) -> tuple[np.ndarray, float]:
+        lo, hi = a_z + r_h + 0.003, h - a_z - r_h - 0.003
+        z_c = lo + z_frac * max(hi - lo, 0.0)
+        return np.stack([r_out(z_c) + a_x * superellipse(np.cos(theta)), np.zeros_like(theta),
+                         z_c + a_z * superellipse(np.sin(theta))], 1), z_c
+
+    def to_wall(line: np.ndarray) -> np.ndarray:
+        ends = [np.array([r_out(z) - t / 2, 0.0, z]) for z in (line[0, 2], line[-1, 2])]
+        return np.vstack([ends[0], line, ends[1]])
+
+    centre_line, z_c = handle_line(a_z)
+    x_c = r_out(z_c)
     handle = tube_along_curve(centre_line, r_h)
     body, hollow = _revolve(body_profile, visual_segments), _revolve(cavity, visual_segments)
     visual = union([body, *handle]) - hollow
@@ -84,8 +92,16 @@ def make_mug(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sha
         # a wall that narrows downwards (bottom_ratio < 1) can leave the lower end's flat face
         # short of the wall, so the handle is a hook, not a loop: carry each end on to the middle
         # of the wall at its own height (mugs whose handle already closes are left as they were)
-        ends = [np.array([r_out(z) - t / 2, 0.0, z]) for z in (centre_line[0, 2], centre_line[-1, 2])]
-        centre_line = np.vstack([ends[0], centre_line, ends[1]])
+        centre_line = to_wall(centre_line)
+        handle = tube_along_curve(centre_line, r_h)
+        visual = union([body, *handle]) - hollow
+    if drop_slivers(visual).genus() < 1:
+        # a handle taller than a low cup has its upper end above the rim, where there is no wall:
+        # shorten it to end 2 mm below the rim
+        a_z = max((h - r_h - 0.005) / 2 - 0.001, r_h + 0.004)
+        centre_line, z_c = handle_line(a_z)
+        x_c = r_out(z_c)
+        centre_line = to_wall(centre_line)
         handle = tube_along_curve(centre_line, r_h)
         visual = union([body, *handle]) - hollow
     k = radial_match(visual_segments, collision_segments)

@@ -181,18 +181,57 @@ def _given_or_conf(coacd_cfg: dict | None, shell: float | None) -> tuple[dict, f
     return coacd_cfg or conf["coacd"], conf["shell"] if shell is None else shell
 
 
-def import_mesh(path: Path, category: str, up_axis: str, mesh_scale: float | None,
-                height: float, coacd_cfg: dict | None = None, shell: float | None = None
-                ) -> tuple[trimesh.Trimesh, list, dict, dict]:
+# the units a mesh file is commonly written in, metres per unit
+UNITS = {"m": 1.0, "dm": 0.1, "cm": 0.01, "mm": 0.001, "in": 0.0254}
+
+
+def guess_unit(height: float, height_range: Sequence[float], tolerance: float = 1.5) -> str | None:
+    """The unit of UNITS that puts a mesh `height` (in its own units) within a factor `tolerance`
+    of the category's `height_range` (metres), a metric one before inches; None when none does (a
+    mesh normalised to a unit box, say, has no true size to keep)."""
+    lo, hi = (float(x) for x in height_range)
+
+    def off(metres: float) -> float:    # how far outside the range, as a log ratio
+        return 0.0 if lo <= metres <= hi else min(abs(np.log(metres / lo)), abs(np.log(metres / hi)))
+
+    # metric units first (decades apart, so at most one fits), inches only when none does
+    for names in (("m", "dm", "cm", "mm"), ("in",)):
+        name = min(names, key=lambda u: off(height * UNITS[u]))
+        if off(height * UNITS[name]) <= np.log(tolerance):
+            return name
+    return None
+
+
+def mesh_scale_for(mesh_scale, height_units: float, height: float, height_range: Sequence[float]
+                   ) -> tuple[float, str]:
+    """(metres per mesh unit, how it was chosen): a number as given; `auto`: the unit
+    `guess_unit` finds, else the rescale; None: rescaled to `height` metres."""
+    if mesh_scale is None or mesh_scale == "auto":
+        unit = guess_unit(height_units, height_range) if mesh_scale == "auto" else None
+        if unit is not None:
+            return UNITS[unit], unit
+        return height / height_units, "rescaled"
+    try:
+        return float(mesh_scale), "given"
+    except (TypeError, ValueError):
+        raise ConfigError(f"mesh_scale must be a number (metres per mesh unit), auto or null, "
+                          f"not {mesh_scale!r}") from None
+
+
+def import_mesh(path: Path, category: str, up_axis: str, mesh_scale: float | str | None,
+                height: float, coacd_cfg: dict | None = None, shell: float | None = None,
+                height_range: Sequence[float] | None = None) -> tuple[trimesh.Trimesh, list, dict, dict]:
     """One mesh, normalised, solidified when open (a `shell` thick) and decomposed by CoACD
-    (`coacd_cfg`); None: `import_settings()`'s."""
+    (`coacd_cfg`); None: `import_settings()`'s. `mesh_scale` as `mesh_scale_for` (`auto` needs the
+    category's `height_range`)."""
     from rndf.objects.meshio import load_mesh
 
     coacd_cfg, shell = _given_or_conf(coacd_cfg, shell)
     mesh = clean_mesh(load_mesh(path), path)
     R = up_rotation(up_axis)
     v = mesh.vertices @ R.T
-    scale = float(mesh_scale) if mesh_scale is not None else height / float(np.ptp(v[:, 2]))
+    scale, scaled_by = mesh_scale_for(mesh_scale, float(np.ptp(v[:, 2])), height,
+                                      height_range if height_range is not None else (height, height))
     v = v * scale
     lo, hi = v.min(0), v.max(0)
     shift = -np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2]])
@@ -210,7 +249,7 @@ def import_mesh(path: Path, category: str, up_axis: str, mesh_scale: float | Non
     frames = _frames_from_sidecar(path, to_canonical) or heuristic_frames(category, mesh, path)
     parts = convex_parts(mesh, coacd_cfg)
     info = {"source_file": str(path), "source_sha256": sha256_file(path), "up_axis": up_axis,
-            "mesh_scale": scale, "repaired": repaired}
+            "mesh_scale": scale, "scaled_by": scaled_by, "repaired": repaired}
     return mesh, parts, frames, info
 
 
@@ -240,7 +279,7 @@ def cached_import(category: str, source_dir: str | Path, cache_dir: str | Path, 
 
 
 def import_directory(category: str, source_dir: str | Path, out_dir: str | Path, up_axis: str = "z",
-                     mesh_scale: float | None = None, height_range: Sequence[float] = (0.1, 0.1),
+                     mesh_scale: float | str | None = None, height_range: Sequence[float] = (0.1, 0.1),
                      test_fraction: float = 0.2, seed: int = 0, max_instances: int | None = None,
                      val_fraction: float = 0.1,
                      coacd_cfg: dict | None = None, shell: float | None = None, key: str | None = None) -> dict:
@@ -259,7 +298,7 @@ def import_directory(category: str, source_dir: str | Path, out_dir: str | Path,
             split = split_of(i, counts)
             height = float(rng_for(seed, category, path.name).uniform(*height_range))
             mesh, parts, frames, info = import_mesh(path, category, up_axis, mesh_scale, height,
-                                                    coacd_cfg, shell)
+                                                    coacd_cfg, shell, height_range)
             name = f"{category}_{i:04d}"
             write_instance(tmp, name, (mesh.vertices, mesh.faces), parts,
                            {"category": category, "split": split, "source": "import", "index": i,

@@ -144,6 +144,18 @@ class Scene:
         return self._observe(cameras, bodies, depth_noise_std, rng, max_dist_from_mean,
                              {b: str(b) for b in bodies} if names is None else dict(names))
 
+    def observe_scene(self, cameras: Sequence[Camera]) -> tuple[np.ndarray, np.ndarray]:
+        """The unsegmented scene: every pixel's world point that hit something (the table and every
+        object alike), fused over the cameras, and the body id each shows (the simulator's labels:
+        to measure a segmentation with, not to segment by)."""
+        points, bodies = [], []
+        for cam in cameras:
+            depth, seg = self.render(cam)
+            hit = seg >= 0
+            points.append(cam.unproject(depth, hit))
+            bodies.append(seg[hit])
+        return np.concatenate(points), np.concatenate(bodies)
+
     def _observe(self, cameras, bodies, depth_noise_std, rng, max_dist_from_mean, names):
         """The clouds, and with `names` (body -> role name) the views; without them (`observe`, the
         training-data and demo hot paths) no depth image is converted or kept."""

@@ -231,9 +231,9 @@ def _instances_of(cfg):
     return [list_instances(Path(cfg.objects_dir) / cfg.task[role].category) for role in ("parent", "child")]
 
 
-def test_the_resume_key_leaves_out_how_dvc_trains_the_ndfs(objects_dir):
-    """profile.ndf_recipe only picks DVC's training recipe (the checkpoints are inputs, hashed): a run
-    keeps its key when it changes, and another seed still changes the key."""
+def test_the_resume_key_leaves_out_how_the_learned_inputs_are_trained(objects_dir):
+    """The profile's training settings only say how the checkpoints are made (they are inputs,
+    hashed): a run keeps its key when they change, and another seed still changes the key."""
     from rndf.evaluation.runner import provenance, resume_key
 
     def key(*extra):
@@ -241,8 +241,8 @@ def test_the_resume_key_leaves_out_how_dvc_trains_the_ndfs(objects_dir):
                                         "eval.n_trials=2", *extra])
         return resume_key(c, provenance(c, None, *_instances_of(c)))
 
-    assert key("profile.ndf_recipe=release") == key("profile.ndf_recipe=single")
-    assert key("profile.ndf_recipe=release") != key("profile.ndf_recipe=release", "eval.seed=5")
+    assert key() == key("profile.train_ndf.max_steps=10", "profile.train_ebm.lr=0.5")
+    assert key() != key("eval.seed=5")
 
 
 def test_a_finished_run_is_reused_only_by_the_same_setting_and_code(tmp_path, objects_dir):

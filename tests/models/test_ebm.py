@@ -184,26 +184,11 @@ def test_a_task_scales_the_profile_run_length_and_sets_its_own_perturbation():
 
 
 def test_train_ebm_writes_an_auditable_release(tmp_path, objects_dir, scene_cfg):
-    from rndf.demos.make import make_demos
     from rndf.lineage import walk
-    from rndf.models.checkpoint import save_ndf
     from rndf.models.ebm_train import train_ebm
-    from rndf.objects.instance import list_instances
-    from rndf.tasks import load_task
-    from tests.conftest import compose_config
+    from tests.conftest import bowl_on_mug_demos_and_ndfs, compose_config
 
-    task = load_task("bowl_on_mug")
-    make_demos(task, list_instances(objects_dir / "mug"), list_instances(objects_dir / "bowl"), scene_cfg, 2, 1,
-               tmp_path / "demos", {})
-    from rndf.io import sha256_file
-
-    torch.manual_seed(0)
-    for cat in ("mug", "bowl"):
-        data = tmp_path / "ndf_data" / cat
-        data.mkdir(parents=True)
-        (data / "manifest.json").write_text(f'{{"category": "{cat}"}}')
-        save_ndf(tmp_path / f"ndf_{cat}.ckpt", NDF(TINY, cat), {"data_dir": str(data)},
-                 sha256_file(data / "manifest.json"), {})
+    bowl_on_mug_demos_and_ndfs(tmp_path, objects_dir, scene_cfg, TINY)
     cfg = compose_config("train_ebm", [
         "task=bowl_on_mug", "profile=quick", f"demos_dir={tmp_path}/demos", f"run_dir={tmp_path}/run",
         f"parent_checkpoint={tmp_path}/ndf_mug.ckpt", f"child_checkpoint={tmp_path}/ndf_bowl.ckpt",

@@ -35,7 +35,7 @@ def _cfg(tmp_path, data_dir, max_steps, extra=()):
         "category=mug", "profile=quick", "model=tiny", f"data_dir={data_dir}",
         f"run_dir={tmp_path}/run", f"release_path={tmp_path}/ndf_mug.ckpt",
         f"profile.train_ndf.max_steps={max_steps}", "profile.train_ndf.checkpoint_every=5",
-        "train_steps_scale.mug=1.0", *extra])
+        "ndf=label_free", *extra])
 
 
 def test_canonical_targets_put_the_solid_in_the_unit_box(ndf_data, objects_dir):
@@ -139,7 +139,7 @@ def test_part_head_trains_and_grows_on_a_checkpoint_without_it(tmp_path, ndf_dat
     aids = ["model.canonical_head=true", "profile.train_ndf.canonical_weight=0.5", f"objects.out_dir={objects_dir}"]
     train(_cfg(tmp_path / "base", ndf_data, 3, aids))
     start = tmp_path / "base" / "ndf_mug.ckpt"
-    part = ["+model.part_head=3", "+model.part_descriptor_weight=30.0", "+profile.train_ndf.part_weight=1.0"]
+    part = ["model.part_head=3", "model.part_descriptor_weight=30.0", "profile.train_ndf.part_weight=1.0"]
     # zero steps: the trunk is the start's exactly and the new head is there, fresh
     grown = train(_cfg(tmp_path / "grown", ndf_data, 0, [*aids, *part, f"init_from={start}"]))
     assert grown["steps"] == 0
@@ -150,12 +150,12 @@ def test_part_head_trains_and_grows_on_a_checkpoint_without_it(tmp_path, ndf_dat
     assert metrics["val/part_err"] > 0
     ndf = load_ndf(tmp_path / "part" / "ndf_mug.ckpt")
     assert ndf.cfg.part_head == 3 and ndf.descriptor_dim == ndf.decoder.descriptor_dim + 3
-    with pytest.raises(RndfError, match="part_head = the number of part_frames.mug"):
-        train(_cfg(tmp_path / "two", ndf_data, 2, [*aids, "+model.part_head=2", part[2]]))
+    with pytest.raises(RndfError, match=r"part_head = the number of category.part_frames \(3"):
+        train(_cfg(tmp_path / "two", ndf_data, 2, [*aids, "model.part_head=2", part[2]]))
     with pytest.raises(RndfError, match="train it"):
         train(_cfg(tmp_path / "untrained", ndf_data, 2, [*aids, *part[:2]]))
     # the offset head grows the same way, and trains
-    offset = [*part, "+model.part_offset=true"]
+    offset = [*part, "model.part_offset=true"]
     grown = train(_cfg(tmp_path / "offset", ndf_data, 3, [*aids, *offset, f"init_from={start}"]))
     assert grown["val/part_err"] > 0
     b = read_checkpoint(tmp_path / "offset" / "ndf_mug.ckpt")["state_dict"]
@@ -163,8 +163,7 @@ def test_part_head_trains_and_grows_on_a_checkpoint_without_it(tmp_path, ndf_dat
     assert load_ndf(tmp_path / "offset" / "ndf_mug.ckpt").cfg.part_offset
     assert b["decoder.part.weight"].abs().sum() > 0   # zero at the start: the offset loss trained it
     # the head's weight in the descriptor is read at inference only: another weight trains the same weights
-    # (conf/release_phases.yaml relies on it: the release mug, trained at 30, says 10)
-    reweighted = [part[0], "+model.part_descriptor_weight=10.0", part[2], "+model.part_offset=true"]
+    reweighted = [part[0], "model.part_descriptor_weight=10.0", part[2], "model.part_offset=true"]
     train(_cfg(tmp_path / "offset10", ndf_data, 3, [*aids, *reweighted, f"init_from={start}"]))
     b10 = read_checkpoint(tmp_path / "offset10" / "ndf_mug.ckpt")
     assert b10["model_config"]["part_descriptor_weight"] == 10.0
@@ -205,25 +204,29 @@ def test_train_writes_a_small_auditable_release_and_resumes(tmp_path, ndf_data):
     assert any(r.get("lr-Adam") for r in rows), "the learning rate is logged per step"
     latents = ndf.encode(torch.randn(2, 200, 3) * 0.05).latent
     assert (latents[0] - latents[1]).norm() > 0, "trained latents of different clouds differ"
-    # a category's train_steps_scale lengthens its run (and its time cap) by that factor
-    third = train(_cfg(tmp_path, ndf_data, 16, ["train_steps_scale.mug=1.5"]))
+    # a longer schedule resumes the same run (a warm restart to a longer cosine)
+    third = train(_cfg(tmp_path, ndf_data, 24))
     assert third["steps"] == 24
     # a run of another training config does not resume this one (a sweep's next job, say)
     with pytest.raises(RndfError, match=r"holds a run of another config \(differs in trained_with.train_ndf.lr\)"):
         train(_cfg(tmp_path, ndf_data, 30, ["profile.train_ndf.lr=0.01"]))
 
 
-def test_a_category_without_its_training_length_or_part_frames_is_a_clear_error(tmp_path, ndf_data):
-    from rndf.models.train import canonical_symmetry
+def test_each_category_declares_its_release_ndf_and_the_label_free_one_needs_no_frames():
+    """`train_ndf category=<c>` composes conf/ndf/<c>.yaml: a part head of the category's frames
+    for mug and container, none elsewhere; ndf=label_free turns the head off for any category."""
+    from rndf import CATEGORIES
 
-    with pytest.raises(RndfError, match=r"^train_steps_scale has no entry for 'mug': give the category one in "
-                                        r"conf/config.yaml \(docs/extending.md\)$"):
-        train(_cfg(tmp_path, ndf_data, 2, ["~train_steps_scale.mug"]))
-    with pytest.raises(RndfError, match=r"^part_frames has no entry for 'mug'"):
-        train(_cfg(tmp_path, ndf_data, 2, ["~part_frames.mug", "+model.part_head=3",
-                                           "+profile.train_ndf.part_weight=1.0"]))
-    # a category may leave its canonical symmetry out (docs/extending.md)
-    assert canonical_symmetry(_cfg(tmp_path, ndf_data, 2, ["~canonical_symmetry.mug"]), "mug") == "none"
+    heads = {"mug": 3, "container": 1}
+    for c in CATEGORIES:
+        cfg = compose_config("train_ndf", [f"category={c}"])
+        assert cfg.model.part_head == heads.get(c, 0), c
+        assert (cfg.profile.train_ndf.part_weight > 0) == (c in heads), c
+        if c in heads:
+            assert len(cfg.category.part_frames) == cfg.model.part_head and cfg.model.part_offset
+        free = compose_config("train_ndf", [f"category={c}", "ndf=label_free"])
+        assert free.model.part_head == 0 and free.model.part_descriptor_weight == 0
+        assert free.profile.train_ndf.part_weight == 0
 
 
 def test_plane_cut_keeps_one_side_and_the_view_term_is_zero_only_for_equal_descriptors():
@@ -305,67 +308,6 @@ def test_view_term_trains_on_a_second_cut_view_and_init_from_fine_tunes(tmp_path
         training_totals(view_meta)
 
 
-def test_release_phases_chain_warm_restarts_and_fine_tunes_and_resume_finished(tmp_path, ndf_data):
-    from omegaconf import OmegaConf
-
-    from rndf.errors import RndfError
-    from rndf.models.checkpoint import read_checkpoint, training_totals
-    from rndf.models.phases import plan_phases, train_phases
-
-    phases = [{"start": "scratch", "overrides": ["profile.train_ndf.max_steps=4"]},
-              {"start": "resume", "overrides": ["profile.train_ndf.max_steps=6"]},
-              {"start": "init_from", "overrides": ["profile.train_ndf.max_steps=5",
-                                                   "profile.train_ndf.stop_at_step=3",
-                                                   "profile.train_ndf.lr=0.0005"]}]
-    cfg = _cfg(tmp_path, ndf_data, 99, ["recipe=release"])
-    cfg.phases = phases
-    metrics = train_phases(cfg)
-    release = tmp_path / "ndf_mug.ckpt"
-    first, second = (tmp_path / "run" / f"phase_{i}" / "ndf_mug.ckpt" for i in (0, 1))
-    # the warm restart continues the first phase's run: its steps count on from 4
-    assert read_checkpoint(first)["metrics"]["steps"] == 4
-    assert read_checkpoint(second)["metrics"]["steps"] == 6
-    # the fine-tune starts from the second phase's file and stops at its stop_at_step, short of its 5
-    assert metrics["steps"] == 3 and metrics["init_from_sha256"] == sha256_file(second)
-    final = read_checkpoint(release)
-    assert final["config"]["init_from"] == str(second)
-    assert final["config"]["profile"]["train_ndf"]["lr"] == 0.0005
-    assert training_totals(final)[0] == 9
-    # run again: every phase is done, nothing trains, the files stay as they were
-    before = {p: p.read_bytes() for p in (first, second, release)}
-    again = train_phases(cfg)
-    assert again["steps"] == 3 and all(p.read_bytes() == b for p, b in before.items())
-    # nor when what does not change the weights changes: another category's recipe, the time cap
-    cfg.release_phases.bowl, cfg.phase_max_minutes = [], 300
-    assert train_phases(cfg)["steps"] == 3 and all(p.read_bytes() == b for p, b in before.items())
-    # a changed phase trains again from the phase it changed
-    cfg.phases[2]["overrides"][1] = "profile.train_ndf.stop_at_step=2"
-    assert train_phases(cfg)["steps"] == 2 and first.read_bytes() == before[first]
-    assert second.read_bytes() == before[second]
-    # a phase killed before its file was written continues from its Lightning checkpoint
-    release.unlink()
-    resumed = train_phases(cfg)
-    assert resumed["steps"] == 2
-    assert (tmp_path / "run" / "phase_2" / "logs" / "version_1").is_dir(), "the killed phase's run went on"
-    # the fine-tuning start moved under models/ (a promoted release keeps its start there): lineage finds it
-    from rndf.lineage import OK, walk
-
-    (tmp_path / "models").mkdir()
-    second.rename(tmp_path / "models" / "start.ckpt")
-    starts = [c for c in walk(release, root=tmp_path).children if c.kind == "checkpoint"]
-    assert [(c.path, c.status) for c in starts] == [("models/start.ckpt", OK)]
-    bad = OmegaConf.create(OmegaConf.to_container(cfg))
-    bad.phases = [{"start": "resume", "overrides": []}]
-    with pytest.raises(RndfError, match=r"release_phases.mug\[0\]"):
-        plan_phases(bad)
-    bad.phases = []
-    with pytest.raises(RndfError, match="recipe=single"):
-        plan_phases(bad)
-    bad.phases = [{"start": "scratch", "overrides": ["profile.train_ndf.warmup_step=1"]}]
-    with pytest.raises(RndfError, match="no setting 'profile.train_ndf.warmup_step'"):
-        plan_phases(bad)
-
-
 @pytest.mark.slow
 def test_two_processes_train_one_model_with_ddp_on_the_cpu(tmp_path, ndf_data):
     """trainer.devices=2 on the CPU: Lightning's DDP starts the stage's command a second time (gloo);
@@ -375,7 +317,7 @@ def test_two_processes_train_one_model_with_ddp_on_the_cpu(tmp_path, ndf_data):
 
     cmd = [sys.executable, "-m", "pipelines.train_ndf", "category=mug", "profile=quick", "model=tiny",
            f"data_dir={ndf_data}", f"run_dir={tmp_path}/run", f"release_path={tmp_path}/ndf_mug.ckpt",
-           "profile.train_ndf.max_steps=4", "train_steps_scale.mug=1.0", "threads=1", "progress_bar=false",
+           "profile.train_ndf.max_steps=4", "ndf=label_free", "threads=1", "progress_bar=false",
            "trainer.accelerator=cpu", "trainer.devices=2", f"hydra.run.dir={tmp_path}/hydra"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
@@ -383,3 +325,24 @@ def test_two_processes_train_one_model_with_ddp_on_the_cpu(tmp_path, ndf_data):
     assert ndf.metadata["metrics"]["steps"] == 4 and ndf.metadata["config"]["trainer"]["devices"] == 2
     with pytest.raises(RndfError, match="trainer.strategy=fsdp: use one of auto, ddp"):
         train(_cfg(tmp_path / "bad", ndf_data, 4, ["trainer.strategy=fsdp"]))
+
+
+def test_a_run_resumes_on_data_regenerated_from_its_config_not_on_other_data(tmp_path, ndf_data):
+    """Another machine regenerates the NDF data from the same config with other float bytes: a run
+    resumes there (across sessions) and records both hashes; data of another config is refused."""
+    import json
+    import shutil
+
+    data = tmp_path / "data"
+    shutil.copytree(ndf_data, data)
+    assert train(_cfg(tmp_path, data, 4))["steps"] == 4
+    manifest = json.loads((data / "manifest.json").read_text())
+    manifest["content_sha256"] = "0" * 64     # the same config, other bytes
+    (data / "manifest.json").write_text(json.dumps(manifest))
+    assert train(_cfg(tmp_path, data, 6))["steps"] == 6
+    stamp = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert len(stamp["data_manifest_sha256"]) == 2
+    manifest["seed"] = 7
+    (data / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(RndfError, match=r"another config \(differs in data.seed\)"):
+        train(_cfg(tmp_path, data, 8))

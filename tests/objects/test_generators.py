@@ -169,17 +169,21 @@ def _dataset_instances(category, ranges, seeds, n):
             yield seed, i, generate(category, ranges[category], rng_for(seed, category, i), 48, 16)
 
 
-def test_every_mug_handle_closes_a_loop(ranges):
+@pytest.mark.parametrize("widened", [False, True])
+def test_every_mug_handle_closes_a_loop(ranges, widened_ranges, widened):
     """A wall that narrows downwards once left the handle's lower end short of it: a hook, genus 0
-    (seed 0: instances 18, 53, 72, 81 and 83 of 100). Each handle now closes its loop."""
-    for seed, i, shape in _dataset_instances("mug", ranges, (0, 1), 100):
+    (seed 0: instances 18, 53, 72, 81 and 83 of 100); a handle taller than a low widened cup once
+    ended above its rim (11 of 500). Each handle now closes its loop."""
+    for seed, i, shape in _dataset_instances("mug", widened_ranges if widened else ranges, (0, 1), 100):
         assert shape.visual.genus() == 1 and len(shape.visual.decompose()) == 1, (seed, i)
 
 
-@pytest.mark.slow      # ~2 min: 500 instances per category over 5 seeds, as the data stages draw them
+@pytest.mark.slow      # ~4 min: 500 instances per category over 5 seeds, as the data stages draw them
+@pytest.mark.parametrize("widened", [False, True])
 @pytest.mark.parametrize("category", CATEGORIES)
-def test_500_instances_per_category_are_one_watertight_body_of_the_right_genus(category, ranges):
-    for seed, i, shape in _dataset_instances(category, ranges, range(5), 100):
+def test_500_instances_per_category_are_one_watertight_body_of_the_right_genus(category, widened, ranges,
+                                                                                widened_ranges):
+    for seed, i, shape in _dataset_instances(category, widened_ranges if widened else ranges, range(5), 100):
         v, f = manifold_arrays(shape.visual)
         mesh = trimesh.Trimesh(v, f, process=False)
         assert mesh.is_watertight and len(mesh.split(only_watertight=False)) == 1, (category, seed, i)

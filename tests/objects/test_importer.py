@@ -80,6 +80,23 @@ def test_y_up_centimetre_mug_is_normalised_and_keeps_its_handle(tmp_path, ranges
     assert inst.meta["n_collision_parts"] >= 2
 
 
+def test_auto_scale_keeps_a_true_size_in_its_unit_and_rescales_a_normalised_mesh():
+    from rndf.errors import ConfigError
+    from rndf.objects.importer import guess_unit, mesh_scale_for
+
+    mug = (0.08, 0.12)
+    assert guess_unit(6.0, mug) == "cm"                 # a 6 cm cup in centimetres: its true 6 cm
+    assert guess_unit(95.0, mug) == "mm" and guess_unit(0.1, mug) == "m"
+    assert guess_unit(3.2, mug) == "in"                  # 3.2 cm or 32 mm is no mug; 8.1 cm is
+    assert guess_unit(0.45, mug) is None                 # a unit-box model: no unit gives a mug's height
+    assert mesh_scale_for("auto", 6.0, 0.1, mug) == (0.01, "cm")
+    assert mesh_scale_for("auto", 0.45, 0.1, mug) == (pytest.approx(0.1 / 0.45), "rescaled")
+    assert mesh_scale_for(None, 6.0, 0.1, mug) == (pytest.approx(0.1 / 6.0), "rescaled")
+    assert mesh_scale_for(0.02, 6.0, 0.1, mug) == (0.02, "given")
+    with pytest.raises(ConfigError, match="mesh_scale must be a number .* auto or null, not 'inch'"):
+        mesh_scale_for("inch", 6.0, 0.1, mug)
+
+
 def test_duplicate_faces_are_cleaned_not_resurfaced(tmp_path):
     box = trimesh.creation.box(extents=(5, 4, 3))
     dup = trimesh.Trimesh(box.vertices, np.concatenate([box.faces, box.faces]), process=False)

@@ -95,3 +95,25 @@ def test_stages_that_choose_read_val(tmp_path, ranges):
         make_ndf_samples("bowl", tmp_path / "objects", tmp_path / "sdf", tmp_path / "out", {}, {},
                          {"n_samples": 0, "n_val_samples": 1, "shard_size": 1}, 0)
     assert set(SPLITS) == {"train", "val", "test"}
+
+
+def test_only_the_widened_splits_draw_the_widened_ranges(tmp_path, ranges, widened_ranges):
+    """objects.widened_splits: train and val draw the widened ranges; the test split's instances
+    are those of the reference ranges alone, byte for byte."""
+    import json
+
+    from rndf.objects.dataset import make_procedural
+
+    counts = {"train": 3, "val": 1, "test": 2}
+    wide = {k: v for k, v in widened_ranges["mug"].items() if k not in ranges["mug"] or v != ranges["mug"][k]}
+    make_procedural("mug", ranges["mug"], tmp_path / "ref", counts, seed=0)
+    manifest = make_procedural("mug", ranges["mug"], tmp_path / "wide", counts, seed=0, widened=wide,
+                               widened_splits=["train", "val"])
+    assert manifest["source"]["widened"]["splits"] == ["train", "val"]
+    for i in range(6):
+        name = f"mug_{i:04d}"
+        ref, new = ((tmp_path / d / "mug" / f"{name}.obj").read_bytes() for d in ("ref", "wide"))
+        assert (ref == new) == (i >= 4), name
+        params = json.loads((tmp_path / "wide" / "mug" / f"{name}.json").read_text())["params"]
+        lo, hi = wide["handle_squareness"]
+        assert (lo <= params["handle_squareness"] <= hi) if i < 4 else params["handle_squareness"] == 2.0

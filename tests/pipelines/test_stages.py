@@ -112,6 +112,29 @@ def test_dvc_repro_offline_is_reproducible(tmp_path):
     assert "up to date" in run([dvc, "status", "ndf_data"], work).stdout
 
 
+@pytest.mark.slow   # about 20 minutes on 2 cores: every stage of the graph at the quick profile
+def test_a_fresh_copy_runs_the_whole_graph_at_the_quick_profile_and_then_nothing(tmp_path):
+    """`python -m pipelines.export_params profile=quick && dvc repro` in a fresh copy runs every
+    stage (training, energies, the evaluation matrix and the report included); then `dvc status`
+    is clean and a second `dvc repro` runs nothing."""
+    work = _project_copy(tmp_path)
+    shutil.copytree(REPO / "metrics" / "speed", work / "metrics" / "speed")   # a committed input of the report
+    (work / ".gitignore").write_text("outputs/\n__pycache__/\n")
+    dvc = str(Path(sys.executable).parent / "dvc")
+    run(["git", "init", "-q"], work)
+    run([dvc, "init", "-q"], work)
+    run([sys.executable, "-m", "pipelines.export_params", "profile=quick"], work)
+    out = subprocess.run([dvc, "repro", "-q"], cwd=work, capture_output=True, text=True, timeout=1800,
+                         env={**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"})
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
+    lock = yaml.safe_load((work / "dvc.lock").read_text())
+    stages = {k.split("@")[0] for k in lock["stages"]}
+    assert stages == set(yaml.safe_load((work / "dvc.yaml").read_text())["stages"]), stages
+    assert "Data and pipelines are up to date" in run([dvc, "status"], work).stdout
+    again = run([dvc, "repro"], work).stdout
+    assert "Running stage" not in again, again[-2000:]
+
+
 def test_the_dvc_task_list_is_the_task_configs_with_their_categories():
     import yaml
 
@@ -123,8 +146,10 @@ def test_the_dvc_task_list_is_the_task_configs_with_their_categories():
         spec = load_task(name)
         assert (cats["parent"], cats["child"]) == (spec.parent, spec.child)
     methods = yaml.safe_load((REPO / "params.yaml").read_text())["evaluation"]
-    assert set(methods["methods"]) | set(methods["reference_methods"]) == \
+    assert set(methods["methods"]) | set(methods["reference_methods"]) | set(methods["trained_baselines"]) == \
         {p.stem for p in (REPO / "conf" / "method").glob("*.yaml")}
+    stages = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    assert all(f"train_{m}" in stages and f"evaluate_{m}" in stages for m in methods["trained_baselines"])
 
 
 def test_the_dvc_graph_is_one_definition_per_stage_and_the_matrix_reads_params():
@@ -155,7 +180,7 @@ def test_dvc_exp_run_set_changes_what_runs_and_exp_show_lists_the_metrics(tmp_pa
     run([sys.executable, "-m", "pipelines.export_params", "profile=quick", "categories=[mug]"], work)
     run(["git", "add", "-A"], work)
     run(["git", "commit", "-qm", "init"], work)
-    base = ["-S", "profile=quick", "-S", "categories=[mug]", "-S", "train_steps_scale.mug=1.0"]
+    base = ["-S", "profile=quick", "-S", "categories=[mug]"]
     for steps in (2, 3):
         run([dvc, "exp", "run", "-q", "train_ndf@mug", *base, "-S", f"profile.train_ndf.max_steps={steps}",
              "-n", f"steps{steps}"], work)

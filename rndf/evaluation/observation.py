@@ -1,0 +1,153 @@
+"""What a trial's method observes (`eval.observation`).
+
+- `segmented` (the paper's simulated setting): one cloud per object from the simulator's
+  segmentation masks, the two objects alone on the table.
+- `scene`: the fused depth of the whole scene, the table included, with `eval.distractors` other
+  objects on the table; the objects are found by `rndf.perception.segment` and the parent and the
+  child told apart by `rndf.perception.roles`, without the simulator's labels. The labels only
+  measure the result afterwards (`steps.segmentation` of the trial's record: the clusters, each
+  role's cluster and its precision and recall against the true object's points); a trial whose
+  parent or child cluster is mostly another object fails as `segmentation`.
+
+Distractors are instances (of the evaluation's split) of the categories neither role has,
+upright at random yaws, placed where their footprint keeps `DISTRACTOR_GAP` from every other
+object's; they are drawn after the trial's own draws, so a trial's parent, child and poses are the
+same at any number of distractors. They are there when observed, not when the placement is
+judged (the success check sees the parent and the child alone).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from rndf.errors import RndfError
+from rndf.geometry import make_pose, yaw_rotation
+from rndf.sim import DepthViews, cameras_from_config
+from rndf.sim.cameras import linear_depth
+
+OBSERVATIONS = ("segmented", "scene")
+DISTRACTOR_GAP = 0.03          # metres between footprints
+_TRIES = 200
+
+
+def _footprint(inst) -> float:
+    """The radius (metres) of a circle about the instance's frame that holds its footprint."""
+    lo, hi = (np.asarray(b, float) for b in inst.meta["bounds"])
+    return float(np.linalg.norm(np.maximum(np.abs(lo[:2]), np.abs(hi[:2]))))
+
+
+def place_distractors(scene, setup, pool, k: int, rng: np.random.Generator) -> tuple:
+    """k (instance, pose) pairs on the table, apart from the parent, the child and each other."""
+    if k <= 0:
+        return ()
+    if not pool:
+        raise RndfError("eval.distractors > 0 needs instances of a category neither role has")
+    x0, y0 = scene.cfg["table"]["center"]
+    taken = [(setup.parent_pose[:2, 3], _footprint(setup.parent)), (setup.child_pose[:2, 3], _footprint(setup.child))]
+    out = []
+    for _ in range(k):
+        inst = pool[int(rng.integers(len(pool)))]
+        r = _footprint(inst)
+        for _ in range(_TRIES):
+            xy = np.array([x0 + rng.uniform(-0.32, 0.32), y0 + rng.uniform(-0.3, 0.36)])
+            if all(np.linalg.norm(xy - c) >= r + rc + DISTRACTOR_GAP for c, rc in taken):
+                break
+        else:
+            raise RndfError(f"no room on the table for distractor {inst.name} ({len(out)} placed)")
+        taken.append((xy, r))
+        out.append((inst, make_pose(yaw_rotation(rng.uniform(0, 2 * np.pi)), (*xy, scene.table_top))))
+    return tuple(out)
+
+
+@dataclass
+class SceneObserver:
+    """eval.observation=scene: the distractor pool and count, the segmentation settings, and the
+    relation whose localisation tells the roles apart (`rndf.perception.roles.roles_of`)."""
+    pool: list
+    distractors: int
+    segmentation: object               # rndf.perception.segment.SegmentationConfig
+    relation: object                   # rndf.inference.relation.Relation
+    name: str = field(default="scene", init=False)
+
+    def setup(self, scene, setup, rng):
+        return replace(setup, distractors=place_distractors(scene, setup, self.pool, self.distractors, rng))
+
+    def observe(self, scene, setup, seed: int):
+        """(parent cloud, child cloud, DepthViews labelled by the segmentation, segmentation record)."""
+        from rndf.perception.roles import roles_of
+        from rndf.perception.segment import segment_scene
+
+        bodies = {scene.add_object(setup.parent, setup.parent_pose, fixed=True): "parent",
+                  scene.add_object(setup.child, setup.child_pose, fixed=True): "child"}
+        for inst, pose in setup.distractors:
+            bodies[scene.add_object(inst, pose, fixed=True)] = "distractor"
+        try:
+            cams = cameras_from_config(scene.cfg["cameras"])
+            frames = [scene.render(cam) for cam in cams]
+        finally:
+            for b in bodies:
+                scene.remove(b)
+        points, truth, pixels = [], [], []
+        for k, (cam, (depth, seg)) in enumerate(zip(cams, frames)):
+            hit = seg >= 0
+            points.append(cam.unproject(depth, hit))
+            truth.append(seg[hit])
+            rows, cols = np.nonzero(hit)
+            pixels.append(np.stack([np.full(len(rows), k), rows, cols], 1))
+        points, truth, pixels = np.concatenate(points), np.concatenate(truth), np.concatenate(pixels)
+        x0, y0 = scene.cfg["table"]["center"]
+        seg = segment_scene(points, self.segmentation, seed, centre=(x0, y0))
+        assignment = roles_of(self.relation, seg.clusters, seed)
+        record = {"n_clusters": len(seg.clusters), "counts": seg.counts, "roles": assignment.record(),
+                  "distractors": [inst.name for inst, _ in setup.distractors]}
+        role_body = {role: b for b, role in bodies.items() if role != "distractor"}
+        for role, k in assignment.clusters.items():
+            mine = truth[seg.indices[k]] == role_body[role]
+            record[f"{role}_precision"] = float(mine.mean())
+            record[f"{role}_recall"] = float(mine.sum() / max(1, (truth == role_body[role]).sum()))
+        record["correct"] = all(record[f"{r}_precision"] > 0.5 for r in ("parent", "child"))
+        labels = np.stack([np.where(s >= 0, -1, -2) for _, s in frames])
+        roles = {"parent": 0, "child": 1}
+        for role, k in assignment.clusters.items():
+            px = pixels[seg.indices[k]]
+            labels[px[:, 0], px[:, 1], px[:, 2]] = roles[role]
+        views = DepthViews(tuple(cams), np.stack([linear_depth(c, d) for c, (d, _) in zip(cams, frames)]),
+                           labels, roles)
+        clouds = {role: seg.clusters[k] for role, k in assignment.clusters.items()}
+        return clouds["parent"], clouds["child"], views, record
+
+
+def distractor_pool(cfg, task) -> list:
+    """The evaluation split's instances of every category neither role has."""
+    from pathlib import Path
+
+    from rndf import CATEGORIES
+    from rndf.objects.instance import list_instances
+
+    pool = []
+    for category in CATEGORIES:
+        if category not in (task.parent, task.child):
+            pool += list_instances(Path(cfg.objects_dir) / category, cfg.eval.split)
+    return pool
+
+
+def build_observer(cfg, task):
+    """None for eval.observation=segmented (`rndf.evaluation.relational`'s own observation), else a
+    `SceneObserver`."""
+    from omegaconf import OmegaConf
+
+    kind = str(cfg.eval.observation)
+    if kind not in OBSERVATIONS:
+        raise RndfError(f"eval.observation must be one of {', '.join(OBSERVATIONS)}, not '{kind}'")
+    if kind == "segmented":
+        if int(cfg.eval.distractors) > 0:
+            raise RndfError("eval.distractors > 0 needs eval.observation=scene (segmented clouds have no clutter)")
+        return None
+    from rndf.evaluation.predictors import relation_from_config
+    from rndf.perception.segment import SegmentationConfig
+
+    return SceneObserver(distractor_pool(cfg, task), int(cfg.eval.distractors),
+                         SegmentationConfig.from_dict(OmegaConf.to_container(cfg.eval.segmentation, resolve=True)),
+                         relation_from_config(cfg, task))

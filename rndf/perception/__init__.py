@@ -1,0 +1,1 @@
+"""Perception for unsegmented scenes: table removal and clustering (`segment`), roles (`roles`)."""
