@@ -3,8 +3,9 @@
 A sample is one demo's placed configuration augmented as the relation energy's samples are
 (`rndf.data.ebm_samples.augment_scene`: scale, skew, occlusion, cuts, noise), then the scene turned
 by a random rotation about the parent's centroid (`upright_fraction` of them about the vertical
-only, the rest anywhere in SO(3)), and the child observed apart from it: turned by another random
-rotation about its centroid and moved up to `max_offset` away. The target is the placed child.
+only, the rest anywhere in SO(3)), and the child observed apart from it, moved up to `max_offset`
+away and turned about its centroid: `upright_fraction` of them standing as at the demo's start
+at a random yaw (the upright trials), the rest anywhere. The target is the placed child.
 The encoders are frozen, so the embeddings of every sample are computed once, before the MLP trains.
 """
 
@@ -46,17 +47,23 @@ def pose_regression_samples(demos, aug, n: int, seed: int, tag: str, n_points: i
     if not demos:
         raise RndfError("no demonstrations to train the pose regression on")
     placed = [tuple(np.asarray(c, float) for c in d.placed_clouds(clouds_from)) for d in demos]
+    # the rotation from the child's placed orientation back to its demo start (standing on the table)
+    to_start = [np.asarray(d.child_start, float)[:3, :3] @ np.asarray(d.child_final, float)[:3, :3].T for d in demos]
     out = {k: [] for k in ("parent", "child", "child_loss", "child_placed")}
     for i in range(n):
         rng = rng_for(seed, "pose_regression", tag, i)
-        parent, child = placed[int(rng.integers(len(placed)))]
-        parent, child = augment_scene(parent, child, aug, rng)
+        k = int(rng.integers(len(placed)))
+        parent, child = augment_scene(*placed[k], aug, rng)
         origin = parent.mean(0)
         turn = _turn(rng, upright_fraction)
         parent, child = (parent - origin) @ turn.T + origin, (child - origin) @ turn.T + origin
         centre = child.mean(0)
         offset = rng.uniform(-max_offset, max_offset, 3) * [1.0, 1.0, 0.3]
-        seen = (child - centre) @ _turn(rng, upright_fraction).T + centre + offset
+        if rng.uniform() < upright_fraction:    # standing as at the demo's start, at a random yaw
+            seen_turn = _turn(rng, 1.0) @ to_start[k] @ turn.T
+        else:
+            seen_turn = Rotation.random(random_state=rng).as_matrix()
+        seen = (child - centre) @ seen_turn.T + centre + offset
         loss_idx = rng.choice(len(child), n_loss_points, replace=len(child) < n_loss_points)
         out["parent"].append(resample(parent, n_points, rng))
         out["child"].append(resample(seen, n_points, rng))

@@ -23,7 +23,8 @@ TINY = NDFConfig(encoder_width=8, latent_dim=16, decoder_width=16, n_blocks=1, k
 def _demo(rng):
     parent = rng.normal(size=(600, 3)) * [0.05, 0.05, 0.1] + [0.5, 0.0, 0.1]
     child = rng.normal(size=(300, 3)) * [0.03, 0.01, 0.02] + [0.58, 0.0, 0.15]
-    return types.SimpleNamespace(placed_clouds=lambda source="start": (parent, child))
+    return types.SimpleNamespace(placed_clouds=lambda source="start": (parent, child),
+                                 child_start=np.eye(4), child_final=np.eye(4))
 
 
 def test_a_zero_output_puts_the_child_centroid_on_the_parents_and_turns_by_the_axis_angle():
@@ -126,3 +127,22 @@ def test_the_stage_trains_from_demos_and_an_evaluation_runs_it(tmp_path, objects
     assert m["method"] == "pose_regression" and m["n_trials"] == 1 and m["errors"] == 0
     rec = json.loads((tmp_path / "eval" / "trials.jsonl").read_text().splitlines()[0])
     assert "rotation_deg" in json.dumps(rec)
+
+
+def test_upright_samples_show_the_child_standing_as_at_its_demo_start():
+    """A child placed lying down (its start's z along world x, as a hung mug lies tilted) is seen
+    standing, elongated along z, in the upright share of the samples."""
+    rng = np.random.default_rng(0)
+    parent = rng.normal(size=(600, 3)) * [0.05, 0.05, 0.1] + [0.5, 0.0, 0.1]
+    child = rng.normal(size=(300, 3)) * [0.06, 0.01, 0.01] + [0.58, 0.0, 0.15]   # long along x, placed
+    final = np.eye(4)
+    final[:3, :3] = Rotation.from_euler("y", 90, degrees=True).as_matrix()     # start z -> world x
+    demo = types.SimpleNamespace(placed_clouds=lambda source="start": (parent, child),
+                                 child_start=np.eye(4), child_final=final)
+    aug = AugmentConfig(n_parent_points=200, n_child_points=200, scale_spread=0.0, skew=0.0, occlusion_p=0.0,
+                        cut_p=0.0, noise_std=0.0)
+    s = pose_regression_samples([demo], aug, 8, 0, "train", 128, 64, upright_fraction=1.0, max_offset=0.1)
+    for seen, placed in zip(s["child"], s["child_placed"]):
+        spread = seen.std(0)
+        assert spread[2] > 3 * max(spread[0], spread[1]), spread        # standing: long along z
+        assert placed.std(0)[2] < placed.std(0)[:2].max()               # the target still lies down
