@@ -97,6 +97,11 @@ stages:
       metrics:
         - models/ndf_${item}.metrics.json:
             cache: false
+      plots:    # the run's training and validation curves (rndf/models/curves.py)
+        - models/ndf_${item}.train.csv:
+            cache: false
+            x: step
+            y: train/loss
   eval_ndf:
     foreach: ${categories}
     do:
@@ -202,6 +207,11 @@ stages:
       metrics:
         - models/ebm_${key}.metrics.json:
             cache: false
+      plots:
+        - models/ebm_${key}.train.csv:
+            cache: false
+            x: step
+            y: train/loss
   train_pose_regression:
     foreach: ${tasks}
     do:
@@ -228,6 +238,11 @@ stages:
       metrics:
         - models/pose_regression_${key}.metrics.json:
             cache: false
+      plots:
+        - models/pose_regression_${key}.train.csv:
+            cache: false
+            x: step
+            y: train/chamfer
   # The learned methods (conf/method/<name>.yaml) on the test split, one thread per cell (two cells
   # side by side on 2 cores: DVC repro runs one stage at a time, so scripts/matrix.sh runs the
   # commands two at a time and `dvc commit`s them). The NDFs reach a cell through the task's

@@ -171,4 +171,7 @@ def train_pose_regression(cfg: DictConfig) -> dict:
         save_pose_regressor(cfg.out_path, model, task.name, task.parent, task.child,
                             OmegaConf.to_container(cfg, resolve=True), inputs, provenance, metrics)
         write_json(Path(cfg.out_path).with_suffix(".metrics.json"), metrics)
+        from rndf.models.curves import write_curve
+
+        write_curve(Path(cfg.run_dir) / "logs", Path(cfg.out_path).with_suffix(".train.csv"))
     return metrics

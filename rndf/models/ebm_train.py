@@ -242,4 +242,7 @@ def train_ebm(cfg: DictConfig) -> dict:
         save_ebm(cfg.out_path, module.energy, task.name, task.parent, task.child,
                  OmegaConf.to_container(cfg, resolve=True), inputs, provenance, metrics)
         write_json(Path(cfg.out_path).with_suffix(".metrics.json"), metrics)
+        from rndf.models.curves import write_curve
+
+        write_curve(Path(cfg.run_dir) / "logs", Path(cfg.out_path).with_suffix(".train.csv"))
     return metrics

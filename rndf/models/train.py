@@ -237,6 +237,9 @@ def train(cfg: DictConfig) -> dict:
     metrics.update(steps=int(trainer.global_step), train_minutes=training_minutes(trainer),
                    train_minutes_this_run=(time.perf_counter() - t_start) / 60)
     if trainer.is_global_zero:     # with N devices every process runs this function; one writes
+        from rndf.models.curves import write_curve
+
         snapshots.save(cfg.release_path, module.ndf, metrics)
         write_json(Path(cfg.release_path).with_suffix(".metrics.json"), metrics)
+        write_curve(run_dir / "logs", Path(cfg.release_path).with_suffix(".train.csv"))
     return metrics

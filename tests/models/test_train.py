@@ -202,6 +202,11 @@ def test_train_writes_a_small_auditable_release_and_resumes(tmp_path, ndf_data):
     steps = [int(r["step"]) for r in rows if r.get("train/loss")]
     assert steps and min(steps) >= 10, f"the resumed run logged steps {steps}"
     assert any(r.get("lr-Adam") for r in rows), "the learning rate is logged per step"
+    # beside the release: both parts of the run as one curve, one row per step
+    curve = list(csv.DictReader(open(tmp_path / "ndf_mug.train.csv")))
+    curve_steps = [int(r["step"]) for r in curve]
+    assert curve_steps == sorted(set(curve_steps)) and min(curve_steps) < 10 <= max(curve_steps)
+    assert any(r["lr-Adam"] and r["train/loss"] for r in curve), "lr and loss of a step in one row"
     latents = ndf.encode(torch.randn(2, 200, 3) * 0.05).latent
     assert (latents[0] - latents[1]).norm() > 0, "trained latents of different clouds differ"
     # a longer schedule resumes the same run (a warm restart to a longer cosine)
