@@ -8,7 +8,8 @@ Modes are exclusive, in the check's order: `error` (no prediction), `segmentatio
 unsegmented scene, the parent's or the child's cluster was mostly another object), `no_penetration` (the
 released child overlaps or interlocks with the parent), `contact` (it did not end on the parent),
 `upright` (it ended tilted), `in_place` (held, but not where the task puts it: the peg not through
-the handle, the bowl off the rim, the bottle outside the container). A failure is `localised` when both query origins were within `near`
+the handle, the bowl off the rim, the bottle outside the container), `no_distractor_contact` (it
+settled against one of the distractors on the table). A failure is `localised` when both query origins were within `near`
 of their true frames (`parent_frame_err_m`, `child_frame_err_m`): the remaining error is in the
 relative pose itself, not in finding the parts. For a refining method (`before_refinement` in the
 records) the same is counted for the unrefined prediction, with the trials gained and lost.
@@ -32,7 +33,7 @@ from rndf.errors import RndfError
 from rndf.evaluation.records import Judgement, TrialRecord
 from rndf.evaluation.relational import RELATION_ERRORS, medians, spec_success_rate
 
-MODES = ("error", "segmentation", "no_penetration", "contact", "upright", "in_place")
+MODES = ("error", "segmentation", "no_penetration", "contact", "upright", "in_place", "no_distractor_contact")
 
 
 def failure_mode(judged: Judgement, error: str | None = None, segmentation: dict | None = None) -> str | None:
@@ -45,7 +46,7 @@ def failure_mode(judged: Judgement, error: str | None = None, segmentation: dict
         return "error"
     if segmentation is not None and not segmentation["correct"]:
         return "segmentation"
-    for c in ("no_penetration", "contact", "upright", "in_place"):
+    for c in ("no_penetration", "contact", "upright", "in_place", "no_distractor_contact"):
         if not judged.criterion(c):
             return c
     return "error"   # judged failed without a failed criterion: count it, do not hide it

@@ -11,14 +11,14 @@
 
 Distractors are instances (of the evaluation's split) of the categories neither role has,
 upright at random yaws, placed where their footprint keeps `DISTRACTOR_GAP` from every other
-object's; they are drawn after the trial's own draws, so a trial's parent, child and poses are the
-same at any number of distractors. They are there when observed, not when the placement is
-judged (the success check sees the parent and the child alone).
+object's; they are drawn from a stream of their own, so a trial's parent, child and poses are the
+same at any number of distractors. They stand on the table when the scene is observed and while
+the placed child settles (`no_distractor_contact`: it must touch none of them).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -69,7 +69,6 @@ class SceneObserver:
     distractors: int
     segmentation: object               # rndf.perception.segment.SegmentationConfig
     relation: object                   # rndf.inference.relation.Relation
-    name: str = field(default="scene", init=False)
 
     def setup(self, scene, setup, rng):
         return replace(setup, distractors=place_distractors(scene, setup, self.pool, self.distractors, rng))

@@ -95,6 +95,8 @@ class Judgement:
     placement: dict = field(default_factory=dict)   # what the placement criterion measured
     relation_err_m: float | None = None
     relation_err_deg: float | None = None
+    no_distractor_contact: bool = True       # with distractors on the table (eval.distractors)
+    touched_distractors: int = 0
 
     @classmethod
     def from_result(cls, result, relation_errors: Mapping | None = None) -> "Judgement":
@@ -144,6 +146,7 @@ class TrialRecord:
         """The outcome a recording keeps: the verdict, each criterion's and the error."""
         j = self.judged
         out = {k: getattr(j, k) for k in ("success", "contact", "upright", "no_penetration", "in_place",
+                                         "no_distractor_contact",
                                          "upright_angle_deg", "penetration_m", "fell_away", "touches_parent",
                                          "touches_table")}
         return {**out, **({"error": self.error} if self.error else {})}

@@ -144,7 +144,7 @@ def judge_relation(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B, trace=N
     predicted = np.asarray(T_B) @ setup.child_pose
     child_judged = setup.parent_judged @ np.linalg.inv(setup.parent_pose) @ predicted
     return check_success(scene, setup.parent, setup.child, setup.parent_judged, child_judged, task.success,
-                         trace=trace, trace_every=trace_every, relation=task.relation)
+                         trace=trace, trace_every=trace_every, relation=task.relation, obstacles=setup.distractors)
 
 
 def judgement(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B, trace=None, trace_every: int = 10) -> Judgement:
@@ -330,9 +330,16 @@ def rate(judged: Sequence[Judgement], criterion: str) -> float:
     return float(np.mean([j.criterion(criterion) for j in judged])) if judged else 0.0
 
 
+def judged_criteria(records: Sequence[TrialRecord]) -> tuple[str, ...]:
+    """The criteria a run's figures list: `no_distractor_contact` only where its trials had distractors."""
+    cluttered = any(r.steps.segmentation is not None and r.steps.segmentation["distractors"] for r in records)
+    return CRITERIA if cluttered else tuple(c for c in CRITERIA if c != "no_distractor_contact")
+
+
 def summarise(records: Sequence[TrialRecord], task: str, mode: str, method: str) -> dict:
     n = len(records)
     judged = [r.judged for r in records]
+    criteria = judged_criteria(records)
     inference = [r.inference_seconds for r in records if r.inference_seconds is not None]
     diagnostics = {**medians(records, FRAME_ERRORS), **medians(judged, RELATION_ERRORS)}
     paired = {}
@@ -341,7 +348,7 @@ def summarise(records: Sequence[TrialRecord], task: str, mode: str, method: str)
         now, then = [r.success for r in refined], [u.success for u in unrefined]
         paired = {"before_refinement": {"n_trials": len(refined), "success_rate": rate(unrefined, "success"),
                                         **_if_known("spec_success_rate", spec_success_rate(unrefined)),
-                                        "rates": {c: rate(unrefined, c) for c in CRITERIA},
+                                        "rates": {c: rate(unrefined, c) for c in criteria},
                                         **medians(unrefined, RELATION_ERRORS),
                                         "gained": int(sum(a and not b for a, b in zip(now, then))),
                                         "lost": int(sum(b and not a for a, b in zip(now, then)))}}
@@ -351,8 +358,8 @@ def summarise(records: Sequence[TrialRecord], task: str, mode: str, method: str)
             "success_ci95": wilson_interval(sum(r.success for r in records), n),
             **_if_known("spec_success_rate", spec_success_rate(judged)),
             **_if_known("held_success_rate", held_success_rate(judged)),
-            "rates": {c: rate(judged, c) for c in CRITERIA},
-            "failures": {c: int(sum(not j.criterion(c) for j in judged)) for c in CRITERIA},
+            "rates": {c: rate(judged, c) for c in criteria},
+            "failures": {c: int(sum(not j.criterion(c) for j in judged)) for c in criteria},
             "errors": int(sum(r.error is not None for r in records)),
             "seconds_per_trial": float(np.mean([r.seconds for r in records])) if n else 0.0,
             "inference_seconds_per_trial": float(np.mean(inference)) if inference else 0.0, **diagnostics}

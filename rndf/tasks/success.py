@@ -11,7 +11,9 @@ pose and physics runs for a fixed number of steps. Success needs every criterion
   the same relative pose, the child falls away (an interlocked, sunk child stays attached);
 - in_place: the settled child is where the task puts it (`success.placement`,
   `rndf.tasks.placement`): the peg through the mug's handle, the bowl on the mug's rim, the bottle
-  inside the container; true where the task names no placement.
+  inside the container; true where the task names no placement;
+- no_distractor_contact: with other objects on the table (`obstacles`, an evaluation's
+  distractors), the settled child touches none of them; true without them.
 
 The supplementary's own rule (A5) is contact, upright and the child falling away with the parent
 turned over (`spec_success` in the record); success here asks for all four criteria.
@@ -20,6 +22,7 @@ turned over (`spec_success` in the record); success here asks for all four crite
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -30,7 +33,7 @@ from rndf.sim.scene import Scene
 from rndf.tasks.placement import check_placement
 from rndf.tasks.spec import RelationSpec, SuccessSpec
 
-CRITERIA = ("contact", "upright", "no_penetration", "in_place")
+CRITERIA = ("contact", "upright", "no_penetration", "in_place", "no_distractor_contact")
 # the rule before the placement criterion: what the committed runs without `in_place` were judged by
 HELD_CRITERIA = ("contact", "upright", "no_penetration")
 
@@ -49,6 +52,8 @@ class SuccessResult:
     placed_child_pose: list      # where the child was released (world)
     final_child_pose: list       # where it settled
     placement: dict              # what the placement check measured
+    no_distractor_contact: bool = True
+    touched_distractors: int = 0     # how many of the obstacles the settled child touches
 
     @property
     def success(self) -> bool:
@@ -88,16 +93,19 @@ def _run(scene: Scene, n: int, phase: str, pb: int, cb: int, trace, every: int) 
 
 def check_success(scene: Scene, parent: ObjectInstance, child: ObjectInstance, parent_pose: np.ndarray,
                   child_pose: np.ndarray, spec: SuccessSpec, max_penetration: float = 0.005,
-                  trace=None, trace_every: int = 10, relation: RelationSpec | None = None) -> SuccessResult:
+                  trace=None, trace_every: int = 10, relation: RelationSpec | None = None,
+                  obstacles: Sequence = ()) -> SuccessResult:
     """Run the check in `scene` (bodies are added and removed again); poses are 4x4 world poses.
     `relation` (the task's frames) is needed where `spec.placement` names a placement check.
 
     `trace(phase, step, dt, parent_pose, child_pose)`, when given, sees the bodies during the
     settle (phase "settle") and the upside-down check ("upside_down") every `trace_every` steps;
-    it does not change the physics."""
+    it does not change the physics. `obstacles`: (instance, pose) of fixed objects on the table
+    during the settle (an evaluation's distractors)."""
     if spec.placement is not None and relation is None:
         raise RndfError(f"success.placement={spec.placement} needs the task's relation frames (relation=)")
     pb = scene.add_object(parent, parent_pose, fixed=True)
+    others = [scene.add_object(inst, pose, fixed=True) for inst, pose in obstacles]
     cb = scene.add_object(child, child_pose, fixed=False)
     try:
         scene.step(1)   # contact queries reflect the last step
@@ -106,6 +114,10 @@ def check_success(scene: Scene, parent: ObjectInstance, child: ObjectInstance, p
         _run(scene, spec.settle_steps, "settle", pb, cb, trace, trace_every)
         touches_parent = scene.touching(pb, cb, spec.contact_margin)
         touches_table = scene.table_id is not None and scene.touching(cb, scene.table_id, spec.contact_margin)
+        touched = sum(scene.touching(cb, ob, spec.contact_margin) for ob in others)
+        for ob in others:      # the upside-down check is of the parent and the child alone
+            scene.remove(ob)
+        others = []
         final = scene.pose(cb)
         angle = float(np.degrees(np.arccos(np.clip(final[2, 2], -1.0, 1.0))))
         upright = spec.upright_deg is None or angle <= spec.upright_deg
@@ -123,8 +135,8 @@ def check_success(scene: Scene, parent: ObjectInstance, child: ObjectInstance, p
         _run(scene, spec.flip_steps, "upside_down", pb, cb, trace, trace_every)
         fell_away = not scene.touching(pb, cb, 0.0)
     finally:
-        scene.remove(cb)
-        scene.remove(pb)
+        for body in (cb, pb, *others):
+            scene.remove(body)
     placed = (check_placement(spec.placement, relation, parent, child, parent_pose, final)
               if spec.placement is not None else None)
     return SuccessResult(contact=bool(touches_parent and not touches_table), upright=bool(upright),
@@ -133,4 +145,5 @@ def check_success(scene: Scene, parent: ObjectInstance, child: ObjectInstance, p
                          upright_angle_deg=angle, penetration_m=float(depth), fell_away=bool(fell_away),
                          touches_parent=bool(touches_parent), touches_table=bool(touches_table),
                          placed_child_pose=np.asarray(child_pose, float).tolist(), final_child_pose=final.tolist(),
-                         placement={} if placed is None else placed.detail)
+                         placement={} if placed is None else placed.detail,
+                         no_distractor_contact=touched == 0, touched_distractors=int(touched))

@@ -55,3 +55,29 @@ def test_a_wrong_role_fails_as_segmentation():
     assert failure_mode(Judgement(), None, {"correct": False}) == "segmentation"
     assert failure_mode(Judgement(), None, {"correct": True}) == "no_penetration"
     assert failure_mode(Judgement(success=True), None, {"correct": False}) is None
+
+
+def test_a_child_that_settles_on_a_distractor_fails_no_distractor_contact(scene, objects_dir):
+    from rndf.evaluation.failures import failure_mode
+    from rndf.evaluation.records import Judgement
+    from rndf.geometry import make_pose
+    from rndf.objects.instance import list_instances
+    from rndf.tasks import load_task
+    from rndf.tasks.success import check_success
+
+    task = load_task("bowl_on_mug")
+    mug, bowl, container = (list_instances(objects_dir / c, "val")[0] for c in ("mug", "bowl", "container"))
+    x0, y0 = scene.cfg["table"]["center"]
+    top = scene.table_top
+    mug_pose = make_pose(None, (x0, y0 - 0.1, top))
+    # the bowl released into a container standing beside the mug: it settles there
+    box_pose = make_pose(None, (x0 + 0.25, y0 + 0.1, top))
+    floor = container.frame("floor")[0][2]
+    bowl_pose = make_pose(None, (x0 + 0.25, y0 + 0.1, top + floor + 0.005))
+    alone = check_success(scene, mug, bowl, mug_pose, bowl_pose, task.success, relation=task.relation)
+    boxed = check_success(scene, mug, bowl, mug_pose, bowl_pose, task.success, relation=task.relation,
+                          obstacles=[(container, box_pose)])
+    assert alone.no_distractor_contact and alone.touched_distractors == 0
+    assert not boxed.no_distractor_contact and boxed.touched_distractors == 1 and not boxed.success
+    judged = Judgement.from_result(boxed)
+    assert judged.no_distractor_contact is False and failure_mode(judged) in ("contact", "in_place")
