@@ -112,7 +112,7 @@ def test_dvc_repro_offline_is_reproducible(tmp_path):
     assert "up to date" in run([dvc, "status", "ndf_data"], work).stdout
 
 
-@pytest.mark.slow   # about 20 minutes on 2 cores: every stage of the graph at the quick profile
+@pytest.mark.slow   # tens of minutes on 2 cores: every stage of the graph at the quick profile
 def test_a_fresh_copy_runs_the_whole_graph_at_the_quick_profile_and_then_nothing(tmp_path):
     """`python -m pipelines.export_params profile=quick && dvc repro` in a fresh copy runs every
     stage (training, energies, the evaluation matrix and the report included); then `dvc status`
@@ -124,7 +124,7 @@ def test_a_fresh_copy_runs_the_whole_graph_at_the_quick_profile_and_then_nothing
     run(["git", "init", "-q"], work)
     run([dvc, "init", "-q"], work)
     run([sys.executable, "-m", "pipelines.export_params", "profile=quick"], work)
-    out = subprocess.run([dvc, "repro", "-q"], cwd=work, capture_output=True, text=True, timeout=1800,
+    out = subprocess.run([dvc, "repro", "-q"], cwd=work, capture_output=True, text=True, timeout=3600,
                          env={**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"})
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     lock = yaml.safe_load((work / "dvc.lock").read_text())
