@@ -25,7 +25,6 @@ import numpy as np
 from rndf.errors import RndfError
 from rndf.geometry import make_pose, yaw_rotation
 from rndf.sim import DepthViews, cameras_from_config
-from rndf.sim.cameras import linear_depth
 
 OBSERVATIONS = ("segmented", "scene")
 DISTRACTOR_GAP = 0.03          # metres between footprints
@@ -82,20 +81,13 @@ class SceneObserver:
                   scene.add_object(setup.child, setup.child_pose, fixed=True): "child"}
         for inst, pose in setup.distractors:
             bodies[scene.add_object(inst, pose, fixed=True)] = "distractor"
+        cams = cameras_from_config(scene.cfg["cameras"])
         try:
-            cams = cameras_from_config(scene.cfg["cameras"])
-            frames = [scene.render(cam) for cam in cams]
+            cloud = scene.observe_scene(cams)
         finally:
             for b in bodies:
                 scene.remove(b)
-        points, truth, pixels = [], [], []
-        for k, (cam, (depth, seg)) in enumerate(zip(cams, frames)):
-            hit = seg >= 0
-            points.append(cam.unproject(depth, hit))
-            truth.append(seg[hit])
-            rows, cols = np.nonzero(hit)
-            pixels.append(np.stack([np.full(len(rows), k), rows, cols], 1))
-        points, truth, pixels = np.concatenate(points), np.concatenate(truth), np.concatenate(pixels)
+        points, truth, pixels = cloud.points, cloud.bodies, cloud.pixels
         x0, y0 = scene.cfg["table"]["center"]
         seg = segment_scene(points, self.segmentation, seed, centre=(x0, y0))
         assignment = roles_of(self.relation, seg.clusters, seed)
@@ -107,13 +99,12 @@ class SceneObserver:
             record[f"{role}_precision"] = float(mine.mean())
             record[f"{role}_recall"] = float(mine.sum() / max(1, (truth == role_body[role]).sum()))
         record["correct"] = all(record[f"{r}_precision"] > 0.5 for r in ("parent", "child"))
-        labels = np.stack([np.where(s >= 0, -1, -2) for _, s in frames])
+        labels = np.where(cloud.seg >= 0, -1, -2)
         roles = {"parent": 0, "child": 1}
         for role, k in assignment.clusters.items():
             px = pixels[seg.indices[k]]
             labels[px[:, 0], px[:, 1], px[:, 2]] = roles[role]
-        views = DepthViews(tuple(cams), np.stack([linear_depth(c, d) for c, (d, _) in zip(cams, frames)]),
-                           labels, roles)
+        views = DepthViews(tuple(cams), cloud.depth, labels, roles)
         clouds = {role: seg.clusters[k] for role, k in assignment.clusters.items()}
         return clouds["parent"], clouds["child"], views, record
 

@@ -6,6 +6,7 @@ so that a rollout is reproducible.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -15,6 +16,17 @@ from rndf.errors import MeshError
 from rndf.geometry import pos_quat_to_pose, pose_to_pos_quat
 from rndf.objects.instance import ObjectInstance
 from rndf.sim.cameras import Camera, DepthViews, linear_depth
+
+
+@dataclass
+class SceneCloud:
+    """`Scene.observe_scene`'s result: per point (N) its world position, body id and pixel
+    (camera, row, column); per camera the metric depth and segmentation images (K, H, W)."""
+    points: np.ndarray
+    bodies: np.ndarray
+    pixels: np.ndarray
+    depth: np.ndarray
+    seg: np.ndarray
 
 
 class Scene:
@@ -144,17 +156,22 @@ class Scene:
         return self._observe(cameras, bodies, depth_noise_std, rng, max_dist_from_mean,
                              {b: str(b) for b in bodies} if names is None else dict(names))
 
-    def observe_scene(self, cameras: Sequence[Camera]) -> tuple[np.ndarray, np.ndarray]:
+    def observe_scene(self, cameras: Sequence[Camera]) -> "SceneCloud":
         """The unsegmented scene: every pixel's world point that hit something (the table and every
-        object alike), fused over the cameras, and the body id each shows (the simulator's labels:
-        to measure a segmentation with, not to segment by)."""
-        points, bodies = [], []
-        for cam in cameras:
+        object alike), fused over the cameras, with the body id each shows (the simulator's labels:
+        to measure a segmentation with, not to segment by), its pixel and the cameras' images."""
+        points, bodies, pixels, depths, segs = [], [], [], [], []
+        for k, cam in enumerate(cameras):
             depth, seg = self.render(cam)
             hit = seg >= 0
+            rows, cols = np.nonzero(hit)
             points.append(cam.unproject(depth, hit))
             bodies.append(seg[hit])
-        return np.concatenate(points), np.concatenate(bodies)
+            pixels.append(np.stack([np.full(len(rows), k), rows, cols], 1))
+            depths.append(linear_depth(cam, depth))
+            segs.append(seg)
+        return SceneCloud(np.concatenate(points), np.concatenate(bodies), np.concatenate(pixels),
+                          np.stack(depths), np.stack(segs))
 
     def _observe(self, cameras, bodies, depth_noise_std, rng, max_dist_from_mean, names):
         """The clouds, and with `names` (body -> role name) the views; without them (`observe`, the

@@ -23,7 +23,8 @@ def _scene_cloud(scene, objects_dir, names_xy):
         pose = make_pose(yaw_rotation(0.7 * len(bodies)), (x0 + dx, y0 + dy, scene.table_top))
         bodies[scene.add_object(inst, pose, fixed=True)] = category
     try:
-        points, labels = scene.observe_scene(cameras_from_config(scene.cfg["cameras"]))
+        cloud = scene.observe_scene(cameras_from_config(scene.cfg["cameras"]))
+        points, labels = cloud.points, cloud.bodies
     finally:
         for b in bodies:
             scene.remove(b)
