@@ -120,13 +120,13 @@ def data_config(data_dir: Path) -> dict:
     return {k: manifest[k] for k in ("category", "counts", "seed", "sizes", "randomisation") if k in manifest}
 
 
-def _stamp_run(run_dir: Path, resolved: dict, data_dir: Path, init_sha: str | None, resume: str | None) -> None:
+def _stamp_run(run_dir: Path, resolved: dict, data_dir: Path, manifest_sha: str, init_sha: str | None,
+               resume: str | None) -> None:
     """Record what the run in `run_dir` trains (`run.json`); resuming a run of another config is an
     error naming the keys that differ. The schedule's length and time cap may change on resume (a
     warm restart to a longer cosine), and the data may be regenerated from the same config (on
     another machine: a run goes on where it was copied to); its hash is recorded, and a change is logged."""
     stamp = run_dir / "run.json"
-    manifest_sha = sha256_file(data_dir / "manifest.json")
     mine = {"trained_with": trained_with(resolved), "data": data_config(data_dir), "init_from_sha256": init_sha}
     mine = json.loads(dumps_json(mine))
     if resume and stamp.is_file():
@@ -224,7 +224,7 @@ def train(cfg: DictConfig) -> dict:
         num_sanity_val_steps=0)
     last = run_dir / "checkpoints" / "last.ckpt"
     resume = str(last) if (cfg.resume and last.is_file()) else None
-    _stamp_run(run_dir, resolved, data_dir, init_sha.get("init_from_sha256"), resume)
+    _stamp_run(run_dir, resolved, data_dir, manifest_sha, init_sha.get("init_from_sha256"), resume)
     if init and resume is None:
         # a missing start file: read_checkpoint's clear error
         init_weights(module.ndf, start if start is not None else read_checkpoint(init), init, cfg.category.name)
