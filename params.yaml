@@ -110,7 +110,6 @@ model:
   knn: 16
   normalize_scale: true
   normalize_latent: true
-  input_scale: 10.0
   edge_normalize: false
   vn_slope: 0.2
   init_gain: 1.0
@@ -120,8 +119,9 @@ model:
   frame_head: true
   canonical_descriptor_weight: 30.0
   part_head: 0
-  part_offset: false
   part_descriptor_weight: 0.0
+  part_offset: false
+  input_scale: 10.0
 seed: 0
 data_root: data
 params_file: null

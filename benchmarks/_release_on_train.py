@@ -7,8 +7,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from hydra import compose, initialize_config_dir
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
+from rndf.config_store import settings_of, to_plain
 from rndf.evaluation.runner import evaluation_instances
 from rndf.inference.relation import LocalizeSettings, RelationTargets
 from rndf.models import NDF, load_ndf
@@ -33,7 +34,7 @@ def config_on_split(task_name: str, split: str = "train") -> tuple[DictConfig, T
     """The evaluation's config of `task_name` on the instances of `split`, and its task."""
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base=None):
         cfg = compose("evaluate", overrides=[f"task={task_name}", f"eval.split={split}"])
-    return cfg, TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    return cfg, TaskSpec.from_config(to_plain(cfg.task))
 
 
 def release_on_train(task_name: str, split: str = "train") -> ReleaseOnTrain:
@@ -44,4 +45,4 @@ def release_on_train(task_name: str, split: str = "train") -> ReleaseOnTrain:
                           load_ndf(cfg.eval.parent_checkpoint, category=task.parent),
                           load_ndf(cfg.eval.child_checkpoint, category=task.child),
                           RelationTargets.load(cfg.eval.targets, task=task.name),
-                          LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize)))
+                          settings_of("localize", cfg.eval.localize))

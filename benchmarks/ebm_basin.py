@@ -26,6 +26,7 @@ from omegaconf import OmegaConf
 from scipy.spatial.transform import Rotation
 
 from _release_on_train import release_on_train
+from rndf.config_store import settings_of, to_plain
 from rndf.evaluation.relational import judge_relation, observe_pair, relation_errors, trial_setup
 from rndf.geometry import make_pose, random_rotation, transform_points
 from rndf.inference.refine import EnergyRefiner, RefineSettings
@@ -58,7 +59,7 @@ def main() -> None:
     levels = [tuple(float(v) for v in s.split(":")) for s in args.levels.split(",")]
     rel = release_on_train(args.task, args.split)
     cfg, task, parents, children = rel.cfg, rel.task, rel.parents, rel.children
-    tuned = RefineSettings(**OmegaConf.to_container(cfg.eval.refine))
+    tuned = settings_of("refine", cfg.eval.refine)
     trained = replace(tuned, dof=None, max_step_translation=None, max_step_rotation=None, gain_scale=1.0)
     settings = {"test-time (conf/refine)": tuned, "as trained": trained}
     for spec in args.setting:
@@ -73,7 +74,7 @@ def main() -> None:
         settings[name] = replace(tuned, **over)
     refiner = EnergyRefiner(args.ebm or cfg.eval.ebm, task.name, rel.parent_ndf, rel.child_ndf, tuned)
     rows = {(lv, name): [] for lv in levels for name in ("start", *settings)}
-    scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
+    scene_cfg = to_plain(cfg.scene)
     with Scene(scene_cfg) as scene, Scene(scene_cfg, table=False) as free:
         for i in range(args.trials):
             rng = rng_for(args.seed, "ebm_basin", task.name, args.pose, i)

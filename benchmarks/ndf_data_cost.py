@@ -16,6 +16,7 @@ from pathlib import Path
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
+from rndf.config_store import to_plain
 from rndf.data.ndf_samples import make_ndf_samples
 from rndf.data.sdf_samples import make_sdf_samples
 from rndf.objects.dataset import make_procedural
@@ -45,14 +46,14 @@ def main() -> None:
         print("|---|---|---|---|---|---|")
         for prof in args.profiles:
             cfg = cfg_for(prof)
-            sizes = OmegaConf.to_container(cfg.profile.ndf_data, resolve=True)
+            sizes = to_plain(cfg.profile.ndf_data)
             sizes.update(n_samples=args.n, n_val_samples=0, shard_size=args.n)
-            rand = OmegaConf.to_container(base.ndf_data, resolve=True)
+            rand = to_plain(base.ndf_data)
             rand.pop("out_dir")
             out = tmp / f"ndf_{prof}"
             t0 = time.perf_counter()
             make_ndf_samples(args.category, tmp / "objects", tmp / "sdf", out,
-                             OmegaConf.to_container(base.scene, resolve=True), rand, sizes, 0)
+                             to_plain(base.scene), rand, sizes, 0)
             dt = time.perf_counter() - t0
             nbytes = sum(p.stat().st_size for p in (out / args.category).glob("train_*.npz"))
             print(f"| {prof} | {sizes['image_width']}x{sizes['image_height']} | {sizes['n_points']} | "

@@ -15,9 +15,9 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from omegaconf import OmegaConf
 
 from _release_on_train import config_on_split
+from rndf.config_store import to_plain
 from rndf.evaluation.runner import evaluation_instances
 from rndf.evaluation.relational import judge_relation, trial_setup
 from rndf.geometry import make_pose
@@ -38,7 +38,7 @@ def main() -> None:
     args = ap.parse_args()
     cfg, task = config_on_split(args.task, args.split)
     parents, children = evaluation_instances(cfg, "parent"), evaluation_instances(cfg, "child")
-    scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
+    scene_cfg = to_plain(cfg.scene)
     heights = [float(h) / 1000 for h in args.heights_mm.split(",")]
     print("| trial | parent | child | " + " | ".join(f"{dx:g},{dy:g},{1000 * dz:g}mm" for dz in heights
                                                      for dx, dy in OFFSETS_CM) + " |")

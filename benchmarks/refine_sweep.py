@@ -16,11 +16,11 @@ from dataclasses import replace
 
 import numpy as np
 import torch
-from omegaconf import OmegaConf
 
 from _release_on_train import release_on_train
+from rndf.config_store import settings_of, to_plain
 from rndf.evaluation.relational import judge_relation, observe_pair, trial_setup
-from rndf.inference.refine import EnergyRefiner, RefineSettings
+from rndf.inference.refine import EnergyRefiner
 from rndf.inference.relation import infer_relation
 from rndf.io import rng_for
 from rndf.sim import Scene
@@ -42,10 +42,10 @@ def main() -> None:
     rel = release_on_train(args.task)
     cfg, task, parents, children = rel.cfg, rel.task, rel.parents, rel.children
     parent_ndf, child_ndf, targets, localize = rel.parent_ndf, rel.child_ndf, rel.targets, rel.localize
-    base = RefineSettings(**OmegaConf.to_container(cfg.eval.refine))
+    base = settings_of("refine", cfg.eval.refine)
     refiner = EnergyRefiner(args.ebm or cfg.eval.ebm, task.name, parent_ndf, child_ndf, base)
     outcomes = {s: [] for s in settings}
-    with Scene(OmegaConf.to_container(cfg.scene, resolve=True)) as scene:
+    with Scene(to_plain(cfg.scene)) as scene:
         for i in range(args.trials):
             rng = rng_for(args.seed, "refine_sweep", task.name, args.pose, i)
             setup = trial_setup(scene, args.pose, parents, children, rng)

@@ -15,9 +15,9 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from omegaconf import OmegaConf
 
 from _release_on_train import config_on_split
+from rndf.config_store import to_plain
 from rndf.evaluation.runner import evaluation_instances
 from rndf.geometry import make_pose, yaw_rotation
 from rndf.sim import Scene
@@ -39,7 +39,7 @@ def main() -> None:
     for name in TASKS:
         cfg, task = config_on_split(name, args.split)
         parents, children = evaluation_instances(cfg, "parent"), evaluation_instances(cfg, "child")
-        with Scene(OmegaConf.to_container(cfg.scene, resolve=True)) as scene:
+        with Scene(to_plain(cfg.scene)) as scene:
             rows = {d: [] for d in depths}
             for i in range(args.pairs):
                 parent, child = parents[i % len(parents)], children[i % len(children)]

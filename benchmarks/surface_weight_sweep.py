@@ -26,9 +26,9 @@ from dataclasses import fields, replace
 
 import numpy as np
 import torch
-from omegaconf import OmegaConf
 
 from _release_on_train import release_on_train
+from rndf.config_store import to_plain
 from rndf.evaluation.records import QueryFrames
 from rndf.evaluation.relational import frame_errors, observe_pair, trial_setup
 from rndf.inference.relation import localize
@@ -54,7 +54,7 @@ def main() -> None:
     ndfs = {"parent": rel.parent_ndf, "child": rel.child_ndf}
     errors = {(role, w): [] for role in ndfs for w in weights}
     seconds = {w: [] for w in weights}
-    with Scene(OmegaConf.to_container(cfg.scene, resolve=True)) as scene:
+    with Scene(to_plain(cfg.scene)) as scene:
         for i in range(args.trials):
             rng = rng_for(args.seed, "sweep", task.name, "upright", i)
             setup = trial_setup(scene, "upright", parents, children, rng)

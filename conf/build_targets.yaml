@@ -2,6 +2,7 @@
 defaults:
   - config
   - task: mug_on_rack
+  - /schema/localize@localize   # the alignment's localisations (rndf.inference.relation.LocalizeSettings: its defaults)
   - _self_
 
 demos_dir: ${data_root}/demos/${task.name}
@@ -17,7 +18,6 @@ alignment: ${oc.select:task.targets.alignment,rounds}   # rounds (spec A6) | key
 align_on: parent         # parent (spec A6: X localised on each demo's parent) | both (parent and child at once)
 clouds_from: start       # start (observed apart, moved to the placed poses: as at test time) | final (as observed placed)
 attach_only: false       # true: add the query distances and frames to targets at out_path built before they existed (no re-alignment)
-localize: {n_inits: 10, n_iters: 150, lr: 0.01, n_points: 1000}
 threads: 2
 record: false            # Rerun .rrd of the alignment (demos, query set per round, losses)
 record_path: recordings/targets_${task.name}.rrd

@@ -4,6 +4,12 @@ defaults:
   - config
   - task: mug_on_rack
   - eval/localize: frames   # frames (inits from the predicted object frame) | random (the paper's random inits)
+  # the settings dataclasses these nodes start from (rndf/config_store.py; docs/configuration.md, "Structured configs")
+  - /schema/refine@eval.refine
+  - /schema/patch_match@eval.patch_match
+  - /schema/clearance@eval.clearance
+  - /schema/local_registration@eval.local_registration
+  - /schema/segmentation@eval.segmentation
   - _self_
   # the task's test-time refinement settings (conf/refine/<task>.yaml), merged into eval.refine
   - optional refine: ${task}
@@ -23,35 +29,27 @@ eval:
   targets: models/targets_${task.name}.pt
   ebm: models/ebm_${task.name}.ckpt          # rndf_ebm: the relation energy (pipelines.train_ebm)
   pose_regression: models/pose_regression_${task.name}.ckpt   # pose_regression: the regressor (pipelines.train_pose_regression)
-  # rndf_ebm: energy descent after R-NDF; dof: rigid, rotation (turn about the child centroid only) or translation;
-  # max_step_*: a trust region per step (m, rad) in place of the energy's trained bounds (null: those)
-  # (conf/refine/<task>.yaml sets each task's own, chosen on its train trials: docs/ebm.md, "At evaluation")
-  refine: {steps: 8, n_parent_points: 1000, gain_scale: 0.25, dof: rigid, max_step_translation: null, max_step_rotation: null}
+  # rndf_ebm: energy descent after R-NDF (rndf.inference.refine.RefineSettings); max_step_*: a trust
+  # region per step (m, rad) in place of the energy's trained bounds (conf/refine/<task>.yaml sets each
+  # task's own, chosen on its train trials: docs/ebm.md, "At evaluation")
+  refine: {gain_scale: 0.25, dof: rigid}
   demos_dir: ${data_root}/demos/${task.name}
   # localize: the group eval/localize (conf/eval/localize/): frames (the default) or random
-  # ransac: seeded (rndf.baselines.patch_match.seeded_ransac: the same trial and seed give the same coarse
-  # pose) or open3d (Open3D's, parallel threads: not reproducible, isl-org/Open3D#7475)
-  patch_match: {voxel: 0.005, ransac_iters: 20000, ransac: seeded}
-  # the final step of every method but the oracle: the shortest push (step 1 mm, up to max_push) that leaves the
-  # child's and the parent's observed points `clearance` outside each other, the insides told from the depth
-  # views (rndf/inference/clearance.py; max_push 25 mm chosen on train trials: docs/relational.md, "The clearance step")
-  clearance: {enabled: true, clearance: 0.002, max_push: 0.025, step: 0.001, n_directions: 64, max_behind: 0.02,
-              n_points: 1500, two_way: true, witnesses: 8}
+  # patch_match: the baseline's registration (rndf.baselines.patch_match.PatchMatchSettings; ransac seeded:
+  # the same trial and seed give the same coarse pose; open3d: parallel threads, not reproducible, isl-org/Open3D#7475)
+  # clearance: the final step of every method but the oracle (rndf.settings.ClearanceStep):
+  # the shortest push (step 1 mm, up to max_push) that leaves the child's and the parent's observed points
+  # `clearance` outside each other, the insides told from the depth views (docs/relational.md, "The clearance step")
   # after the localisations: the query frames registered onto the clouds by the demos' patches around them
-  # (on where the task's config says `local_registration: true`: bowl_on_mug, mug_on_rack)
-  # (rndf/inference/local_registration.py; patches: pipelines.build_patches; settings: docs/relational.md, "Local registration of the query frames")
-  local_registration: {enabled: "${oc.select:task.local_registration,false}", patches: "models/patches_${task.name}.pt", distances: [0.03, 0.015],
-                       iterations: 30, tolerance: 1.0e-4, voxel: 0.003, dof: translation, estimation: point_to_point, choose: best, min_fitness: 0.5,
-                       score_distance: 0.005,
-                       max_shift: 0.03, max_rotation_deg: 45.0, roles: [parent, child]}
+  # (rndf.settings.RegistrationStep; on where the task's config says `local_registration: true`:
+  # bowl_on_mug, mug_on_rack; docs/relational.md, "Local registration of the query frames")
+  local_registration: {enabled: "${oc.select:task.local_registration,false}", patches: "models/patches_${task.name}.pt"}
   # what the method observes (rndf/evaluation/observation.py): segmented (a cloud per object from the
   # simulator's masks) or scene (the fused depth of the whole scene, table included, segmented by
   # rndf.perception: the table plane, the workspace crop, DBSCAN, roles by the relation's localisation loss)
   observation: segmented
   distractors: 0          # scene: other objects on the table (the eval split's instances of the categories neither role has)
-  # scene: rndf.perception.segment.SegmentationConfig (metres)
-  segmentation: {plane_distance: 0.004, plane_iterations: 1000, above_table: 0.003, workspace_half: [0.4, 0.4],
-                 max_height: 0.5, voxel: 0.004, eps: 0.012, min_points: 8, min_cluster_points: 150}
+  # segmentation (scene): rndf.perception.segment.SegmentationConfig
   predictions_from: null  # an rndf / rndf_ebm run dir of the same setting: its localisations are taken, not redone
   threads: 2
   device: auto            # the localisation's torch device: auto (a CUDA GPU when there is one, else cpu), cpu, cuda[:N]

@@ -2,6 +2,10 @@
 defaults:
   - config
   - task: mug_on_rack
+  # the settings dataclasses these nodes start from (rndf/config_store.py)
+  - /schema/ebm@ebm
+  - /schema/augment@augment
+  - /schema/perturbation@perturbation
   - _self_
 
 demos_dir: ${data_root}/demos/${task.name}
@@ -20,32 +24,18 @@ progress_bar: true       # Lightning's progress bar (steps, loss); the learning 
 steps_scale: ${oc.select:task.ebm_training.steps_scale,1.0}
 minutes_scale: ${oc.select:task.ebm_training.minutes_scale,1.0}
 clouds_from: start              # demo clouds observed apart, moved to the placed poses (as build_targets)
-# the energy and its refinement (rndf/models/ebm.py); changing any of these changes the checkpoint
+# the energy and its refinement (rndf.models.ebm.EBMConfig; changing any of its keys changes the checkpoint)
 ebm:
-  hidden: 128
-  features: 6
-  n_points: 128                 # child points the energy sees (spec: 1000; CPU default)
-  steps: 8                      # unrolled gradient steps (spec A3)
-  step_gain_translation: 0.3    # initial step gains, learned (the spec's fixed 10 / 20 saturate
-  step_gain_rotation: 30.0      #   the bounded steps for an energy of learned scale)
-  max_step_translation: 0.02    # metres per step (tanh bound)
-  max_step_rotation: 0.1        # radians per step
-  dof: ${oc.select:task.ebm_training.dof,rigid}   # what the refinement moves: rigid | rotation (about the child centroid) | translation
-# demo augmentation and the perturbation undone (rndf/data/ebm_samples.py)
+  dof: ${oc.select:task.ebm_training.dof,rigid}   # what the refinement moves (a task's ebm_training: block)
+# demo augmentation (rndf.data.ebm_samples.AugmentConfig): the energy sees ebm.n_points of the child
 augment:
-  n_parent_points: 1000
-  scale_spread: 0.1
-  skew: 0.05
-  occlusion_p: 0.5
-  camera_distance: 1.0
-  cut_p: 0.3
-  cut_keep_min: 0.6
-  noise_std: 0.002
+  n_child_points: ${ebm.n_points}
+# the perturbation the energy undoes (rndf.data.ebm_samples.PerturbationConfig); a task's
+# ebm_training: block may narrow it, and perturb a fraction of the samples hold_scale x less so
+# that the energy also learns to hold the true pose
+perturbation:
   max_translation: ${oc.select:task.ebm_training.max_translation,0.05}
-  max_rotation_deg: 15.0
-  # a fraction of the samples perturbed hold_scale x less, so the energy also learns to hold the true pose
   hold_fraction: ${oc.select:task.ebm_training.hold_fraction,0.0}
-  hold_scale: 0.1
 # the training loss: Chamfer between refined and true child clouds (mean over the unrolled steps)
 # + penetration_weight x mean depth of the refined child points inside the parent (parent NDF's
 # SDF), counted from penetration_margin inside its surface (the NDF's own SDF error near it)

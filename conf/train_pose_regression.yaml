@@ -3,6 +3,9 @@
 defaults:
   - config
   - task: mug_on_rack
+  # the settings dataclasses these nodes start from (rndf/config_store.py)
+  - /schema/pose_regression@model_config
+  - /schema/augment@augment
   - _self_
 
 demos_dir: ${data_root}/demos/${task.name}
@@ -18,25 +21,14 @@ trainer:                 # Lightning's Trainer (rndf.devices.trainer_settings)
   precision: 32-true     # 32-true, bf16-mixed, 16-mixed, 64-true
 progress_bar: true       # Lightning's progress bar (steps, loss); the learning rate is logged per step
 clouds_from: start       # demo clouds observed apart, moved to the placed poses (as build_targets)
-# the regressor (rndf.baselines.pose_regression.PoseRegressionConfig; the paper's Table 4 sizes)
-model_config:
-  hidden: 256
-  n_layers: 2
-  n_points: 1000           # points of each cloud the encoders see
-  translation_scale: 0.1   # metres per unit of the translation output
+# the regressor: rndf.baselines.pose_regression.PoseRegressionConfig (the paper's Table 4 sizes)
 # the samples (rndf.baselines.pose_regression_train): the scene turned about the parent (this fraction
 # about the vertical only, as the upright trials; the rest anywhere), the child seen apart from it
 samples:
   upright_fraction: 0.5
   max_offset: 0.2          # metres: how far from its placed position the child is seen (z x 0.3)
   n_loss_points: 256       # child points of the Chamfer loss
-# demo augmentation before the turns (rndf.data.ebm_samples.augment_scene)
+# demo augmentation before the turns (rndf.data.ebm_samples.AugmentConfig): the encoders see
+# model_config.n_points of each cloud
 augment:
-  n_parent_points: 1000
-  scale_spread: 0.1
-  skew: 0.05
-  occlusion_p: 0.5
-  camera_distance: 1.0
-  cut_p: 0.3
-  cut_keep_min: 0.6
-  noise_std: 0.002
+  n_child_points: ${model_config.n_points}

@@ -10,6 +10,7 @@ from typing import Callable, TypeVar
 import hydra
 from omegaconf import DictConfig
 
+from rndf.config_store import to_plain
 from rndf.errors import RndfError
 
 T = TypeVar("T")
@@ -69,11 +70,10 @@ def _fresh_root_config() -> dict:
     """conf/config.yaml composed with the group choices of this run, resolved."""
     from hydra import compose
     from hydra.core.hydra_config import HydraConfig
-    from omegaconf import OmegaConf
 
     choices = HydraConfig.get().runtime.choices
     groups = [f"{g}={choices[g]}" for g in ("profile", "scene", "model") if g in choices]
-    return OmegaConf.to_container(compose(config_name="config", overrides=groups), resolve=True)
+    return to_plain(compose(config_name="config", overrides=groups))
 
 
 def _changed_leaves(new, old, prefix: str = ""):

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from pipelines._run import stage_main
+from rndf.config_store import to_plain
 
 
 def build(cfg: DictConfig):
@@ -17,7 +18,7 @@ def build(cfg: DictConfig):
     from rndf.provenance import config_hash, git_revision
     from rndf.tasks.spec import TaskSpec
 
-    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    task = TaskSpec.from_config(to_plain(cfg.task))
     targets = RelationTargets.load(cfg.targets, task=task.name)
     demos = read_demos(cfg.demos_dir, task=task.name)
     patches = build_patches(targets, demos, float(cfg.radius), float(cfg.voxel),
@@ -25,7 +26,7 @@ def build(cfg: DictConfig):
     inputs = [cfg.targets, *(str(p) for p in sorted(Path(cfg.demos_dir).glob("demo_*.mcap")))]
     # `inputs` is what `python -m pipelines.lineage` walks
     patches.meta.update(inputs={p: sha256_file(p) for p in inputs}, **git_revision(),
-                        config_sha256=config_hash(OmegaConf.to_container(cfg, resolve=True)))
+                        config_sha256=config_hash(to_plain(cfg)))
     patches.save(cfg.out_path)
     return patches
 

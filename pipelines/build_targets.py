@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import time
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from pipelines._run import stage_main
+from rndf.config_store import settings_of, to_plain
 
 
 def demo_keypoint(demo, task):
@@ -26,13 +27,13 @@ def build(cfg: DictConfig):
 
     from rndf.demos import read_demos
     from rndf.errors import RndfError
-    from rndf.inference.relation import LocalizeSettings, build_targets
+    from rndf.inference.relation import build_targets
     from rndf.io import sha256_file
     from rndf.models import load_ndf
     from rndf.tasks.spec import TaskSpec
 
     torch.set_num_threads(int(cfg.threads))
-    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    task = TaskSpec.from_config(to_plain(cfg.task))
     parent = load_ndf(cfg.parent_checkpoint, category=task.parent)
     child = load_ndf(cfg.child_checkpoint, category=task.child)
     demos = read_demos(cfg.demos_dir, task=task.name)
@@ -51,7 +52,7 @@ def build(cfg: DictConfig):
 
         recorder = TargetsRecorder(cfg.record_path)
     targets = build_targets(task.name, parent, child, demos, int(cfg.n_query), float(cfg.query_std),
-                            int(cfg.rounds), LocalizeSettings(**OmegaConf.to_container(cfg.localize)),
+                            int(cfg.rounds), settings_of("localize", cfg.localize),
                             seed=int(cfg.seed), recorder=recorder, keypoints=keypoints,
                             align_on=str(cfg.align_on), clouds_from=str(cfg.clouds_from))
     if recorder is not None:
@@ -62,7 +63,7 @@ def build(cfg: DictConfig):
     targets.meta.update(parent_checkpoint_sha256=sha256_file(cfg.parent_checkpoint),
                         child_checkpoint_sha256=sha256_file(cfg.child_checkpoint),
                         inputs={p: sha256_file(p) for p in _inputs(cfg)}, **git_revision(),
-                        config_sha256=config_hash(OmegaConf.to_container(cfg, resolve=True)),
+                        config_sha256=config_hash(to_plain(cfg)),
                         source_sha256=source_hash())
     targets.save(cfg.out_path)
     return targets
@@ -94,7 +95,7 @@ def built_by(cfg: DictConfig) -> bool:
     except RndfError:
         return False
     inputs = _inputs(cfg)
-    return (meta.get("config_sha256") == config_hash(OmegaConf.to_container(cfg, resolve=True))
+    return (meta.get("config_sha256") == config_hash(to_plain(cfg))
             and meta.get("source_sha256") == source_hash()
             and all(Path(p).is_file() for p in inputs)
             and meta.get("inputs") == {p: sha256_file(p) for p in inputs})

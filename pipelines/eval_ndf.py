@@ -8,16 +8,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from pipelines._run import stage_main
+from rndf.config_store import settings_of, to_plain
 
 
 @stage_main("eval_ndf")
 def main(cfg: DictConfig) -> None:
     import torch
 
-    from rndf.evaluation.keypoints import GATE_FRAMES, TransferConfig, transfer_errors
+    from rndf.evaluation.keypoints import GATE_FRAMES, transfer_errors
     from rndf.evaluation.reconstruction import reconstruction_metrics
     from rndf.io import sha256_file, write_json
     from rndf.models import load_ndf
@@ -26,13 +27,13 @@ def main(cfg: DictConfig) -> None:
     torch.set_num_threads(int(cfg.threads))
     ndf = load_ndf(cfg.checkpoint, category=cfg.category.name)
     instances = list_instances(Path(cfg.objects_dir) / cfg.category.name, "val")
-    tcfg = TransferConfig(**OmegaConf.to_container(cfg.gate, resolve=True))
-    scene = OmegaConf.to_container(cfg.scene, resolve=True)
+    tcfg = settings_of("gate", cfg.gate)
+    scene = to_plain(cfg.scene)
     results = [transfer_errors(ndf, instances, f, scene, tcfg) for f in GATE_FRAMES[cfg.category.name]]
     recon = reconstruction_metrics(ndf, instances, scene, n_eval=int(cfg.reconstruction_points),
                                    seed=int(cfg.gate.seed))
     out = {"category": cfg.category.name, "checkpoint": cfg.checkpoint,
-           "checkpoint_sha256": sha256_file(cfg.checkpoint), "gate": OmegaConf.to_container(cfg.gate, resolve=True),
+           "checkpoint_sha256": sha256_file(cfg.checkpoint), "gate": to_plain(cfg.gate),
            "frames": results, "reconstruction": recon,
            "train_metrics": ndf.metadata["metrics"]}
     write_json(cfg.out_path, out)

@@ -4,19 +4,20 @@ from __future__ import annotations
 
 import time
 
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from pipelines._run import stage_main
+from rndf.config_store import to_plain
 
 
 def make_ndf_data(cfg: DictConfig) -> dict:
     from rndf.data.ndf_samples import make_ndf_samples
 
-    rand = OmegaConf.to_container(cfg.ndf_data, resolve=True)
+    rand = to_plain(cfg.ndf_data)
     rand.pop("out_dir")
     return make_ndf_samples(cfg.category.name, cfg.objects_dir, cfg.sdf_dir, cfg.out_dir,
-                            OmegaConf.to_container(cfg.scene, resolve=True), rand,
-                            OmegaConf.to_container(cfg.profile.ndf_data, resolve=True), cfg.seed,
+                            to_plain(cfg.scene), rand,
+                            to_plain(cfg.profile.ndf_data), cfg.seed,
                             cfg.n_workers)
 
 

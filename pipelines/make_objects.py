@@ -5,6 +5,7 @@ from __future__ import annotations
 from omegaconf import DictConfig, OmegaConf
 
 from pipelines._run import stage_main
+from rndf.config_store import to_plain
 
 
 def make_objects(cfg: DictConfig) -> dict:
@@ -25,7 +26,7 @@ def make_objects(cfg: DictConfig) -> dict:
                                 shell=cfg.objects["import"].shell)
     return make_procedural(cfg.category.name, cfg.category.generator, cfg.out_dir, counts,
                            cfg.seed, prof.visual_segments, prof.collision_segments,
-                           OmegaConf.to_container(cfg.objects.corruption, resolve=True),
+                           to_plain(cfg.objects.corruption),
                            OmegaConf.to_container(cfg.category.widened), list(cfg.objects.widened_splits))
 
 

@@ -1,16 +1,21 @@
-"""docs/configuration.md generated from conf/: every config group with its options, and every key
-of every config file with its default and the comment written beside it.
+"""docs/configuration.md generated from conf/: every config group with its options, every key
+of every config file with its default and the comment written beside it, and every field of the
+settings dataclasses those files build on (`rndf.config_store.SCHEMAS`).
 
     text = configuration_markdown(Path("conf"))    # what `python -m pipelines.report` writes
 
-The YAML files are the single source: values are read with PyYAML (interpolations such as
-`${task.name}` shown as written), comments from the line of the key (or the comment lines just
-above it).
+YAML values are read with PyYAML (interpolations such as `${task.name}` shown as written),
+comments from the line of the key (or the comment lines just above it); a dataclass field's
+default and comment come from its class, the same way.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import enum
+import inspect
 import re
+import typing
 from pathlib import Path
 
 import yaml
@@ -109,6 +114,41 @@ def _file_section(path: Path, title: str) -> list[str]:
     return lines
 
 
+def _field_default(f: dataclasses.Field):
+    if f.default is not dataclasses.MISSING:
+        return f.default.value if isinstance(f.default, enum.Enum) else f.default
+    if f.default_factory is not dataclasses.MISSING:
+        return f.default_factory()
+    return "???"
+
+
+def _choices(hint) -> list[str]:
+    for arg in (hint, *typing.get_args(hint)):
+        if isinstance(arg, type) and issubclass(arg, enum.Enum):
+            return [m.value for m in arg]
+    return []
+
+
+def schema_section(name: str, cls: type) -> list[str]:
+    """The rows of one settings dataclass: field, default, what it is (its comment; choices of an enum)."""
+    comments = {}
+    for base in reversed([c for c in cls.__mro__ if dataclasses.is_dataclass(c)]):   # inherited fields too
+        comments.update(key_comments(inspect.getsource(base).split("\n", 1)[1]))   # the body, one indent level
+    hints = typing.get_type_hints(cls)
+    doc = " ".join((cls.__doc__ or "").split()) if cls.__doc__ and not cls.__doc__.startswith(cls.__name__ + "(") else ""
+    lines = [f"### `schema/{name}`: `{cls.__module__}.{cls.__name__}`", ""]
+    if doc:
+        lines += [doc, ""]
+    lines += ["| key | default | what it is |", "|---|---|---|"]
+    for f in dataclasses.fields(cls):
+        note = comments.get(f.name, "")
+        choices = _choices(hints[f.name])
+        if choices:
+            note = (note + "; " if note else "") + "one of " + ", ".join(choices)
+        lines.append(f"| `{f.name}` | {_fmt(_field_default(f))} | {note.replace('|', chr(92) + '|')} |")
+    return lines + [""]
+
+
 def configuration_markdown(conf: Path) -> str:
     conf = Path(conf)
     lines = ["# Configuration", "",
@@ -126,4 +166,12 @@ def configuration_markdown(conf: Path) -> str:
         lines += [f"### Group `{name}`", "", "Options: " + ", ".join(f"`{o}`" for o in options) + ".", ""]
         for path in sorted(group.glob("*.yaml")):
             lines += _file_section(path, f"`conf/{name}/{path.name}`")
+    from rndf.config_store import SCHEMAS, schema
+
+    lines += ["## Structured configs", "",
+              "The settings dataclasses the configs above start from (`- /schema/<name>@<key>` in a defaults "
+              "list): each default is set here, in the dataclass, and the YAML sets only what it changes; a key "
+              "a dataclass does not have is an error when the config is composed (rndf/config_store.py).", ""]
+    for name in SCHEMAS:
+        lines += schema_section(name, schema(name))
     return "\n".join(lines).rstrip() + "\n"

@@ -9,6 +9,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from rndf import CATEGORIES
+from rndf.config_store import to_plain
 
 REPO = Path(__file__).resolve().parents[1]
 CONF = REPO / "conf"
@@ -26,7 +27,7 @@ def quick_cfg():
 
 @pytest.fixture(scope="session")
 def scene_cfg(quick_cfg):
-    return OmegaConf.to_container(quick_cfg.scene, resolve=True)
+    return to_plain(quick_cfg.scene)
 
 
 @pytest.fixture(scope="session")

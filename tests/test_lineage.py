@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from rndf.config_store import to_plain
 from rndf.lineage import MISMATCH, MISSING, OK, walk
 from tests.conftest import compose_config
 
@@ -28,8 +29,6 @@ def _md5(path: Path) -> str:
 def project(tmp_path_factory, objects_dir, quick_cfg, scene_cfg):
     """A project tree in the standard layout: objects -> sdf -> ndf_data -> checkpoint, an oracle
     evaluation and a dvc.lock recording the checkpoint, as the stages write them."""
-    from omegaconf import OmegaConf
-
     from rndf.evaluation.runner import evaluate
     from rndf.data.ndf_samples import make_ndf_samples
     from rndf.data.sdf_samples import make_sdf_samples
@@ -40,7 +39,7 @@ def project(tmp_path_factory, objects_dir, quick_cfg, scene_cfg):
     for c in ("mug", "bowl"):
         shutil.copytree(objects_dir / c, data / "objects" / c)
     make_sdf_samples("mug", data / "objects", data / "sdf", 3000, 0.5, (0.005, 0.02), seed=0)
-    rand = OmegaConf.to_container(quick_cfg.ndf_data, resolve=True)
+    rand = to_plain(quick_cfg.ndf_data)
     rand.pop("out_dir")
     make_ndf_samples("mug", data / "objects", data / "sdf", data / "ndf_data", scene_cfg, rand, SIZES, seed=0)
     mp = pytest.MonkeyPatch()

@@ -24,6 +24,7 @@ import numpy as np
 
 from rndf.errors import RndfError
 from rndf.geometry import transform_points
+from rndf.settings import Ransac, PatchMatchSettings
 
 
 @dataclass
@@ -70,7 +71,7 @@ def _prepared(cloud, voxel: float) -> PreparedCloud:
     return PreparedCloud(cloud, voxel)
 
 
-RANSAC_KINDS = ("open3d", "seeded")
+RANSAC_KINDS = tuple(k.value for k in Ransac)
 _EDGES = np.array([(0, 1), (1, 2), (0, 2)])      # the three edges of a hypothesis' triangle
 
 
@@ -143,8 +144,9 @@ def seeded_ransac(src: np.ndarray, tgt: np.ndarray, matches: np.ndarray, dist: f
     return kabsch(ps[inliers][None], pt[inliers][None])[0]
 
 
-def register(source, target, voxel: float = 0.005, seed: int = 0,
-             ransac_iters: int = 20000, ransac: str = "open3d") -> Registration:
+def register(source, target, voxel: float = PatchMatchSettings.voxel, seed: int = 0,
+             ransac_iters: int = PatchMatchSettings.ransac_iters, ransac: str = PatchMatchSettings.ransac
+             ) -> Registration:
     """Rigid transform taking `source` onto `target`: (N, 3) clouds or `PreparedCloud`s."""
     import open3d as o3d
 
@@ -174,13 +176,15 @@ def demo_clouds(demos: Sequence, voxel: float) -> list[tuple[PreparedCloud, Prep
 
 
 def patch_match_relation(demos: Sequence, parent_points: np.ndarray, child_points: np.ndarray,
-                         voxel: float = 0.005, seed: int = 0, ransac_iters: int = 20000, ransac: str = "open3d",
+                         settings: PatchMatchSettings | None = None, seed: int = 0,
                          prepared: Sequence[tuple[PreparedCloud, PreparedCloud]] | None = None
                          ) -> tuple[np.ndarray, dict]:
     """T_B for the test clouds from the best-fitting demonstration; also what was chosen.
-    `prepared`: `demo_clouds(demos, voxel)`, when the demos meet many trials."""
+    `prepared`: `demo_clouds(demos, settings.voxel)`, when the demos meet many trials."""
     if not demos:
         raise RndfError("patch match needs at least one demonstration")
+    s = settings or PatchMatchSettings()
+    voxel, ransac_iters, ransac = s.voxel, s.ransac_iters, s.ransac
     prepared = demo_clouds(demos, voxel) if prepared is None else prepared
     parent, child = PreparedCloud(parent_points, voxel), PreparedCloud(child_points, voxel)
     best = None

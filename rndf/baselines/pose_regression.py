@@ -16,7 +16,6 @@ symmetries free (`rndf.baselines.pose_regression_train`).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -27,26 +26,9 @@ from torch import nn
 from rndf.errors import RndfError
 from rndf.inference.so3 import so3_exp
 from rndf.models.checkpoint import read_payload, save_payload
+from rndf.settings import PoseRegressionConfig
 
 POSE_REGRESSION_FORMAT = "rndf-pose-regression-v1"
-
-
-@dataclass
-class PoseRegressionConfig:
-    hidden: int = 256          # width of the two hidden layers (the paper's Table 4)
-    n_layers: int = 2
-    n_points: int = 1000       # points of each cloud the encoders see
-    translation_scale: float = 0.1   # metres per unit of the translation output
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "PoseRegressionConfig":
-        unknown = sorted(set(d) - set(cls.__dataclass_fields__))
-        if unknown:
-            raise RndfError(f"pose regression config: unknown keys {', '.join(unknown)}")
-        return cls(**d)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 def embedding(ndf, points: torch.Tensor) -> torch.Tensor:

@@ -20,12 +20,12 @@ import numpy as np
 import torch
 from lightning.pytorch.callbacks import LearningRateMonitor
 from lightning.pytorch.loggers import CSVLogger
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from scipy.spatial.transform import Rotation
 from torch.utils.data import DataLoader, TensorDataset
 
-from rndf.baselines.pose_regression import (PoseRegressionConfig, PoseRegressor, embedding, resample,
-                                            save_pose_regressor)
+from rndf.baselines.pose_regression import PoseRegressor, embedding, resample, save_pose_regressor
+from rndf.config_store import settings_of, to_plain
 from rndf.errors import RndfError
 from rndf.io import rng_for, sha256_file, write_json
 from rndf.models.ebm_train import chamfer
@@ -123,7 +123,6 @@ class PoseRegressionModule(L.LightningModule):
 
 def train_pose_regression(cfg: DictConfig) -> dict:
     """Train the pose regression of `cfg.task` on its demos; returns the release metrics."""
-    from rndf.data.ebm_samples import AugmentConfig
     from rndf.devices import trainer_settings
     from rndf.models.ebm_train import relation_inputs
     from rndf.provenance import git_revision
@@ -135,8 +134,7 @@ def train_pose_regression(cfg: DictConfig) -> dict:
     for ndf in (parent, child):
         for p in ndf.parameters():
             p.requires_grad_(False)
-    model_cfg = PoseRegressionConfig.from_dict(OmegaConf.to_container(cfg.model_config, resolve=True))
-    aug = AugmentConfig(**OmegaConf.to_container(cfg.augment, resolve=True), n_child_points=model_cfg.n_points)
+    model_cfg, aug = settings_of("pose_regression", cfg.model_config), settings_of("augment", cfg.augment)
     s = cfg.samples
     datasets = {}
     for tag, n, seed in (("train", int(tc.n_samples), int(cfg.seed)), ("val", int(tc.n_val_samples), int(cfg.seed) + 1)):
@@ -169,7 +167,7 @@ def train_pose_regression(cfg: DictConfig) -> dict:
     inputs = {p: sha256_file(p) for p in [cfg.parent_checkpoint, cfg.child_checkpoint, *map(str, demo_paths)]}
     if trainer.is_global_zero:
         save_pose_regressor(cfg.out_path, model, task.name, task.parent, task.child,
-                            OmegaConf.to_container(cfg, resolve=True), inputs, provenance, metrics)
+                            to_plain(cfg), inputs, provenance, metrics)
         write_json(Path(cfg.out_path).with_suffix(".metrics.json"), metrics)
         from rndf.models.curves import write_curve
 

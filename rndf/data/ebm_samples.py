@@ -21,7 +21,6 @@ measures how far from the oracle an energy moves a child started there).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -31,28 +30,7 @@ from torch.utils.data import Dataset
 
 from rndf.errors import RndfError
 from rndf.io import rng_for
-
-
-@dataclass
-class AugmentConfig:
-    n_parent_points: int = 1000
-    n_child_points: int = 256
-    scale_spread: float = 0.1        # per-axis scale in [1 - s, 1 + s]
-    skew: float = 0.05               # off-diagonal terms in [-k, k]
-    occlusion_p: float = 0.5
-    camera_distance: float = 1.0     # metres from the cloud's centroid
-    cut_p: float = 0.3
-    cut_keep_min: float = 0.6        # a cut keeps at least this fraction of the points
-    noise_std: float = 0.002         # metres
-    max_translation: float = 0.05    # metres per axis
-    max_rotation_deg: float = 15.0   # per Euler angle
-    hold_fraction: float = 0.0       # samples perturbed only by hold_scale x the bounds above
-    hold_scale: float = 0.1
-
-    def __post_init__(self):
-        if not 0.0 <= self.hold_fraction <= 1.0 or self.hold_scale < 0.0:
-            raise RndfError(f"augment.hold_fraction must be in [0, 1] and augment.hold_scale >= 0, not "
-                            f"{self.hold_fraction} and {self.hold_scale}")
+from rndf.settings import AugmentConfig, PerturbationConfig
 
 
 def _resample(points: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -103,7 +81,7 @@ def augment_scene(parent: np.ndarray, child: np.ndarray, cfg: AugmentConfig, rng
     return out[0], out[1]
 
 
-def perturbation(cfg: AugmentConfig, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def perturbation(cfg: PerturbationConfig, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """(rotation (3, 3), translation (3,)) of a random small rigid motion; a `hold_fraction` of
     them `hold_scale` times smaller. The hold draw comes last and only when `hold_fraction` > 0,
     so that energies trained without it see the same samples as before it existed."""
@@ -121,7 +99,7 @@ class EBMSamples(Dataset):
     there (`final`) or observed apart and moved there (`start`)."""
 
     def __init__(self, demos: Sequence, cfg: AugmentConfig, length: int, seed: int, tag: str = "train",
-                 clouds_from: str = "final"):
+                 clouds_from: str = "final", motion: PerturbationConfig | None = None):
         if not demos:
             raise RndfError("no demonstrations to train the relation energy on")
         self.clouds = [tuple(np.asarray(c, float) for c in d.placed_clouds(clouds_from)) for d in demos]
@@ -129,6 +107,7 @@ class EBMSamples(Dataset):
             if len(p) < 32 or len(c) < 32:
                 raise RndfError(f"demo {k}: {len(p)} parent / {len(c)} child points; too few to train on")
         self.cfg, self.length, self.seed, self.tag = cfg, int(length), int(seed), tag
+        self.motion = motion or PerturbationConfig()
 
     def __len__(self) -> int:
         return self.length
@@ -137,7 +116,7 @@ class EBMSamples(Dataset):
         rng = rng_for(self.seed, "ebm", self.tag, int(i))
         parent, child = self.clouds[int(rng.integers(len(self.clouds)))]
         parent, child = augment_scene(parent, child, self.cfg, rng)
-        R, t = perturbation(self.cfg, rng)
+        R, t = perturbation(self.motion, rng)
         centre = child.mean(0)
         start = (child - centre) @ R.T + centre + t
         return {"parent": torch.tensor(parent, dtype=torch.float32),

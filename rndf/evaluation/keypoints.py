@@ -9,7 +9,6 @@ the error is its distance to B's own semantic point.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -20,27 +19,10 @@ from rndf.inference.localize import localize_frame, procrustes_init
 from rndf.models.ndf import NDF
 from rndf.objects.instance import ObjectInstance
 from rndf.sim import Scene, cameras_from_config
+from rndf.settings import TransferConfig
 
 GATE_FRAMES = {"mug": ["handle", "rim"], "bowl": ["rim"], "bottle": ["bottom"], "rack": ["peg_tip"],
                "container": ["floor"]}
-
-
-@dataclass
-class TransferConfig:
-    n_pairs: int = 50
-    query_std: float = 0.015
-    n_query: int = 500
-    n_points: int = 1000
-    n_inits: int = 10
-    n_iters: int = 150
-    lr: float = 1e-2
-    procrustes_inits: int = 0
-    seed: int = 0
-    diagnose: bool = False   # also the loss at the true pose, and where a run started there ends
-    # B = A's own instance (in its own random pose): the error then measures how the descriptors
-    # change between partial views of one shape, not between shapes (pairs drawn from the
-    # gate's random stream, as the gate draws them)
-    same_instance: bool = False
 
 
 def observe_cloud(scene: Scene, body: int, n_points: int, rng: np.random.Generator) -> np.ndarray:

@@ -22,6 +22,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from rndf.config_store import settings_of
 from rndf.errors import RndfError
 from rndf.geometry import make_pose, yaw_rotation
 from rndf.sim import DepthViews, cameras_from_config
@@ -126,8 +127,6 @@ def distractor_pool(cfg, task) -> list:
 def build_observer(cfg, task):
     """None for eval.observation=segmented (`rndf.evaluation.relational`'s own observation), else a
     `SceneObserver`."""
-    from omegaconf import OmegaConf
-
     kind = str(cfg.eval.observation)
     if kind not in OBSERVATIONS:
         raise RndfError(f"eval.observation must be one of {', '.join(OBSERVATIONS)}, not '{kind}'")
@@ -136,8 +135,7 @@ def build_observer(cfg, task):
             raise RndfError("eval.distractors > 0 needs eval.observation=scene (segmented clouds have no clutter)")
         return None
     from rndf.evaluation.predictors import relation_from_config
-    from rndf.perception.segment import SegmentationConfig
 
     return SceneObserver(distractor_pool(cfg, task), int(cfg.eval.distractors),
-                         SegmentationConfig.from_dict(OmegaConf.to_container(cfg.eval.segmentation, resolve=True)),
+                         settings_of("segmentation", cfg.eval.segmentation),
                          relation_from_config(cfg, task))

@@ -17,8 +17,9 @@ from pathlib import Path
 from typing import Callable, Protocol
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
+from rndf.config_store import settings_of, to_plain
 from rndf.errors import RndfError
 from rndf.evaluation.records import QueryFrames, StagePoses, StepRecords, TrialRecord
 from rndf.tasks.registry import Registry
@@ -93,17 +94,17 @@ class PatchMatchPredictor:
     """The baseline: a demo's placement carried over by registering its clouds onto the observed ones."""
     uses_truth, records = False, False
 
-    def __init__(self, demos, voxel: float, ransac_iters: int, ransac: str):
+    def __init__(self, demos, settings):
         from rndf.baselines.patch_match import demo_clouds
 
-        self.demos, self.voxel, self.ransac_iters, self.ransac = demos, voxel, ransac_iters, ransac
-        self.prepared = demo_clouds(demos, voxel)     # once: every trial registers onto the same demos
+        self.demos, self.settings = demos, settings    # a PatchMatchSettings
+        self.prepared = demo_clouds(demos, settings.voxel)     # once: every trial registers onto the same demos
 
     def predict(self, obs: Observation, recorder=None) -> Prediction:
         from rndf.baselines.patch_match import patch_match_relation
 
-        T_B, info = patch_match_relation(self.demos, obs.parent_points, obs.child_points, self.voxel, obs.seed,
-                                         self.ransac_iters, self.ransac, self.prepared)
+        T_B, info = patch_match_relation(self.demos, obs.parent_points, obs.child_points, self.settings, obs.seed,
+                                         self.prepared)
         return Prediction(T_B, StagePoses(predicted=np.asarray(T_B).tolist()), steps=StepRecords(method=dict(info)))
 
 
@@ -199,8 +200,8 @@ def relation_from_config(cfg: DictConfig, task):
     """The `Relation` the config describes: NDFs on eval.device, targets, eval.localize, the demos'
     patches when eval.local_registration is on, the energy refiner for rndf_ebm."""
     from rndf.devices import resolve_device
-    from rndf.inference.local_registration import DemoPatches, LocalRegistrationSettings
-    from rndf.inference.relation import LocalizeSettings, Relation, RelationTargets
+    from rndf.inference.local_registration import DemoPatches
+    from rndf.inference.relation import Relation, RelationTargets
     from rndf.models import load_ndf
 
     device = resolve_device(cfg.eval.device, "eval.device")     # where the localisation runs
@@ -208,22 +209,21 @@ def relation_from_config(cfg: DictConfig, task):
     child_ndf = load_ndf(cfg.eval.child_checkpoint, category=task.child, device=device)
     targets = RelationTargets.load(cfg.eval.targets, task=task.name)
     targets.check_models(parent_ndf, child_ndf)
-    settings = LocalizeSettings(**OmegaConf.to_container(cfg.eval.localize))
-    reg = OmegaConf.to_container(cfg.eval.local_registration, resolve=True)
+    settings = settings_of("localize", cfg.eval.localize)
+    step = settings_of("local_registration", cfg.eval.local_registration)
     patches = registration = None
-    if reg.pop("enabled"):
-        patches = DemoPatches.load(reg.pop("patches"), task=task.name)
-        registration = LocalRegistrationSettings(**reg)
+    if step.enabled:
+        patches = DemoPatches.load(step.patches, task=task.name)
+        registration = step.settings()
     refiner = None
     if cfg.eval.method == "rndf_ebm":
-        from rndf.inference.refine import EnergyRefiner, RefineSettings
+        from rndf.inference.refine import EnergyRefiner
 
         # the energy descent runs on the CPU, with its own copies of the NDFs
         on_cpu = ((parent_ndf, child_ndf) if device.type == "cpu" else
                   (load_ndf(cfg.eval.parent_checkpoint, category=task.parent),
                    load_ndf(cfg.eval.child_checkpoint, category=task.child)))
-        refiner = EnergyRefiner(cfg.eval.ebm, task.name, *on_cpu,
-                                RefineSettings(**OmegaConf.to_container(cfg.eval.refine, resolve=True)))
+        refiner = EnergyRefiner(cfg.eval.ebm, task.name, *on_cpu, settings_of("refine", cfg.eval.refine))
     return Relation(parent_ndf, child_ndf, targets, settings, patches=patches, registration=registration,
                     refiner=refiner)
 
@@ -245,8 +245,7 @@ def _rndf(cfg: DictConfig, task) -> Predictor:
 def _patch_match(cfg: DictConfig, task) -> Predictor:
     from rndf.demos import read_demos
 
-    pm = cfg.eval.patch_match
-    return PatchMatchPredictor(read_demos(cfg.eval.demos_dir, task=task.name), pm.voxel, pm.ransac_iters, pm.ransac)
+    return PatchMatchPredictor(read_demos(cfg.eval.demos_dir, task=task.name), settings_of("patch_match", cfg.eval.patch_match))
 
 
 @PREDICTORS.register("pose_regression")
@@ -265,7 +264,7 @@ def _pose_regression(cfg: DictConfig, task) -> Predictor:
 
 @PREDICTORS.register("oracle")
 def _oracle(cfg: DictConfig, task) -> Predictor:
-    return OraclePredictor(task, OmegaConf.to_container(cfg.scene, resolve=True))
+    return OraclePredictor(task, to_plain(cfg.scene))
 
 
 def build_predictor(cfg: DictConfig, task) -> Predictor:

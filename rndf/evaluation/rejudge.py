@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rndf.config_store import to_plain
 from rndf.errors import RndfError
 from rndf.evaluation.failures import read_trials
 from rndf.evaluation.records import Judgement
@@ -66,8 +67,8 @@ def rejudge_run(run_dir: str | Path, objects_dir: str | Path | None = None) -> d
     task = load_task(metrics["task"])
     objects_dir = Path(objects_dir or run_provenance(run_dir).get("objects_dir") or "data/objects")
     instance = _Instances(objects_dir)
-    scene_cfg = OmegaConf.to_container(OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "scene"
-                                                      / "reference.yaml"), resolve=True)
+    scene_cfg = to_plain(OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "scene"
+                                                      / "reference.yaml"))
     trials = []
     with reading_test_split("rndf.evaluation.rejudge"), Scene(scene_cfg) as scene:
         for r in read_trials(run_dir):

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
+from rndf.config_store import settings_of, to_plain
 from rndf.evaluation.predictors import build_predictor
 from rndf.evaluation.records import TrialRecord
 from rndf.evaluation.trial_log import PARTIAL, record_line
@@ -49,12 +50,11 @@ def evaluation_instances(cfg: DictConfig, role: str):
 def placer(cfg: DictConfig):
     """The final clearance step (`eval.clearance`), for every method but the oracle; None when off."""
     from rndf.evaluation.relational import clearance_placer
-    from rndf.inference.clearance import ClearanceSettings
 
-    c = OmegaConf.to_container(cfg.eval.clearance)
-    if not c.pop("enabled") or cfg.eval.method == "oracle":
+    step = settings_of("clearance", cfg.eval.clearance)
+    if not step.enabled or cfg.eval.method == "oracle":
         return None
-    return clearance_placer(ClearanceSettings(**c))
+    return clearance_placer(step.settings())
 
 
 def provenance(cfg: DictConfig, task, parents, children) -> dict:
@@ -77,7 +77,7 @@ def provenance(cfg: DictConfig, task, parents, children) -> dict:
         inputs.append(str(Path(cfg.eval.predictions_from) / "trials.jsonl"))
     for instances in (parents, children):
         inputs.append(str(instances[0].visual_path.parent / "manifest.json"))
-    resolved = OmegaConf.to_container(cfg, resolve=True)
+    resolved = to_plain(cfg)
     return {**git_revision(), "config_sha256": config_hash(resolved), "source_sha256": source_hash(), "stage": "evaluate",
             "inputs": {p: sha256_file(p) for p in inputs if Path(p).is_file()}}
 
@@ -127,14 +127,14 @@ def evaluate(cfg: DictConfig) -> dict:
     if workers > 1 and cfg.eval.record:
         raise RndfError("eval.workers > 1 does not record trials (eval.record=true): record with eval.workers=1")
     torch.set_num_threads(int(cfg.eval.threads))
-    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    task = TaskSpec.from_config(to_plain(cfg.task))
     from rndf.evaluation.observation import build_observer
 
     with reading_test_split("rndf.evaluation.runner"):   # the evaluation is the test split's one reader
         parents, children = evaluation_instances(cfg, "parent"), evaluation_instances(cfg, "child")
         observer = build_observer(cfg, task) if workers == 1 else None
     predict = build_predictor(cfg, task)
-    scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
+    scene_cfg = to_plain(cfg.scene)
     out = ensure_dir(cfg.eval.out_dir)
     prov = provenance(cfg, task, parents, children)
     recorder_for = _recording_for(cfg, task, out, prov) if cfg.eval.record else None
@@ -215,7 +215,7 @@ def _trial_pool(cfg: DictConfig, workers: int, parents, children):
         return
     import multiprocessing as mp
 
-    resolved = OmegaConf.to_container(cfg, resolve=True)
+    resolved = to_plain(cfg)
     resolved.pop("hydra", None)
     threads = max(1, int(cfg.eval.threads) // workers)
     with mp.get_context("spawn").Pool(workers, _worker_init, (resolved, threads, parents, children)) as pool:
@@ -233,8 +233,8 @@ def _worker_init(resolved: dict, threads: int, parents, children) -> None:
 
     torch.set_num_threads(threads)
     cfg = OmegaConf.create(resolved)
-    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
-    scene_cfg = OmegaConf.to_container(cfg.scene, resolve=True)
+    task = TaskSpec.from_config(to_plain(cfg.task))
+    scene_cfg = to_plain(cfg.scene)
     predict = build_predictor(cfg, task)
     from rndf.evaluation.observation import build_observer
     from rndf.objects.splits import reading_test_split
@@ -271,7 +271,7 @@ def resume_key(cfg: DictConfig, prov: dict) -> str:
     same code, its source hash): to judge every trial again, run with eval.resume=false."""
     from rndf.provenance import config_hash
 
-    resolved = OmegaConf.to_container(cfg, resolve=True)
+    resolved = to_plain(cfg)
     resolved.pop("hydra", None)
     resolved["eval"] = {k: v for k, v in resolved["eval"].items() if k not in _NOT_IN_RESUME_KEY}
     resolved["profile"] = {k: v for k, v in resolved["profile"].items() if k not in _PROFILE_NOT_IN_RESUME_KEY}

@@ -22,19 +22,7 @@ import numpy as np
 
 from rndf.errors import RndfError
 from rndf.geometry import fibonacci_sphere, transform_points
-
-
-@dataclass
-class ClearanceSettings:
-    clearance: float = 0.002       # metres every tested point must stay outside the other object
-    max_push: float = 0.025        # longest translation tried (metres; chosen on train trials: docs/relational.md)
-    step: float = 0.001            # translation lengths tried: step, 2 step, ... max_push
-    n_directions: int = 64         # directions tried at each length (a Fibonacci sphere)
-    max_behind: float = 0.02       # see DepthViews.inside
-    two_way: bool = True           # also test the parent's points against the child (else the child's alone)
-    n_points: int = 1500           # each object's tested points near the other (a random subset)
-    witnesses: int = 8             # points kept per direction to reject it cheaply at the next length (0: test all)
-    seed: int = 0
+from rndf.settings import ClearanceSettings
 
 
 @dataclass

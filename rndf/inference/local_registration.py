@@ -27,32 +27,10 @@ import torch
 
 from rndf.errors import RndfError
 from rndf.geometry import transform_points
+from rndf.settings import ROLES, LocalRegistrationSettings
 
 PATCHES_FORMAT = "rndf-patches/1"
-ROLES = ("parent", "child")
 MIN_PATCH_POINTS = 20
-
-
-@dataclass
-class LocalRegistrationSettings:
-    radius: float = 0.05                          # demo patch: its points within this of the query origin
-    # ICP correspondence distances, coarse to fine (metres): they must stay above the shape difference
-    # between instances, or a patch of a wider rim latches onto one side of a narrower one
-    distances: Sequence[float] = (0.03, 0.015)
-    iterations: int = 30                          # ICP iterations per distance
-    tolerance: float = 1e-4                       # metres: a distance's iterations stop at a step shorter than this
-    voxel: float = 0.003                          # test cloud and patches downsampled to this
-    # translation: the localised orientation is kept (R-NDF's is good to a few degrees, its position
-    # to 1-3 cm); rigid: Open3D's ICP, which tilts a bowl's patch along a differently curved bowl
-    dof: str = "translation"
-    estimation: str = "point_to_point"            # or point_to_plane (spins symmetric parts, and diverged
-                                                  # on a narrower mug: docs/relational.md "Local registration")
-    choose: str = "best"                          # best (fitness, then RMSE) | mean (of the fitting demos)
-    min_fitness: float = 0.5                      # a demo whose patch fits less (at the last distance) is not used
-    score_distance: float = 0.005                 # demos are ranked by the patch's share this close, after ICP
-    max_shift: float = 0.03                       # a refined query origin farther than this is rejected
-    max_rotation_deg: float = 45.0                # (a symmetric part may spin about its axis: harmless)
-    roles: Sequence[str] = ROLES                  # which frames to refine
 
 
 @dataclass

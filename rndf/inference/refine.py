@@ -13,17 +13,7 @@ from rndf.geometry import transform_points
 from rndf.inference.localize import _frozen
 from rndf.models.ebm import Refiner, RelationEnergy, motion_matrix
 from rndf.models.ndf import NDF, check_cloud
-
-
-@dataclass
-class RefineSettings:
-    steps: int = 8                 # gradient steps on the energy
-    n_parent_points: int = 1000
-    gain_scale: float = 1.0        # multiplies the learned step gains
-    dof: str | None = None         # rigid | rotation (turn about the centroid only) | translation;
-                                   # None: as the energy was trained (its EBMConfig.dof)
-    max_step_translation: float | None = None   # metres per step; None: the energy's trained bound
-    max_step_rotation: float | None = None      # radians per step; None: the energy's trained bound
+from rndf.settings import RefineSettings
 
 
 @dataclass

@@ -21,51 +21,12 @@ from rndf.errors import RndfError
 from rndf.geometry import make_pose, transform_points
 from rndf.inference.localize import LocalizationResult, MatchTerm, SurfaceTerm, localize_frame
 from rndf.models.ndf import NDF
+from rndf.settings import LocalizeSettings
 
 TARGETS_FORMAT = "rndf-targets/1"
 OPTIONAL_ARRAYS = ("distance_parent", "distance_child", "frame_query_parent", "frame_query_child")
 # the group eval/localize of pipelines.evaluate: `LocalizeSettings.preset(<name>)` reads <name>.yaml
 LOCALIZE_PRESETS = Path(__file__).resolve().parents[2] / "conf" / "eval" / "localize"
-
-
-@dataclass
-class LocalizeSettings:
-    n_inits: int = 10
-    n_iters: int = 150
-    lr: float = 1e-2
-    lr_final: float | None = None  # the step size falls to this along a half cosine (None: lr throughout)
-    n_points: int = 1000           # clouds are subsampled to this many points
-    n_query: int | None = None     # localise with this many of the query points (None: all)
-    reach: float | None = None     # keep the query origin within reach x the cloud's radius of its centroid
-    surface_weight: float = 0.0    # weight of the query points' distances to the cloud (targets' distance_*)
-    surface_clip: float = 0.1      # metres: distances are clipped here
-    prune_after: int | list[int] | None = None  # after this many iterations only the prune_keep best inits go on (lists: in stages)
-    prune_keep: int | list[int] | None = None
-    frame_inits: int = 0           # this many inits from the demos' query poses on the predicted object frame
-    # the roles (parent, child) whose frame inits also start turned by each of `turns_deg` about the
-    # query frame's x and its y axis (180: upside down): hypotheses an ambiguity of the descriptors hides
-    flip_roles: list[str] = field(default_factory=list)
-    turns_deg: list[float] = field(default_factory=lambda: [180.0])
-    # a parent resting on the support plane: each init's final loss + up_weight x (1 - cos)/2 of its
-    # query frame's up against the demos' (they rest too) picks the result (0: the loss alone)
-    up_weight: float = 0.0
-    support_gap: float = 0.01      # metres: a parent cloud reaching this close to the support plane rests on it
-    seed: int = 0
-
-    @classmethod
-    def preset(cls, name: str) -> "LocalizeSettings":
-        """The settings of conf/eval/localize/<name>.yaml, as `pipelines.evaluate eval/localize=<name>`
-        localises (`frames`: the default, `random`: for NDFs without a frame head)."""
-        from omegaconf import OmegaConf
-
-        path = LOCALIZE_PRESETS / f"{name}.yaml"
-        if not path.is_file():
-            known = sorted(p.stem for p in LOCALIZE_PRESETS.glob("*.yaml"))
-            raise RndfError(f"unknown localisation preset '{name}'; choose one of {', '.join(known)}")
-        try:
-            return cls(**OmegaConf.to_container(OmegaConf.load(path), resolve=True))
-        except TypeError as exc:   # a key LocalizeSettings does not know
-            raise RndfError(f"{path}: {exc}") from None
 
 
 @dataclass

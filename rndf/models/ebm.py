@@ -24,38 +24,12 @@ The same update is unrolled (8 steps in training) so the energy is trained throu
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
 
 import torch
 from torch import nn
 
 from rndf.models.ndf import NDF, Encoded
-
-
-@dataclass
-class EBMConfig:
-    hidden: int = 128
-    features: int = 6
-    n_points: int = 128          # child points the energy is evaluated on
-    steps: int = 8               # gradient steps (unrolled in training)
-    step_gain_translation: float = 0.3    # initial a_t (learned)
-    step_gain_rotation: float = 30.0      # initial a_r (learned)
-    max_step_translation: float = 0.02    # s_t, metres per step
-    max_step_rotation: float = 0.1        # s_r, radians per step
-    dof: str = "rigid"           # what the unrolled refinement moves in training (Refiner.run)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "EBMConfig":
-        known = set(cls.__dataclass_fields__)
-        unknown = sorted(set(d) - known)
-        if unknown:
-            from rndf.errors import RndfError
-
-            raise RndfError(f"unknown EBM config keys: {', '.join(unknown)}")
-        return cls(**d)
+from rndf.settings import Dof, EBMConfig
 
 
 class RelationEnergy(nn.Module):
@@ -119,7 +93,7 @@ def motion_matrix(pivot: torch.Tensor, t: torch.Tensor, r: torch.Tensor) -> torc
     return T
 
 
-DOFS = ("rigid", "rotation", "translation")
+DOFS = tuple(d.value for d in Dof)
 
 
 class Refiner:

@@ -24,9 +24,10 @@ import lightning as L
 import torch
 from lightning.pytorch.callbacks import LearningRateMonitor
 from lightning.pytorch.loggers import CSVLogger
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from torch.utils.data import DataLoader
 
+from rndf.config_store import settings_of, to_plain
 from rndf.errors import RndfError
 from rndf.io import atomic_path, sha256_file, write_json
 from rndf.models.ebm import EBMConfig, Refiner, RelationEnergy
@@ -188,7 +189,7 @@ def relation_inputs(cfg: DictConfig):
 
     torch.set_num_threads(int(cfg.threads))
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
-    task = TaskSpec.from_config(OmegaConf.to_container(cfg.task, resolve=True))
+    task = TaskSpec.from_config(to_plain(cfg.task))
     parent = load_ndf(cfg.parent_checkpoint, category=task.parent)
     child = load_ndf(cfg.child_checkpoint, category=task.child)
     demo_paths = sorted(Path(cfg.demos_dir).glob("demo_*.mcap"))
@@ -197,20 +198,19 @@ def relation_inputs(cfg: DictConfig):
 
 def train_ebm(cfg: DictConfig) -> dict:
     """Train the relation energy of `cfg.task`; returns the release metrics."""
-    from rndf.data.ebm_samples import AugmentConfig, EBMSamples
+    from rndf.data.ebm_samples import EBMSamples
     from rndf.provenance import git_revision
 
     t0 = time.perf_counter()
     provenance = git_revision()
     task, parent, child, demos, demo_paths = relation_inputs(cfg)
     tc = cfg.profile.train_ebm
-    ebm_cfg = EBMConfig.from_dict(OmegaConf.to_container(cfg.ebm, resolve=True))
-    aug = AugmentConfig(**OmegaConf.to_container(cfg.augment, resolve=True), n_child_points=ebm_cfg.n_points)
+    ebm_cfg, aug, motion = (settings_of(k, cfg[k]) for k in ("ebm", "augment", "perturbation"))
     steps, max_minutes = run_length(cfg)
     batch = int(tc.batch_size)
     clouds_from = str(cfg.clouds_from)
-    train_set = EBMSamples(demos, aug, steps * batch, int(cfg.seed), "train", clouds_from)
-    val_set = EBMSamples(demos, aug, int(tc.val_batches) * batch, int(cfg.seed) + 1, "val", clouds_from)
+    train_set = EBMSamples(demos, aug, steps * batch, int(cfg.seed), "train", clouds_from, motion)
+    val_set = EBMSamples(demos, aug, int(tc.val_batches) * batch, int(cfg.seed) + 1, "val", clouds_from, motion)
     module = EBMModule(parent, child, ebm_cfg, float(tc.lr), steps,
                        penetration_weight=float(cfg.loss.penetration_weight),
                        penetration_margin=float(cfg.loss.penetration_margin))
@@ -240,7 +240,7 @@ def train_ebm(cfg: DictConfig) -> dict:
     inputs = {p: sha256_file(p) for p in [cfg.parent_checkpoint, cfg.child_checkpoint, *map(str, demo_paths)]}
     if trainer.is_global_zero:     # with N devices every process runs this function; one writes
         save_ebm(cfg.out_path, module.energy, task.name, task.parent, task.child,
-                 OmegaConf.to_container(cfg, resolve=True), inputs, provenance, metrics)
+                 to_plain(cfg), inputs, provenance, metrics)
         write_json(Path(cfg.out_path).with_suffix(".metrics.json"), metrics)
         from rndf.models.curves import write_curve
 

@@ -10,42 +10,13 @@ makes descriptors invariant to object size; otherwise coordinates are multiplied
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import torch
 from torch import nn
 
 from rndf.models.vn import VNAttentionPool, VNLeakyReLU, VNLinear, VNResnetBlock
-
-
-@dataclass
-class NDFConfig:
-    encoder_width: int = 128      # hidden channels of the encoder blocks (paper 128)
-    latent_dim: int = 256         # L, vectors in the latent Z (paper 256)
-    decoder_width: int = 256      # H (paper 256)
-    n_blocks: int = 5
-    knn: int = 20                 # 0: per-point first layer (collapses; kept for the ablation)
-    normalize_scale: bool = False
-    normalize_latent: bool = False  # divide Z by the RMS norm of its vectors (see NDF.encode)
-    edge_normalize: bool = False    # edge offsets and cross products in units of the mean edge length
-    vn_slope: float = 0.2           # negative slope of the VN leaky ReLUs (the reference value)
-    init_gain: float = 1.0          # VN linear init gain (sqrt(3) keeps feature scale through depth)
-    radial_input: bool = True       # decoder input includes |x|^2 (the reference); see SDFDecoder
-    pooling: str = "mean"           # final encoder pooling: "mean" (reference) or "attention"
-    canonical_head: bool = False    # decoder head predicting canonical object coordinates (training aid)
-    frame_head: bool = False        # encoder head predicting the object's axes and centre (training aid)
-    canonical_descriptor_weight: float = 0.0  # > 0: the canonical head's output, times this, joins the descriptor
-    part_head: int = 0              # > 0: decoder head predicting the query's distance to this many semantic frames
-    part_descriptor_weight: float = 0.0  # > 0: the part head's output, times this, joins the descriptor
-    part_offset: bool = False       # the part head predicts each frame's offset vector (equivariant), its norm the distance
-    input_scale: float = 10.0
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "NDFConfig":
-        return cls(**{k: d[k] for k in cls.__dataclass_fields__ if k in d})
-
-    def to_dict(self) -> dict:
-        return asdict(self)
+from rndf.settings import NDFConfig
 
 
 def knn_edge_features(x: torch.Tensor, k: int, normalize: bool = False) -> torch.Tensor:

@@ -11,9 +11,10 @@ import lightning as L
 import torch
 from lightning.pytorch.callbacks import LearningRateMonitor, ModelCheckpoint, Timer
 from lightning.pytorch.loggers import CSVLogger
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 from torch.utils.data import DataLoader
 
+from rndf.config_store import to_plain
 from rndf.data.ndf_dataset import NDFShards
 from rndf.errors import RndfError
 from rndf.io import dumps_json, sha256_file, write_json, write_text
@@ -160,7 +161,7 @@ def train(cfg: DictConfig) -> dict:
     data_dir = Path(cfg.data_dir)
     canonical_weight, frame_weight = float(tc.canonical_weight), float(tc.frame_weight)
     symmetry = str(cfg.category.canonical_symmetry)
-    model_cfg = OmegaConf.to_container(cfg.model, resolve=True)
+    model_cfg = to_plain(cfg.model)
     model = NDFConfig.from_dict(model_cfg)   # the options a model group leaves out at their defaults
     if canonical_weight > 0 and not model.canonical_head:
         raise RndfError("profile.train_ndf.canonical_weight > 0 needs model.canonical_head=true")
@@ -196,7 +197,7 @@ def train(cfg: DictConfig) -> dict:
                                      "symmetry": symmetry}, cfg.category.name)
 
     run_dir = Path(cfg.run_dir)
-    resolved = OmegaConf.to_container(cfg, resolve=True)
+    resolved = to_plain(cfg)
     manifest_sha = sha256_file(data_dir / "manifest.json")
 
     init = cfg.init_from

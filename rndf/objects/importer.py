@@ -16,6 +16,7 @@ from typing import Sequence
 import numpy as np
 import trimesh
 
+from rndf.config_store import to_plain
 from rndf.errors import ConfigError, MeshError
 from rndf.io import atomic_dir, ensure_dir, rng_for, sha256_file
 from rndf.objects.dataset import check_category, write_manifest
@@ -170,7 +171,7 @@ def import_settings() -> dict:
     from omegaconf import OmegaConf
 
     root = OmegaConf.load(Path(__file__).resolve().parents[2] / "conf" / "config.yaml")
-    return OmegaConf.to_container(root.objects["import"], resolve=True)
+    return to_plain(root.objects["import"])
 
 
 def _given_or_conf(coacd_cfg: dict | None, shell: float | None) -> tuple[dict, float]:

@@ -13,37 +13,12 @@ point taking its voxel's cluster. Which cluster is which object is `rndf.percept
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from rndf.errors import RndfError
-
-
-@dataclass
-class SegmentationConfig:
-    plane_distance: float = 0.004     # metres: RANSAC inlier distance, and what counts as the table
-    plane_iterations: int = 1000
-    above_table: float = 0.003        # metres: points nearer the plane than this are the table's too
-    workspace_half: tuple = (0.4, 0.4)   # metres: |x|, |y| about the table centre kept
-    max_height: float = 0.5           # metres above the table kept
-    voxel: float = 0.004              # metres: DBSCAN runs on one point per voxel
-    eps: float = 0.012                # metres: DBSCAN neighbourhood
-    min_points: int = 8               # DBSCAN core-point count (on the voxels)
-    min_cluster_points: int = 150     # smaller clusters (specks, edges of the table) are dropped
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "SegmentationConfig":
-        unknown = sorted(set(d) - set(cls.__dataclass_fields__))
-        if unknown:
-            raise RndfError(f"eval.segmentation: unknown keys {', '.join(unknown)}")
-        d = dict(d)
-        if "workspace_half" in d:
-            d["workspace_half"] = tuple(float(v) for v in d["workspace_half"])
-        return cls(**d)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
+from rndf.settings import SegmentationConfig
 
 
 @dataclass

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rndf.config_store import to_plain
 from rndf.errors import RndfError
 
 SCENE_CONFIG = Path(__file__).resolve().parents[2] / "conf" / "scene" / "reference.yaml"
@@ -46,7 +47,7 @@ def render_trial(run_dir: str | Path, trial: int, out: str | Path, objects_dir: 
 
     parent, child = instance(task.parent, record.parent), instance(task.child, record.child)
     parent_pose = np.asarray(record.parent_judged_pose, float)
-    scene_cfg = OmegaConf.to_container(OmegaConf.load(SCENE_CONFIG), resolve=True)
+    scene_cfg = to_plain(OmegaConf.load(SCENE_CONFIG))
     with Scene(scene_cfg) as scene:
         scene.add_object(parent, parent_pose, fixed=True, rgba=(0.55, 0.6, 0.7, 1))
         scene.add_object(child, np.asarray(record.judged.final_child_pose, float), fixed=True, rgba=(0.85, 0.35, 0.25, 1))

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Mapping
 
+from rndf.config_store import to_plain
 from rndf.errors import RndfError
 from rndf.tasks.placement import PLACEMENTS
 from rndf.tasks.relations import RELATIONS
@@ -82,4 +83,4 @@ def load_task(name: str) -> TaskSpec:
     if not path.is_file():
         known = sorted(p.stem for p in path.parent.glob("*.yaml"))
         raise RndfError(f"unknown task '{name}'; known tasks: {', '.join(known)}")
-    return TaskSpec.from_config(OmegaConf.to_container(OmegaConf.load(path), resolve=True))
+    return TaskSpec.from_config(to_plain(OmegaConf.load(path)))

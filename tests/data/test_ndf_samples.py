@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from rndf.config_store import to_plain
 from rndf.data.ndf_samples import make_ndf_samples
 from rndf.data.sdf_samples import make_sdf_samples
 from rndf.io import load_npz, sha256_tree
@@ -26,9 +27,7 @@ def sdf_dir(tmp_path_factory, objects_dir):
 
 @pytest.fixture(scope="module")
 def rand_cfg(quick_cfg):
-    from omegaconf import OmegaConf
-
-    cfg = OmegaConf.to_container(quick_cfg.ndf_data, resolve=True)
+    cfg = to_plain(quick_cfg.ndf_data)
     cfg.pop("out_dir")
     return {**cfg, "depth_noise_std": 0.0, "anisotropic_fraction": 0.5}
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 
+from rndf.config_store import settings_of
 from rndf.demos import read_demos
 from rndf.demos.make import make_demos
 from rndf.errors import RndfError
@@ -172,14 +173,12 @@ def test_attached_query_distances_equal_a_fresh_builds(setup):
 
 
 def test_relation_defaults_to_the_evaluations_localisation(setup):
-    from omegaconf import OmegaConf
-
     from rndf.inference.relation import Relation
     from tests.conftest import compose_config
 
     def evaluated(*overrides: str) -> LocalizeSettings:
         """What `pipelines.evaluate` localises with (as rndf.evaluation.predictors builds it)."""
-        return LocalizeSettings(**OmegaConf.to_container(compose_config("evaluate", list(overrides)).eval.localize))
+        return settings_of("localize", compose_config("evaluate", list(overrides)).eval.localize)
 
     task, demos, _, _ = setup
     cfg = NDFConfig(**{**TINY.to_dict(), "frame_head": True})

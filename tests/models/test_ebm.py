@@ -10,7 +10,7 @@ import pytest
 import torch
 from scipy.spatial.transform import Rotation
 
-from rndf.data.ebm_samples import AugmentConfig, EBMSamples, augment_scene, perturbation
+from rndf.data.ebm_samples import AugmentConfig, EBMSamples, PerturbationConfig, augment_scene, perturbation
 from rndf.errors import RndfError
 from rndf.inference.refine import RefineSettings, refine_relation
 from rndf.models import NDF, NDFConfig
@@ -50,29 +50,29 @@ def test_samples_are_deterministic_augmented_and_perturbed_within_bounds():
     assert not torch.equal(ds[5]["child_true"], a["child_true"])
     assert a["parent"].shape == (400, 3) and a["child_start"].shape == (64, 3)
     shift = (a["child_start"].mean(0) - a["child_true"].mean(0)).abs()
-    assert (shift <= cfg.max_translation + 1e-6).all() and shift.norm() > 0
+    assert (shift <= PerturbationConfig().max_translation + 1e-6).all() and shift.norm() > 0
     p, c = augment_scene(*(np.asarray(x) for x in (_demo(rng).parent_final_cloud, _demo(rng).child_final_cloud)),
                          cfg, np.random.default_rng(1))
     assert np.isfinite(p).all() and np.isfinite(c).all()
 
 
 def test_hold_samples_are_scaled_down_and_off_by_default_draws_nothing_more():
-    off = AugmentConfig()
+    off = PerturbationConfig()
     rng, ref = np.random.default_rng(2), np.random.default_rng(2)
     R, t = perturbation(off, rng)
     angles, shift = np.deg2rad(ref.uniform(-15, 15, 3)), ref.uniform(-0.05, 0.05, 3)
     assert np.allclose(R, Rotation.from_euler("xyz", angles).as_matrix()) and np.allclose(t, shift)
     assert rng.uniform() == ref.uniform()   # the same draws as before the option, and no more
-    hold = AugmentConfig(hold_fraction=1.0, hold_scale=0.1)
+    hold = PerturbationConfig(hold_fraction=1.0, hold_scale=0.1)
     for seed in range(20):
         R, t = perturbation(hold, np.random.default_rng(seed))
         assert (np.abs(t) <= 0.005 + 1e-12).all()
         assert np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))) <= 1.5 * np.sqrt(3) + 1e-9
-    half = AugmentConfig(hold_fraction=0.5)
+    half = PerturbationConfig(hold_fraction=0.5)
     small = [np.abs(perturbation(half, np.random.default_rng(s))[1]).max() <= 0.005 for s in range(200)]
     assert 0.35 < np.mean(small) < 0.65
     with pytest.raises(RndfError, match="hold_fraction"):   # when the config is built, before training
-        AugmentConfig(hold_fraction=1.5)
+        PerturbationConfig(hold_fraction=1.5)
 
 
 class _CoordinateRefiner(Refiner):
@@ -87,7 +87,8 @@ def test_training_through_the_unrolled_refinement_learns_to_undo_the_perturbatio
     torch.manual_seed(0)
     rng = np.random.default_rng(0)
     aug = AugmentConfig(n_parent_points=300, n_child_points=48, occlusion_p=0.0, cut_p=0.0, scale_spread=0.0,
-                        skew=0.0, noise_std=0.0, max_rotation_deg=0.0, max_translation=0.04)
+                        skew=0.0, noise_std=0.0)
+    motion = PerturbationConfig(max_rotation_deg=0.0, max_translation=0.04)
     demo = _demo(rng)
     energy = RelationEnergy(EBMConfig(n_points=48, steps=3), 3, 3)
     refiner = _CoordinateRefiner(energy, None)
@@ -100,9 +101,9 @@ def test_training_through_the_unrolled_refinement_learns_to_undo_the_perturbatio
         return refiner.run(batch["parent"].mean(1, keepdim=True), batch["child_start"], centred,
                            create_graph=create_graph)[3]
 
-    held_out = next(iter(torch.utils.data.DataLoader(EBMSamples([demo], aug, 16, seed=99), batch_size=16)))
+    held_out = next(iter(torch.utils.data.DataLoader(EBMSamples([demo], aug, 16, seed=99, motion=motion), batch_size=16)))
     start = float(chamfer(held_out["child_start"], held_out["child_true"]).mean())
-    for batch in torch.utils.data.DataLoader(EBMSamples([demo], aug, 200 * 8, seed=0), batch_size=8):
+    for batch in torch.utils.data.DataLoader(EBMSamples([demo], aug, 200 * 8, seed=0, motion=motion), batch_size=8):
         trail = refine(batch, True)
         loss = torch.stack([chamfer(p, batch["child_true"]) for p in trail[1:]]).mean()
         opt.zero_grad()
@@ -176,10 +177,10 @@ def test_a_task_scales_the_profile_run_length_and_sets_its_own_perturbation():
 
     bowl = compose_config("train_ebm", ["task=bowl_on_mug"])
     assert run_length(bowl) == (450, pytest.approx(90.0))
-    assert bowl.ebm.dof == "rotation" and bowl.augment.max_translation == 0.01
+    assert bowl.ebm.dof == "rotation" and bowl.perturbation.max_translation == 0.01
     mug = compose_config("train_ebm", ["task=mug_on_rack"])
     assert run_length(mug) == (1000, pytest.approx(25.0))
-    assert mug.ebm.dof == "rigid" and mug.augment.max_translation == 0.05 and mug.augment.hold_fraction == 0.0
+    assert mug.ebm.dof == "rigid" and mug.perturbation.max_translation == 0.05 and mug.perturbation.hold_fraction == 0.0
     assert run_length(compose_config("train_ebm", ["task=bowl_on_mug", "profile=quick"]))[0] == 2
 
 

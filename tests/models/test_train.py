@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 
+from rndf.config_store import to_plain
 from rndf.data.ndf_samples import make_ndf_samples
 from rndf.data.sdf_samples import make_sdf_samples
 from rndf.errors import RndfError
@@ -20,11 +21,9 @@ SIZES = {"n_samples": 8, "n_val_samples": 4, "shard_size": 4, "n_points": 300, "
 
 @pytest.fixture(scope="module")
 def ndf_data(tmp_path_factory, objects_dir, quick_cfg, scene_cfg):
-    from omegaconf import OmegaConf
-
     root = tmp_path_factory.mktemp("ndf")
     make_sdf_samples("mug", objects_dir, root / "sdf", 4000, 0.5, (0.005, 0.02), seed=0)
-    rand = OmegaConf.to_container(quick_cfg.ndf_data, resolve=True)
+    rand = to_plain(quick_cfg.ndf_data)
     rand.pop("out_dir")
     make_ndf_samples("mug", objects_dir, root / "sdf", root / "ndf", scene_cfg, rand, SIZES, seed=0)
     return root / "ndf" / "mug"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
+from rndf.config_store import to_plain
 from rndf.geometry import make_pose, transform_points
 from rndf.objects.instance import list_instances
 from rndf.sim import Scene, cameras_from_config
@@ -49,9 +50,8 @@ def test_the_one_camera_scene_sees_a_partial_cloud(scene_cfg, objects_dir):
     from scipy.spatial import cKDTree
 
     from tests.conftest import compose_config
-    from omegaconf import OmegaConf
 
-    one = OmegaConf.to_container(compose_config("evaluate", ["scene=one_camera"]).scene, resolve=True)
+    one = to_plain(compose_config("evaluate", ["scene=one_camera"]).scene)
     assert one["cameras"]["yaws_deg"] == [20.0] and one["table"] == scene_cfg["table"]
     _, _, four_cloud, _ = _bottle_views(scene_cfg, objects_dir)
     _, _, one_cloud, views = _bottle_views(one, objects_dir)
