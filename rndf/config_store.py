@@ -29,6 +29,7 @@ SCHEMAS = {
     "perturbation": "PerturbationConfig",     # train_ebm perturbation
     "pose_regression": "PoseRegressionConfig",   # train_pose_regression model_config
     "gate": "TransferConfig",                 # eval_ndf gate
+    "robot": "RobotSettings",                 # rndf.robot.Panda
 }
 
 

@@ -282,6 +282,24 @@ class TransferConfig:
     same_instance: bool = False
 
 
+@dataclass
+class RobotSettings:
+    """The Panda (rndf.robot): where it stands, its home pose, IK, collision checks, planning, speed."""
+    base: list[float] = field(default_factory=lambda: [0.0, 0.0])   # x, y of the base on the table top (its edge)
+    base_yaw_deg: float = 0.0      # the base faces +x (the table) at 0
+    # joint angles the arm starts at and IK's first seed (the Panda's usual ready pose)
+    home: list[float] = field(default_factory=lambda: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    ik_tries: int = 12             # IK restarts (the first from home, then random seeds in the limits)
+    ik_position_tol: float = 0.002     # metres: a solution must be this close ...
+    ik_rotation_tol_deg: float = 2.0   # ... and turned this little from the pose asked for
+    collision_margin: float = 0.003    # metres: bodies nearer than this count as touching
+    plan_seconds: float = 10.0     # the planner's time for one path (RRT-Connect)
+    shortcut_steps: int = 200      # steps of OMPL's shortcutting (reduceVertices) of the found path (0: none)
+    resolution: float = 0.005      # validity checks along a motion, as a fraction of the joint space's extent
+    max_joint_speed: float = 1.0   # rad/s: a trajectory's waypoints are timed so no joint moves faster
+    seed: int = 0
+
+
 # the evaluation's own settings of two inference steps: whether it runs them, on top of the steps' settings
 def _base(step, base: type):
     return base(**{f.name: getattr(step, f.name) for f in fields(base)})
