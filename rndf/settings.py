@@ -19,6 +19,11 @@ LOCALIZE_PRESETS = Path(__file__).resolve().parents[1] / "conf" / "eval" / "loca
 ROLES = ("parent", "child")
 
 
+def _plain(settings) -> dict:
+    """A settings dataclass as a dict of builtins (enums as their string values): what checkpoints hold."""
+    return {k: str(v) if isinstance(v, StrEnum) else v for k, v in asdict(settings).items()}
+
+
 class Pooling(StrEnum):
     mean = "mean"                 # the reference
     attention = "attention"
@@ -51,7 +56,7 @@ class NDFConfig:
         return cls(**{k: d[k] for k in cls.__dataclass_fields__ if k in d})
 
     def to_dict(self) -> dict:
-        return {k: str(v) if isinstance(v, StrEnum) else v for k, v in asdict(self).items()}
+        return _plain(self)
 
 
 class Dof(StrEnum):
@@ -75,7 +80,7 @@ class EBMConfig:
     dof: Dof = Dof.rigid         # what the unrolled refinement moves in training (Refiner.run)
 
     def to_dict(self) -> dict:
-        return {k: str(v) if isinstance(v, StrEnum) else v for k, v in asdict(self).items()}
+        return _plain(self)
 
     @classmethod
     def from_dict(cls, d: dict) -> "EBMConfig":
@@ -202,7 +207,7 @@ class SegmentationConfig:
     min_cluster_points: int = 150     # smaller clusters (specks, edges of the table) are dropped
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        return _plain(self)
 
 
 class Ransac(StrEnum):
@@ -259,7 +264,7 @@ class PoseRegressionConfig:
         return cls(**d)
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        return _plain(self)
 
 
 @dataclass
