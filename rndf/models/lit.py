@@ -30,14 +30,15 @@ def sign_loss(pred_n: torch.Tensor, target_n: torch.Tensor, temperature: float) 
     return 0.5 * ((bce * inside).sum() / n_in + (bce * (1 - inside)).sum() / n_out)
 
 
-def subsample_consistency(ndf: NDF, points: torch.Tensor, latent: torch.Tensor) -> torch.Tensor:
+def subsample_consistency(ndf: NDF, points: torch.Tensor, latent: torch.Tensor,
+                          generator: torch.Generator | None = None) -> torch.Tensor:
     """Relative squared difference between the latent of a cloud and of a random half of it.
 
     Two subsets of one cloud are the same shape; a latent that differs between them carries
     sampling noise, which the descriptors then inherit.
     """
     n = points.shape[1]
-    idx = torch.rand(points.shape[:2], device=points.device).argsort(dim=1)[:, : n // 2]
+    idx = torch.rand(points.shape[:2], generator=generator).to(points.device).argsort(dim=1)[:, : n // 2]
     half = torch.gather(points, 1, idx[..., None].expand(-1, -1, 3))
     z_half = ndf.encode(half).latent
     num = (latent - z_half).square().sum(dim=(1, 2))
@@ -133,19 +134,21 @@ class NDFModule(L.LightningModule):
 
     def _step(self, batch, cut: bool = False):
         points, query, sdf = batch[:3]
+        # the step's random draws from (seed, step), not the global generator: a resumed run repeats them
+        g = torch.Generator().manual_seed(int(self.loss_cfg.get("seed", 0)) * 1_000_003 + int(self.global_step))
         enc = self.ndf.encode(points)
         pred_n, acts = self.ndf.decode(enc, query)
         loss, terms = self._supervised(enc, pred_n, acts, batch)
         weight = float(self.loss_cfg["consistency_weight"])
         if weight > 0:
-            loss = loss + weight * subsample_consistency(self.ndf, points, enc.latent)
+            loss = loss + weight * subsample_consistency(self.ndf, points, enc.latent, g)
         weight = float(self.loss_cfg["view_weight"])
         if weight > 0 and cut:
             # a second, plane-cut view of every cloud: supervised like the first (the two share the
             # loss's weight) and its descriptors of the same queries pulled to the first view's
             lo, hi = self.loss_cfg["view_keep"]
-            keep = lo + (hi - lo) * float(torch.rand(()))
-            enc_cut = self.ndf.encode(plane_cut(points, keep))
+            keep = lo + (hi - lo) * float(torch.rand((), generator=g))
+            enc_cut = self.ndf.encode(plane_cut(points, keep, g))
             pred_cut, acts_cut = self.ndf.decode(enc_cut, query)
             loss_cut, _ = self._supervised(enc_cut, pred_cut, acts_cut, batch)
             terms["view_disagreement"] = descriptor_disagreement(acts, acts_cut)

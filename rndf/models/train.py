@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import logging
 import time
+import warnings
 from pathlib import Path
 
 import lightning as L
@@ -21,12 +22,8 @@ from rndf.io import dumps_json, sha256_file, write_json, write_text
 from rndf.models.checkpoint import read_checkpoint, save_ndf, training_totals
 from rndf.models.lit import NDFModule
 from rndf.models.ndf import NDFConfig
+from rndf.models.sampling import EpochShuffle, ResumeEpochShuffle
 from rndf.provenance import git_revision
-
-
-class _EpochSeeder(L.Callback):
-    def on_train_epoch_start(self, trainer, pl_module):
-        trainer.train_dataloader.dataset.epoch = trainer.current_epoch
 
 
 def training_minutes(trainer: L.Trainer) -> float:
@@ -181,8 +178,9 @@ def train(cfg: DictConfig) -> dict:
         extra["part_frames"] = part_frames
     train_set = NDFShards(data_dir, "train", tc.n_points, tc.n_query, seed=int(cfg.seed), **extra)
     val_set = NDFShards(data_dir, "val", tc.n_points, tc.n_query, seed=int(cfg.seed) + 1, **extra)
-    train_loader = DataLoader(train_set, batch_size=tc.batch_size, shuffle=True, drop_last=True,
-                              generator=torch.Generator().manual_seed(int(cfg.seed)))
+    # an order per (seed, epoch): a run resumed mid-epoch trains on the batches it would have
+    train_loader = DataLoader(train_set, batch_size=tc.batch_size, drop_last=True,
+                              sampler=EpochShuffle(len(train_set), int(cfg.seed)))
     val_loader = DataLoader(val_set, batch_size=tc.batch_size)
 
     optim = {"lr": tc.lr, "max_steps": max_steps, "warmup_steps": tc.warmup_steps,
@@ -194,7 +192,7 @@ def train(cfg: DictConfig) -> dict:
                                      "canonical_weight": canonical_weight, "frame_weight": frame_weight,
                                      "part_weight": part_weight,
                                      "part_clip": float(tc.part_clip),
-                                     "symmetry": symmetry}, cfg.category.name)
+                                     "symmetry": symmetry, "seed": int(cfg.seed)}, cfg.category.name)
 
     run_dir = Path(cfg.run_dir)
     resolved = to_plain(cfg)
@@ -219,17 +217,20 @@ def train(cfg: DictConfig) -> dict:
         max_steps=max_steps, max_time={"minutes": max_minutes},
         val_check_interval=int(tc.val_every), check_val_every_n_epoch=None,
         limit_val_batches=int(tc.val_batches), logger=CSVLogger(run_dir, name="logs"),
-        callbacks=[ckpt_cb, snapshots, _EpochSeeder(), LearningRateMonitor(logging_interval="step")],
+        callbacks=[ckpt_cb, snapshots, ResumeEpochShuffle(train_loader), LearningRateMonitor(logging_interval="step")],
         enable_progress_bar=bool(cfg.progress_bar), enable_model_summary=False,
         log_every_n_steps=int(tc.log_every), **trainer_settings(cfg.trainer), deterministic=True,
-        num_sanity_val_steps=0)
+        num_sanity_val_steps=0, use_distributed_sampler=False)   # EpochShuffle shares the epoch out
     last = run_dir / "checkpoints" / "last.ckpt"
     resume = str(last) if (cfg.resume and last.is_file()) else None
     _stamp_run(run_dir, resolved, data_dir, manifest_sha, init_sha.get("init_from_sha256"), resume)
     if init and resume is None:
         # a missing start file: read_checkpoint's clear error
         init_weights(module.ndf, start if start is not None else read_checkpoint(init), init, cfg.category.name)
-    trainer.fit(module, train_loader, val_loader, ckpt_path=resume)
+    with warnings.catch_warnings():
+        # Lightning's warning that a mid-epoch resume replays the epoch's order: EpochShuffle does not
+        warnings.filterwarnings("ignore", message="You're resuming from a checkpoint that ended before")
+        trainer.fit(module, train_loader, val_loader, ckpt_path=resume)
     trainer.save_checkpoint(last)
 
     val = trainer.validate(module, val_loader, verbose=False)[0]

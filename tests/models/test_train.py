@@ -350,3 +350,39 @@ def test_a_run_resumes_on_data_regenerated_from_its_config_not_on_other_data(tmp
     (data / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(RndfError, match=r"another config \(differs in data.seed\)"):
         train(_cfg(tmp_path, data, 8))
+
+
+def test_a_run_interrupted_mid_epoch_resumes_to_the_same_weights_as_one_uninterrupted(tmp_path, ndf_data,
+                                                                                      monkeypatch):
+    """A run killed after a mid-epoch checkpoint and resumed trains on the batches, in the order
+    and with the random draws, of the run that was never stopped: the same weights, bit for bit."""
+    from rndf.data.ndf_dataset import NDFShards
+    from rndf.models import train as train_module
+
+    extra = ["profile.train_ndf.consistency_weight=0.1", "profile.train_ndf.view_weight=0.1",
+             "profile.train_ndf.checkpoint_every=3"]
+    batches = len(NDFShards(ndf_data, "train", 256, 256)) // 4
+    assert 3 % batches != 0, "the checkpoint at step 3 should fall inside an epoch"
+    train(_cfg(tmp_path / "whole", ndf_data, 9, extra))
+
+    class Killed(Exception):
+        pass
+
+    real = train_module._ReleaseSnapshots.on_train_batch_end
+
+    def kill_at_step_5(self, trainer, *args):
+        real(self, trainer, *args)
+        if trainer.global_step == 5:
+            raise Killed
+
+    monkeypatch.setattr(train_module._ReleaseSnapshots, "on_train_batch_end", kill_at_step_5)
+    with pytest.raises(Killed):
+        train(_cfg(tmp_path / "split", ndf_data, 9, extra))
+    monkeypatch.undo()
+    last = torch.load(tmp_path / "split" / "run" / "checkpoints" / "last.ckpt", weights_only=False)
+    assert last["global_step"] == 3
+    assert train(_cfg(tmp_path / "split", ndf_data, 9, extra))["steps"] == 9
+    whole = load_ndf(tmp_path / "whole" / "ndf_mug.ckpt", category="mug").state_dict()
+    split = load_ndf(tmp_path / "split" / "ndf_mug.ckpt", category="mug").state_dict()
+    assert whole.keys() == split.keys()
+    assert all(torch.equal(whole[k], split[k]) for k in whole), "the resumed run trained other weights"
