@@ -1,4 +1,5 @@
-# The graph: per category objects -> sdf -> ndf_data -> train_ndf -> eval_ndf; per task (params
+# The graph: per object set objects (params `object_sets`: the categories and their variants); per
+# category sdf -> ndf_data -> train_ndf -> eval_ndf; per task (params
 # `tasks`, conf/config.yaml) demos -> build_targets -> build_patches -> train_ebm; the evaluation
 # matrix task x pose x method (params `evaluation`); the report last. Commands run with the
 # project's virtual environment active (`source .venv/bin/activate`). params.yaml is generated from
@@ -6,7 +7,7 @@
 # integration.
 stages:
   objects:
-    foreach: ${categories}
+    foreach: ${object_sets}
     do:
       cmd: >-
         python -m pipelines.make_objects params_file=params.yaml category=${item} profile=${profile.name} seed=${seed}
@@ -156,8 +157,8 @@ stages:
         - pipelines/build_targets.py
         - conf/build_targets.yaml
         - conf/task/${key}.yaml
-        - models/ndf_${item.parent}.ckpt
-        - models/ndf_${item.child}.ckpt
+        - models/ndf_${item.parent_ndf}.ckpt
+        - models/ndf_${item.child_ndf}.ckpt
         - ${data_root}/demos/${key}
       params:
         - seed
@@ -195,8 +196,8 @@ stages:
         - pipelines/train_ebm.py
         - conf/train_ebm.yaml
         - conf/task/${key}.yaml
-        - models/ndf_${item.parent}.ckpt
-        - models/ndf_${item.child}.ckpt
+        - models/ndf_${item.parent_ndf}.ckpt
+        - models/ndf_${item.child_ndf}.ckpt
         - ${data_root}/demos/${key}
       params:
         - seed
@@ -226,8 +227,8 @@ stages:
         - pipelines/train_pose_regression.py
         - conf/train_pose_regression.yaml
         - conf/task/${key}.yaml
-        - models/ndf_${item.parent}.ckpt
-        - models/ndf_${item.child}.ckpt
+        - models/ndf_${item.parent_ndf}.ckpt
+        - models/ndf_${item.child_ndf}.ckpt
         - ${data_root}/demos/${key}
       params:
         - seed
@@ -372,8 +373,8 @@ stages:
         - conf/build_targets.yaml
         - conf/evaluate.yaml
         - conf/refine/${key}.yaml
-        - models/ndf_${item.parent}.ckpt
-        - models/ndf_${item.child}.ckpt
+        - models/ndf_${item.parent_ndf}.ckpt
+        - models/ndf_${item.child_ndf}.ckpt
         - models/targets_${key}.pt
         - models/ebm_${key}.ckpt
         - ${data_root}/demos/${key}

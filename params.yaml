@@ -131,16 +131,34 @@ categories:
 - bottle
 - rack
 - container
+object_sets:
+- mug
+- bowl
+- bottle
+- rack
+- container
+- multi_rack
 tasks:
   mug_on_rack:
     parent: rack
     child: mug
+    parent_ndf: rack
+    child_ndf: mug
   bowl_on_mug:
     parent: mug
     child: bowl
+    parent_ndf: mug
+    child_ndf: bowl
   bottle_in_container:
     parent: container
     child: bottle
+    parent_ndf: container
+    child_ndf: bottle
+  mug_on_multi_rack:
+    parent: multi_rack
+    child: mug
+    parent_ndf: rack
+    child_ndf: mug
 evaluation:
   poses:
   - upright

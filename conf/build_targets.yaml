@@ -6,8 +6,8 @@ defaults:
   - _self_
 
 demos_dir: ${data_root}/demos/${task.name}
-parent_checkpoint: models/ndf_${task.parent.category}.ckpt
-child_checkpoint: models/ndf_${task.child.category}.ckpt
+parent_checkpoint: models/ndf_${oc.select:task.parent.ndf,${task.parent.category}}.ckpt
+child_checkpoint: models/ndf_${oc.select:task.child.ndf,${task.child.category}}.ckpt
 out_path: models/targets_${task.name}.pt
 n_query: 500
 query_std: 0.02          # metres; the spec's real-world values are 0.015-0.025

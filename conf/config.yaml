@@ -10,12 +10,17 @@ data_root: data
 # DVC stages pass params_file=params.yaml: its values (what `dvc exp run -S` changed) win
 params_file: null
 categories: [mug, bowl, bottle, rack, container]
-# The tasks (conf/task/<name>.yaml) with their parent and child categories, as the DVC graph runs
-# them per task (tests/pipelines checks they agree with the task files)
+# every object set the DVC graph's objects stage makes (conf/category/<set>.yaml): the categories
+# and their variants, sets described by a category's NDF (multi_rack: the rack's) with no NDF of their own
+object_sets: [mug, bowl, bottle, rack, container, multi_rack]
+# The tasks (conf/task/<name>.yaml) with their parent and child object sets and the categories whose
+# NDFs describe them, as the DVC graph runs them per task (tests/pipelines checks they agree with
+# the task files)
 tasks:
-  mug_on_rack: {parent: rack, child: mug}
-  bowl_on_mug: {parent: mug, child: bowl}
-  bottle_in_container: {parent: container, child: bottle}
+  mug_on_rack: {parent: rack, child: mug, parent_ndf: rack, child_ndf: mug}
+  bowl_on_mug: {parent: mug, child: bowl, parent_ndf: mug, child_ndf: bowl}
+  bottle_in_container: {parent: container, child: bottle, parent_ndf: container, child_ndf: bottle}
+  mug_on_multi_rack: {parent: multi_rack, child: mug, parent_ndf: rack, child_ndf: mug}
 # The evaluation matrix of the DVC graph: every task x pose x method (conf/method/<name>.yaml);
 # the reference methods read no learned file
 evaluation:

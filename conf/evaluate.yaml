@@ -10,6 +10,7 @@ defaults:
   - /schema/clearance@eval.clearance
   - /schema/local_registration@eval.local_registration
   - /schema/segmentation@eval.segmentation
+  - /schema/candidates@eval.candidates
   - _self_
   # the task's test-time refinement settings (conf/refine/<task>.yaml), merged into eval.refine
   - optional refine: ${task}
@@ -24,8 +25,8 @@ eval:
   seed: 123
   split: test             # procedural instances used (unless task.<role>.mesh_dir is set); val for every choice
   out_dir: ${per_job:outputs/evaluate/${task.name}/${eval.method}_${eval.pose}}   # multirun: per job
-  parent_checkpoint: models/ndf_${task.parent.category}.ckpt
-  child_checkpoint: models/ndf_${task.child.category}.ckpt
+  parent_checkpoint: models/ndf_${oc.select:task.parent.ndf,${task.parent.category}}.ckpt
+  child_checkpoint: models/ndf_${oc.select:task.child.ndf,${task.child.category}}.ckpt
   targets: models/targets_${task.name}.pt
   ebm: models/ebm_${task.name}.ckpt          # rndf_ebm: the relation energy (pipelines.train_ebm)
   pose_regression: models/pose_regression_${task.name}.ckpt   # pose_regression: the regressor (pipelines.train_pose_regression)
@@ -47,6 +48,9 @@ eval:
   # what the method observes (rndf/evaluation/observation.py): segmented (a cloud per object from the
   # simulator's masks) or scene (the fused depth of the whole scene, table included, segmented by
   # rndf.perception: the table plane, the workspace crop, DBSCAN, roles by the relation's localisation loss)
+  # several placements (rndf.settings.CandidateSettings): the task's `candidates` (mug_on_multi_rack:
+  # the parent's frame inits spun about its up axis, the best distinct minima kept and recorded)
+  candidates: {k: "${oc.select:task.candidates.k,1}", spin_deg: "${oc.select:task.candidates.spin_deg,[]}"}
   observation: segmented
   distractors: 0          # scene: other objects on the table (the eval split's instances of the categories neither role has)
   # segmentation (scene): rndf.perception.segment.SegmentationConfig

@@ -9,8 +9,8 @@ defaults:
   - _self_
 
 demos_dir: ${data_root}/demos/${task.name}
-parent_checkpoint: models/ndf_${task.parent.category}.ckpt   # the frozen encoders of the embeddings
-child_checkpoint: models/ndf_${task.child.category}.ckpt
+parent_checkpoint: models/ndf_${oc.select:task.parent.ndf,${task.parent.category}}.ckpt   # the frozen encoders of the embeddings
+child_checkpoint: models/ndf_${oc.select:task.child.ndf,${task.child.category}}.ckpt
 out_path: ${per_job:models/pose_regression_${task.name}.ckpt}   # multirun: in each job's output dir
 run_dir: ${per_job:outputs/train_pose_regression/${task.name}}  # CSV logs; multirun: per job
 threads: 2

@@ -34,8 +34,8 @@ def build(cfg: DictConfig):
 
     torch.set_num_threads(int(cfg.threads))
     task = TaskSpec.from_config(to_plain(cfg.task))
-    parent = load_ndf(cfg.parent_checkpoint, category=task.parent)
-    child = load_ndf(cfg.child_checkpoint, category=task.child)
+    parent = load_ndf(cfg.parent_checkpoint, category=task.parent_ndf)
+    child = load_ndf(cfg.child_checkpoint, category=task.child_ndf)
     demos = read_demos(cfg.demos_dir, task=task.name)
     if cfg.n_demos is not None:
         demos = demos[:int(cfg.n_demos)]

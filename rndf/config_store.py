@@ -22,6 +22,7 @@ SCHEMAS = {
     "clearance": "ClearanceStep",             # evaluate eval.clearance
     "local_registration": "RegistrationStep",   # evaluate eval.local_registration
     "refine": "RefineSettings",               # evaluate eval.refine, conf/refine/<t>.yaml
+    "candidates": "CandidateSettings",        # evaluate eval.candidates (task candidates)
     "segmentation": "SegmentationConfig",     # evaluate eval.segmentation
     "patch_match": "PatchMatchSettings",      # evaluate eval.patch_match
     "ebm": "EBMConfig",                       # train_ebm ebm

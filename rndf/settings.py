@@ -136,6 +136,18 @@ class LocalizeSettings:
 
 
 @dataclass
+class CandidateSettings:
+    """Several placements where the parent offers more than one (a rack's pegs): the parent's
+    localisation also starts from its frame inits turned about the predicted object frame's up
+    axis, and the K best distinct minima are kept, ranked by their final loss."""
+    k: int = 1                     # candidates kept (1: the best localisation alone)
+    # degrees: each parent frame init also turned by each of these about the predicted up axis
+    spin_deg: list[float] = field(default_factory=list)
+    min_distance: float = 0.03     # metres: minima whose query origins lie closer than this ...
+    min_angle_deg: float = 45.0    # ... and whose query frames turn by less than this are one minimum
+
+
+@dataclass
 class RefineSettings:
     steps: int = 8                 # gradient steps on the energy
     n_parent_points: int = 1000    # parent points encoded for the energy

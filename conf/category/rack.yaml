@@ -12,9 +12,13 @@ generator:
   peg_length: [0.1, 0.15]
   peg_tilt_deg: [40.0, 50.0]
   peg_height: [0.5, 0.6]          # fraction of the pole length
-# The train and val splits' ranges (objects.widened_splits): the racks are ours, not users', so
-# every split draws the ranges above
-widened: {}
+# The train and val splits' ranges (objects.widened_splits): racks of one to three pegs spread
+# around the pole (each at its own height), so that the rack's NDF also describes the racks of
+# several pegs (conf/category/multi_rack.yaml); the test split keeps the one-peg racks above
+widened:
+  peg_height: [0.45, 0.8]
+  n_pegs: [1, 3]
+  peg_azimuth_jitter_deg: [-15.0, 15.0]
 density: 800.0
 import_height: [0.25, 0.33]   # metres: the heights of real ones (objects.import.mesh_scale: auto keeps a true size near it; null rescales into it)
 # What of a query's canonical coordinates a rotation-equivariant model can know (the NDF's

@@ -78,7 +78,10 @@ def transfer_errors(ndf: NDF, instances: Sequence[ObjectInstance], frame: str, s
                                  lr=cfg.lr, seed=int(rng.integers(1 << 30)), init_rotations=rots,
                                  init_translations=trans)
             seconds.append(time.perf_counter() - t0)
-            truth = transform_points(pose_b, b.frame(frame)[0][None])[0]
+            # B's copies of the frame count as well (frame_1, frame_2, ...: the pegs of a rack of several)
+            copies = [frame, *(f"{frame}_{k}" for k in range(1, len(b.frames)) if f"{frame}_{k}" in b.frames)]
+            truths = [transform_points(pose_b, b.frame(f)[0][None])[0] for f in copies]
+            truth = min(truths, key=lambda t: float(np.linalg.norm(res.pose[:3, 3] - t)))
             errors.append(float(np.linalg.norm(res.pose[:3, 3] - truth)))
             if cfg.diagnose:
                 # the same part of B, in the orientation A's query set has relative to A

@@ -140,6 +140,9 @@ class RNDFPredictor:
                     localisation[f"{role}_hypotheses"] = {"losses": np.asarray(res.init_losses).tolist(),
                                                           "up_cos": up.tolist(), "chosen": int(res.best_init)}
             localised_frames = {role: np.asarray(pose, float).tolist() for role, pose in run.frames.items()}
+            if len(run.candidates) > 1:     # several placements: each candidate's localised T_B and score
+                localisation["candidates"] = [{"T_B": np.asarray(c["T_B"], float).tolist(), "score": c["score"]}
+                                              for c in run.candidates]
         else:
             record = self._localised(obs)
             localised_frames = dict(record.frames.localised)
@@ -205,8 +208,8 @@ def relation_from_config(cfg: DictConfig, task):
     from rndf.models import load_ndf
 
     device = resolve_device(cfg.eval.device, "eval.device")     # where the localisation runs
-    parent_ndf = load_ndf(cfg.eval.parent_checkpoint, category=task.parent, device=device)
-    child_ndf = load_ndf(cfg.eval.child_checkpoint, category=task.child, device=device)
+    parent_ndf = load_ndf(cfg.eval.parent_checkpoint, category=task.parent_ndf, device=device)
+    child_ndf = load_ndf(cfg.eval.child_checkpoint, category=task.child_ndf, device=device)
     targets = RelationTargets.load(cfg.eval.targets, task=task.name)
     targets.check_models(parent_ndf, child_ndf)
     settings = settings_of("localize", cfg.eval.localize)
@@ -221,11 +224,11 @@ def relation_from_config(cfg: DictConfig, task):
 
         # the energy descent runs on the CPU, with its own copies of the NDFs
         on_cpu = ((parent_ndf, child_ndf) if device.type == "cpu" else
-                  (load_ndf(cfg.eval.parent_checkpoint, category=task.parent),
-                   load_ndf(cfg.eval.child_checkpoint, category=task.child)))
+                  (load_ndf(cfg.eval.parent_checkpoint, category=task.parent_ndf),
+                   load_ndf(cfg.eval.child_checkpoint, category=task.child_ndf)))
         refiner = EnergyRefiner(cfg.eval.ebm, task.name, *on_cpu, settings_of("refine", cfg.eval.refine))
     return Relation(parent_ndf, child_ndf, targets, settings, patches=patches, registration=registration,
-                    refiner=refiner)
+                    refiner=refiner, candidates=settings_of("candidates", cfg.eval.candidates))
 
 
 # eval.method -> the builder of its predictor from the evaluate config and the task; a new method
@@ -256,8 +259,8 @@ def _pose_regression(cfg: DictConfig, task) -> Predictor:
 
     path = cfg.eval.pose_regression
     model, meta = load_pose_regressor(path, task=task.name)
-    parent = load_ndf(cfg.eval.parent_checkpoint, category=task.parent)
-    child = load_ndf(cfg.eval.child_checkpoint, category=task.child)
+    parent = load_ndf(cfg.eval.parent_checkpoint, category=task.parent_ndf)
+    child = load_ndf(cfg.eval.child_checkpoint, category=task.child_ndf)
     check_encoders_fit(meta, parent, child, path)
     return PoseRegressionPredictor(model, parent, child, resolve_device(cfg.eval.device, "eval.device"))
 

@@ -23,6 +23,7 @@ from rndf.geometry import make_pose, random_rotation, transform_points, yaw_rota
 from rndf.io import rng_for
 from rndf.objects.instance import ObjectInstance
 from rndf.sim import Scene, cameras_from_config
+from rndf.tasks.placement import peg_frames
 from rndf.tasks.relations import RELATIONS
 from rndf.tasks.spec import TaskSpec
 from rndf.tasks.success import CRITERIA, check_success
@@ -136,6 +137,27 @@ def relation_errors(task: TaskSpec, setup: TrialSetup, T_B) -> dict:
     axis = placed[:3, :3] @ (c_axis / np.linalg.norm(c_axis))
     dist, cos = RELATIONS[rel.kind].miss(setup.parent, rel, point, axis)
     return {"relation_err_m": dist, "relation_err_deg": float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))}
+
+
+def candidate_pegs(task: TaskSpec, setup: TrialSetup, candidates_T_B, within: float = 0.03) -> list[int | None]:
+    """For a hang task, the peg (`rndf.tasks.placement.peg_frames`: 0 the demos', then _1, _2, ...)
+    each candidate T_B hangs the child on: the one whose segment passes nearest the placed child
+    frame's origin, None where none passes within `within` metres."""
+    from dataclasses import replace
+
+    rel = task.relation
+    pegs = peg_frames(rel, setup.parent)
+    c_origin, _ = setup.child.frame(rel.child_frame)
+    out = []
+    for T_B in candidates_T_B:
+        placed = np.linalg.inv(setup.parent_pose) @ np.asarray(T_B, float) @ setup.child_pose
+        point = placed[:3, :3] @ c_origin + placed[:3, 3]
+        axis = placed[:3, :3] @ np.array([1.0, 0.0, 0.0])
+        dist = [RELATIONS[rel.kind].miss(setup.parent, replace(rel, parent_base_frame=b, parent_frame=t), point,
+                                         axis)[0] for b, t in pegs]
+        k = int(np.argmin(dist))
+        out.append(k if dist[k] <= within else None)
+    return out
 
 
 def judge_relation(scene: Scene, task: TaskSpec, setup: TrialSetup, T_B, trace=None, trace_every: int = 10):
@@ -255,6 +277,10 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
         t2 = time.perf_counter()
         record.judged = judgement(scene, task, setup, T_B, trace, getattr(recorder, "trace_every", 10))
         record.judge_seconds = time.perf_counter() - t2
+        candidates = (steps.localisation or {}).get("candidates")
+        if candidates and task.relation.kind == "hang":
+            steps.localisation["candidate_pegs"] = candidate_pegs(task, setup, [c["T_B"] for c in candidates])
+            steps.localisation["n_pegs"] = len(peg_frames(task.relation, setup.parent))
         if (unrefined := poses.judged_unrefined) is not None:
             record.before_refinement = judgement(scene, task, setup, unrefined)
     except Exception as exc:   # noqa: BLE001 - a failed trial is data, not a crash
@@ -283,6 +309,23 @@ def energy_curve(records: Sequence[TrialRecord]) -> dict:
     return {"energy_curve": e.mean(0).tolist(),
             "energy_fell_every_step": float(np.mean(np.all(np.diff(e, axis=1) < 0, axis=1))),
             "energy_trials": len(curves), **({"refine_seconds_per_trial": float(np.mean(refine))} if refine else {})}
+
+
+def candidates_summary(records: Sequence[TrialRecord]) -> dict:
+    """Where the localisation kept several candidates: how many per trial, and for a hang task on a
+    parent of several pegs how many distinct pegs they cover and in how many trials all of them
+    (`candidate_pegs`); {} without candidates."""
+    loc = [r.steps.localisation for r in records if r.steps.localisation and r.steps.localisation.get("candidates")]
+    if not loc:
+        return {}
+    out = {"trials": len(loc), "mean_candidates": float(np.mean([len(x["candidates"]) for x in loc]))}
+    pegs = [x for x in loc if "candidate_pegs" in x]
+    if pegs:
+        covered = [len({p for p in x["candidate_pegs"] if p is not None}) for x in pegs]
+        out.update(mean_pegs_covered=float(np.mean(covered)),
+                   all_pegs_covered=float(np.mean([c == x["n_pegs"] for c, x in zip(covered, pegs)])),
+                   mean_pegs=float(np.mean([x["n_pegs"] for x in pegs])))
+    return {"candidates": out}
 
 
 def placement_summary(records: Sequence[TrialRecord]) -> dict:
@@ -353,7 +396,7 @@ def summarise(records: Sequence[TrialRecord], task: str, mode: str, method: str)
                                         "gained": int(sum(a and not b for a, b in zip(now, then))),
                                         "lost": int(sum(b and not a for a, b in zip(now, then)))}}
     return {"task": task, "pose": mode, "method": method, "n_trials": n, **paired, **energy_curve(records),
-            **registration_summary(records), **placement_summary(records),
+            **registration_summary(records), **placement_summary(records), **candidates_summary(records),
             "success_rate": rate(judged, "success"),
             "success_ci95": wilson_interval(sum(r.success for r in records), n),
             **_if_known("spec_success_rate", spec_success_rate(judged)),

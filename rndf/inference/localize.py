@@ -53,6 +53,7 @@ class LocalizationResult:
     init_poses: np.ndarray         # (n_inits, 4, 4)
     best_init: int
     loss_curve: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (iters, n_inits)
+    init_scores: np.ndarray | None = None   # what picked the result: the final losses plus any prior
     seconds: float = 0.0           # wall time of the localisation (encoding included)
 
 

@@ -21,7 +21,7 @@ from rndf.errors import RndfError
 from rndf.geometry import make_pose, transform_points
 from rndf.inference.localize import LocalizationResult, MatchTerm, SurfaceTerm, localize_frame
 from rndf.models.ndf import NDF
-from rndf.settings import LocalizeSettings
+from rndf.settings import CandidateSettings, LocalizeSettings
 
 TARGETS_FORMAT = "rndf-targets/1"
 OPTIONAL_ARRAYS = ("distance_parent", "distance_child", "frame_query_parent", "frame_query_child")
@@ -132,14 +132,15 @@ def descriptors_at(ndf: NDF, points: np.ndarray, query_world: np.ndarray) -> np.
 def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray,
              s: LocalizeSettings, seed: int, callback=None, also: Sequence[MatchTerm] = (),
              distance: np.ndarray | None = None, frames: np.ndarray | None = None, flips: bool = False,
-             prior=None) -> LocalizationResult:
+             prior=None, spins: Sequence[float] = ()) -> LocalizationResult:
     """`localize_frame` with the settings `s` on a subsampled cloud. `distance` (M,): the query
     points' target distances to the cloud, used when `s.surface_weight` > 0. `frames` (k, 4, 4):
     the query set's poses in the predicted object frame (`RelationTargets.frame_query_*`), the
     first `s.frame_inits` of them initial poses; with `flips`, each of them turned by each of
     `s.turns_deg` about its x and its y axis too (two more inits per turn). `prior((n, 3, 3)
     rotations) -> (n,)`: costs added to the inits' final losses to pick the result (None: the
-    lowest loss)."""
+    lowest loss); the scores are kept as `init_scores`. `spins` (degrees): each frame init also
+    turned by each of these about the predicted object frame's up axis (before the flips)."""
     rng = np.random.default_rng(seed)
     also = [MatchTerm(m.ndf, _subsample(m.points, s.n_points, rng), m.target, m.weight) for m in also]
     points = _subsample(points, s.n_points, rng)
@@ -156,17 +157,43 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
                             "without a frame head, localise from random inits (eval/localize=random)")
         frame_inits = np.asarray(frames, float)[:s.frame_inits]
     n_inits = s.n_inits
+    if len(spins) and frame_inits is not None:
+        n_frame = len(frame_inits)
+        frame_inits = np.concatenate([make_pose(Rotation.from_euler("z", a, degrees=True).as_matrix(), np.zeros(3))
+                                      @ frame_inits for a in (0.0, *spins)])
+        n_inits += len(frame_inits) - n_frame
     if flips and frame_inits is not None:
+        before = len(frame_inits)
         turns = [np.zeros(3)] + [np.deg2rad(a) * np.asarray(axis, float) for a in s.turns_deg
                                  for axis in ([1, 0, 0], [0, 1, 0])]
         frame_inits = np.concatenate([frame_inits @ make_pose(Rotation.from_rotvec(r).as_matrix(), np.zeros(3))
                                       for r in turns])
-        n_inits += len(frame_inits) - min(s.frame_inits, len(frames))
+        n_inits += len(frame_inits) - before
     res = _localize(ndf, points, query, target, s, n_inits, rng, callback, also, frame_inits)
+    res.init_scores = np.asarray(res.init_losses, float).copy()
     if prior is not None:
-        best = int(np.argmin(res.init_losses + np.asarray(prior(res.init_poses[:, :3, :3]), float)))
+        res.init_scores = res.init_scores + np.asarray(prior(res.init_poses[:, :3, :3]), float)
+        best = int(np.argmin(res.init_scores))
         res.pose, res.loss, res.best_init = res.init_poses[best], float(res.init_losses[best]), best
     return res
+
+
+def distinct_minima(res: LocalizationResult, k: int, min_distance: float, min_angle_deg: float) -> list[int]:
+    """The inits of the `k` best distinct minima of a localisation, best first (by `init_scores`,
+    else the final losses): an init is a new minimum when its query origin lies at least
+    `min_distance` (metres) from, or its query frame turns by at least `min_angle_deg` against,
+    every better one kept."""
+    scores = np.asarray(res.init_losses if res.init_scores is None else res.init_scores, float)
+    keep: list[int] = []
+    for i in np.argsort(scores, kind="stable"):
+        P = res.init_poses[i]
+        if all(np.linalg.norm(P[:3, 3] - res.init_poses[j][:3, 3]) >= min_distance
+               or Rotation.from_matrix(P[:3, :3].T @ res.init_poses[j][:3, :3]).magnitude()
+               >= np.deg2rad(min_angle_deg) for j in keep):
+            keep.append(int(i))
+            if len(keep) == k:
+                break
+    return keep
 
 
 def _localize(ndf, points, query, target, s: LocalizeSettings, n_inits: int, rng, callback, also,
@@ -363,17 +390,27 @@ class RelationResult:
     parent_frame: LocalizationResult
     child_frame: LocalizationResult
     seconds: float = 0.0
+    # the parent localisation's inits of its best distinct minima, best first (`CandidateSettings`)
+    candidates: list[int] = field(default_factory=list)
+
+    def candidate_T_B(self) -> list[np.ndarray]:
+        """T_B of each candidate, best first: the child's localisation against each parent minimum."""
+        child = np.linalg.inv(self.child_frame.pose)
+        return [self.parent_frame.init_poses[i] @ child for i in self.candidates]
 
 
 def infer_relation(parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets, parent_points,
                    child_points, settings: LocalizeSettings | None = None, seed: int = 0,
-                   recorder=None, support_z: float | None = None) -> RelationResult:
+                   recorder=None, support_z: float | None = None,
+                   candidates: CandidateSettings | None = None) -> RelationResult:
     """T_B (4x4) that moves the child so that it relates to the parent as in the demonstrations.
 
     `recorder` (a `rndf.recording.TrialRecorder`) records both optimisations. `support_z`: the
     height of the plane objects rest on (a table top, world z up); a parent cloud that reaches it
     (`settings.support_gap`) rests there, and `settings.up_weight` then prefers the parent frames
-    whose up is the demos' (`RelationTargets.query_up`)."""
+    whose up is the demos' (`RelationTargets.query_up`). `candidates`: the parent's localisation
+    also from its frame inits spun about the predicted up axis, and its `k` best distinct minima
+    kept (`RelationResult.candidates`; None: the best alone)."""
     import time
 
     t0 = time.perf_counter()
@@ -387,7 +424,8 @@ def infer_relation(parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets, pa
         prior = lambda R: s.up_weight * 0.5 * (1.0 - (R @ up)[:, 2])     # noqa: E731
     on_parent = localize(parent_ndf, parent_points, targets.query, targets.target_parent, s,
                          seed=2 * seed, callback=cb("parent"), distance=targets.distance_parent,
-                         frames=targets.frame_query_parent, flips="parent" in s.flip_roles, prior=prior)
+                         frames=targets.frame_query_parent, flips="parent" in s.flip_roles, prior=prior,
+                         spins=candidates.spin_deg if candidates is not None else ())
     on_child = localize(child_ndf, np.asarray(child_points), targets.query, targets.target_child, s,
                         seed=2 * seed + 1, callback=cb("child"), distance=targets.distance_child,
                         frames=targets.frame_query_child, flips="child" in s.flip_roles)
@@ -395,7 +433,9 @@ def infer_relation(parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets, pa
         recorder.localized("parent", on_parent, targets.query)
         recorder.localized("child", on_child, targets.query)
     T_B = on_parent.pose @ np.linalg.inv(on_child.pose)
-    return RelationResult(T_B, on_parent, on_child, time.perf_counter() - t0)
+    kept = ([on_parent.best_init] if candidates is None or candidates.k <= 1 else
+            distinct_minima(on_parent, candidates.k, candidates.min_distance, candidates.min_angle_deg))
+    return RelationResult(T_B, on_parent, on_child, time.perf_counter() - t0, kept)
 
 
 def parent_rests(points: np.ndarray, support_z: float, gap: float) -> bool:
@@ -430,6 +470,9 @@ class RelationRun:
     refinement: object | None = None             # rndf.inference.refine.RefineResult
     refine_seconds: float = 0.0
     clearance: object | None = None              # rndf.inference.clearance.OverlapResult
+    # the localisation's candidates, best first (the first is this run's): T_B, the parent's query
+    # pose and the score that ranked it (Relation's `candidates` settings; one without them)
+    candidates: list[dict] = field(default_factory=list)
 
     @property
     def T_B_unrefined(self) -> np.ndarray:
@@ -451,7 +494,7 @@ class Relation:
 
     def __init__(self, parent_ndf: NDF, child_ndf: NDF, targets: RelationTargets,
                  settings: LocalizeSettings | None = None, clearance=None, patches=None, registration=None,
-                 refiner=None):
+                 refiner=None, candidates: CandidateSettings | None = None):
         targets.check_models(parent_ndf, child_ndf)
         self.clearance = clearance     # `rndf.inference.clearance.ClearanceSettings` (None: its defaults)
         # `rndf.inference.local_registration.DemoPatches` of the task: with them the localised frames are
@@ -461,6 +504,7 @@ class Relation:
         self.patches, self.registration, self.refiner = patches, registration, refiner
         self.parent_ndf, self.child_ndf, self.targets = parent_ndf, child_ndf, targets
         self.settings = settings or evaluation_settings(targets)
+        self.candidates = candidates   # several placements (None: the best localisation alone)
         self.last: RelationRun | None = None
 
     @classmethod
@@ -492,8 +536,12 @@ class Relation:
 
         if localised is None:
             res = infer_relation(self.parent_ndf, self.child_ndf, self.targets, parent_points, child_points,
-                                 self.settings, seed, recorder, support_z)
+                                 self.settings, seed, recorder, support_z, self.candidates)
             run = RelationRun(res.T_B, res.T_B, {"parent": res.parent_frame.pose, "child": res.child_frame.pose}, res)
+            scores = res.parent_frame.init_scores
+            run.candidates = [{"T_B": T, "parent_frame": res.parent_frame.init_poses[i],
+                               "score": float(scores[i] if scores is not None else res.parent_frame.init_losses[i])}
+                              for i, T in zip(res.candidates, res.candidate_T_B())]
         else:
             T_B, frames = localised
             run = RelationRun(np.asarray(T_B, float), np.asarray(T_B, float),
@@ -518,6 +566,29 @@ class Relation:
             run.T_B = run.clearance.T_B
         self.last = run
         return run
+
+    def infer_relations(self, parent_points, child_points, k: int | None = None, seed: int = 0, views=None,
+                        support_z: float | None = None) -> list[np.ndarray]:
+        """Up to `k` T_B (4x4), best first, one per distinct minimum of the parent's localisation
+        (the `candidates` settings; `k` in place of theirs), each through the rest of the chain
+        (registration, refinement, clearance) as `infer_relation`'s. `last` keeps the best's run."""
+        from dataclasses import replace
+
+        own = self.candidates or CandidateSettings()
+        if k is not None:
+            self.candidates, kept = replace(own, k=int(k)), self.candidates
+        try:
+            best = self.run(parent_points, child_points, seed, views, support_z=support_z)
+        finally:
+            if k is not None:
+                self.candidates = kept
+        out = [best.T_B]
+        child = best.frames["child"]
+        for c in best.candidates[1:]:
+            out.append(self.run(parent_points, child_points, seed, views, support_z=support_z,
+                                localised=(c["T_B"], {"parent": c["parent_frame"], "child": child})).T_B)
+        self.last = best
+        return out
 
     def infer_relation(self, parent_points, child_points, seed: int = 0, views=None,
                        support_z: float | None = None) -> np.ndarray:

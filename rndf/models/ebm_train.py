@@ -190,8 +190,8 @@ def relation_inputs(cfg: DictConfig):
     torch.set_num_threads(int(cfg.threads))
     L.seed_everything(int(cfg.seed), workers=True, verbose=False)
     task = TaskSpec.from_config(to_plain(cfg.task))
-    parent = load_ndf(cfg.parent_checkpoint, category=task.parent)
-    child = load_ndf(cfg.child_checkpoint, category=task.child)
+    parent = load_ndf(cfg.parent_checkpoint, category=task.parent_ndf)
+    child = load_ndf(cfg.child_checkpoint, category=task.child_ndf)
     demo_paths = sorted(Path(cfg.demos_dir).glob("demo_*.mcap"))
     return task, parent, child, read_demos(cfg.demos_dir, task=task.name), demo_paths
 

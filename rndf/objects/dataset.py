@@ -5,17 +5,16 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Mapping, Sequence
 
-from rndf import CATEGORIES
 from rndf.errors import ConfigError
 from rndf.io import atomic_dir, ensure_dir, rng_for, sha256_tree, write_json
-from rndf.objects.generators import generate
+from rndf.objects.generators import GENERATORS, generate
 from rndf.objects.instance import write_shape
 from rndf.objects.splits import SPLITS, split_of
 
 
 def check_category(category: str) -> str:
-    if category not in CATEGORIES:
-        raise ConfigError(f"unknown category '{category}'; choose one of {', '.join(CATEGORIES)}")
+    if category not in GENERATORS:
+        raise ConfigError(f"unknown category '{category}'; choose one of {', '.join(GENERATORS)}")
     return category
 
 

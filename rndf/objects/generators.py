@@ -24,15 +24,29 @@ class ParamDraw:
     def __init__(self, ranges: Mapping, rng: np.random.Generator, category: str):
         self.ranges, self.rng, self.category, self.values = ranges, rng, category, {}
 
-    def __call__(self, name: str) -> float:
+    def __call__(self, name: str, index: int | None = None) -> float:
+        """A value of range `name`; `index` draws another of the same range (recorded as name_index)."""
+        lo, hi = self._range(name)
+        value = float(self.rng.uniform(lo, hi))
+        self.values[name if index is None else f"{name}_{index}"] = value
+        return value
+
+    def integer(self, name: str) -> int:
+        """An integer drawn uniformly from the range [low, high], both included."""
+        lo, hi = self._range(name)
+        if lo != int(lo) or hi != int(hi):
+            raise ConfigError(f"category {self.category}: range '{name}' must have integer ends, not [{lo}, {hi}]")
+        value = int(self.rng.integers(int(lo), int(hi) + 1))
+        self.values[name] = value
+        return value
+
+    def _range(self, name: str) -> tuple[float, float]:
         if name not in self.ranges:
             raise ConfigError(f"category {self.category}: generator range '{name}' missing from config")
         lo, hi = (float(v) for v in self.ranges[name])
         if hi < lo:
             raise ConfigError(f"category {self.category}: range '{name}' has low {lo} > high {hi}")
-        value = float(self.rng.uniform(lo, hi))
-        self.values[name] = value
-        return value
+        return lo, hi
 
 
 def _revolve(profile_rz, segments: int) -> Manifold:
@@ -209,6 +223,9 @@ def make_bottle(p: ParamDraw, visual_segments: int, collision_segments: int) -> 
 
 
 def make_rack(p: ParamDraw, visual_segments: int, collision_segments: int) -> Shape:
+    """A pole on a round base with one peg, or, where the ranges have `n_pegs`, that many pegs
+    spread evenly around the pole (each `peg_azimuth_jitter_deg` off its share, at its own
+    `peg_height`): the frames of peg k > 0 are peg_base_k and peg_tip_k."""
     r_base = p("base_radius")
     t_base = p("base_thickness")
     r_pole = p("pole_radius")
@@ -216,21 +233,29 @@ def make_rack(p: ParamDraw, visual_segments: int, collision_segments: int) -> Sh
     r_peg = p("peg_radius")
     L_peg = p("peg_length")
     tilt = np.deg2rad(p("peg_tilt_deg"))
-    z_peg = t_base + L * p("peg_height")
-    d = np.array([np.sin(tilt), 0.0, np.cos(tilt)])
-    root = np.array([0.0, 0.0, z_peg])
-    base_pt = root + d * (r_pole / np.sin(tilt))  # where the peg's axis leaves the pole surface
-    tip = base_pt + d * L_peg
+    heights = [p("peg_height")]
+    azimuths = [0.0]
+    n_pegs = p.integer("n_pegs") if "n_pegs" in p.ranges else 1
+    for k in range(1, n_pegs):
+        azimuths.append(2 * np.pi * k / n_pegs + np.deg2rad(p("peg_azimuth_jitter_deg", k)))
+        heights.append(p("peg_height", k))
 
     base = frustum(0.0, t_base, r_base, r_base, visual_segments)
     pole = frustum(t_base - 1e-4, t_base + L, r_pole, r_pole, visual_segments)
-    peg = tube_along_curve(np.stack([root, tip]), r_peg, segments=max(12, visual_segments // 3))
-    visual = union([base, pole, *peg])
+    pegs, frames = [], {}
+    for k, (az, h) in enumerate(zip(azimuths, heights)):
+        d = np.array([np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), np.cos(tilt)])
+        root = np.array([0.0, 0.0, t_base + L * h])
+        base_pt = root + d * (r_pole / np.sin(tilt))  # where the peg's axis leaves the pole surface
+        tip = base_pt + d * L_peg
+        pegs += tube_along_curve(np.stack([root, tip]), r_peg, segments=max(12, visual_segments // 3))
+        suffix = "" if k == 0 else f"_{k}"
+        frames[f"peg_base{suffix}"], frames[f"peg_tip{suffix}"] = Frame(base_pt, d), Frame(tip, d)
+    visual = union([base, pole, *pegs])
     k = radial_match(visual_segments, collision_segments)
     parts = [frustum(0.0, t_base, k * r_base, k * r_base, collision_segments),
-             frustum(t_base - 1e-4, t_base + L, k * r_pole, k * r_pole, collision_segments), *peg]
-    frames = {"peg_base": Frame(base_pt, d), "peg_tip": Frame(tip, d)}
-    return Shape("rack", visual, parts, frames, p.values)
+             frustum(t_base - 1e-4, t_base + L, k * r_pole, k * r_pole, collision_segments), *pegs]
+    return Shape(p.category, visual, parts, frames, p.values)
 
 
 def make_container(p: ParamDraw, visual_segments: int, collision_segments: int) -> Shape:
@@ -295,7 +320,7 @@ def _round_bin(p: ParamDraw, X: float, Y: float, H: float, t: float, tf: float, 
 
 GENERATORS: dict[str, Callable[[ParamDraw, int, int], Shape]] = {
     "mug": make_mug, "bowl": make_bowl, "bottle": make_bottle, "rack": make_rack,
-    "container": make_container,
+    "container": make_container, "multi_rack": make_rack,
 }
 
 

@@ -10,6 +10,8 @@ the meshes and says whether the child sits where the task puts it (`success.plac
   child's handle frame at a point outside the child's solid that the child's mesh surrounds in
   that plane (rays in every direction of the plane hit it): the peg passes through the handle's
   opening, wherever the frame origin sits inside it;
+- on_one_peg (hang on a rack of several pegs): peg_through_handle on one of the pegs, and the
+  child's surface clear of every other peg;
 - within_rim (rest on a rim): the child frame's origin lies within the parent's rim radius of the
   parent frame's axis (the radius measured on the parent's mesh at the rim);
 - inside (rest inside a container): the child frame's origin, just above the parent's floor, is
@@ -122,6 +124,54 @@ def peg_through_handle(rel: RelationSpec, parent: ObjectInstance, child: ObjectI
     return Placement(enclosed and outside, {"peg_crosses_handle_plane": True, "peg_along": t, **near,
                                             "peg_to_handle_origin_m": float(np.linalg.norm(q - o)),
                                             "handle_encloses_peg": enclosed, "peg_outside_child": outside})
+
+
+def peg_frames(rel: RelationSpec, parent: ObjectInstance) -> list[tuple[str, str]]:
+    """(base, tip) frame names of each of the parent's pegs: the relation's, then those with the
+    suffix _1, _2, ... that the instance has (a rack with several pegs, `make_rack` with n_pegs)."""
+    pegs, k = [(rel.parent_base_frame, rel.parent_frame)], 1
+    while f"{rel.parent_frame}_{k}" in parent.frames and f"{rel.parent_base_frame}_{k}" in parent.frames:
+        pegs.append((f"{rel.parent_base_frame}_{k}", f"{rel.parent_frame}_{k}"))
+        k += 1
+    return pegs
+
+
+def _peg_clearance(parent: ObjectInstance, child: ObjectInstance, parent_pose: np.ndarray,
+                   child_pose: np.ndarray, base: str, tip: str, n: int = 64) -> float:
+    """The gap (metres) between the child's surface and a peg: the child mesh's distance to points
+    along the peg's axis, less the peg's radius (negative: the child cuts into the peg)."""
+    import open3d as o3d
+
+    if "peg_radius" not in parent.meta.get("params", {}):
+        raise RndfError(f"{parent.name}: no params.peg_radius in its metadata; the peg clearance needs it "
+                        "(a generated rack has it)")
+    a, _ = _world_frame(parent, base, parent_pose)
+    b, _ = _world_frame(parent, tip, parent_pose)
+    axis = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
+    scene = _raycaster(child, child_pose)
+    d = scene.compute_distance(o3d.core.Tensor(axis.astype(np.float32))).numpy().astype(float)
+    return float(d.min() - float(parent.meta["params"]["peg_radius"]))
+
+
+@PLACEMENTS.register("on_one_peg")
+def on_one_peg(rel: RelationSpec, parent: ObjectInstance, child: ObjectInstance, parent_pose: np.ndarray,
+               child_pose: np.ndarray, touch_margin: float = 0.001) -> Placement:
+    """peg_through_handle on any of the parent's pegs (`peg_frames`), and the child clear of every
+    other peg by `touch_margin`: hung on one peg, touching none of the others."""
+    from dataclasses import replace
+
+    pegs = peg_frames(rel, parent)
+    hung = [peg_through_handle(replace(rel, parent_base_frame=b, parent_frame=t), parent, child,
+                               parent_pose, child_pose) for b, t in pegs]
+    on = [k for k, h in enumerate(hung) if h.in_place]
+    gaps = {k: _peg_clearance(parent, child, parent_pose, child_pose, *pegs[k]) for k in range(len(pegs))
+            if k not in on[:1]}
+    touching = sorted(k for k, g in gaps.items() if g < touch_margin)
+    detail = {"n_pegs": len(pegs), "pegs_through_handle": on, "peg": on[0] if on else None,
+              "other_pegs_touched": touching, "other_peg_gap_m": min(gaps.values()) if gaps else None}
+    if on:
+        detail.update(hung[on[0]].detail)
+    return Placement(len(on) == 1 and not touching, detail)
 
 
 def rim_radius(inst: ObjectInstance, frame: str, band: float = 0.01) -> float:

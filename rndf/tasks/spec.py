@@ -43,6 +43,18 @@ class TaskSpec:
     relation: RelationSpec
     success: SuccessSpec = field(default_factory=SuccessSpec)
     local_registration: bool = False  # R-NDF's frames registered by the demos' patches (chosen on train trials)
+    # the categories whose NDFs describe the two objects (task `<role>.ndf`; None: their own category,
+    # another for an object set of a category's variants, e.g. the multi-peg racks described by the rack's)
+    parent_ndf_category: str | None = None
+    child_ndf_category: str | None = None
+
+    @property
+    def parent_ndf(self) -> str:
+        return self.parent_ndf_category or self.parent
+
+    @property
+    def child_ndf(self) -> str:
+        return self.child_ndf_category or self.child
 
     @classmethod
     def from_config(cls, cfg: Mapping) -> "TaskSpec":
@@ -54,7 +66,8 @@ class TaskSpec:
             task = cls(name=str(cfg["name"]), parent=str(cfg["parent"]["category"]),
                        child=str(cfg["child"]["category"]), relation=RelationSpec(**rel),
                        success=SuccessSpec(**dict(cfg.get("success") or {})),
-                       local_registration=bool(cfg.get("local_registration", cls.local_registration)))
+                       local_registration=bool(cfg.get("local_registration", cls.local_registration)),
+                       parent_ndf_category=cfg["parent"].get("ndf"), child_ndf_category=cfg["child"].get("ndf"))
         except (KeyError, TypeError) as exc:
             raise RndfError(f"task config is incomplete or malformed ({exc}); see conf/task/") from None
         try:

@@ -303,3 +303,48 @@ def test_the_up_prior_leaves_a_parent_in_the_air_and_the_child_alone(upright_mug
     base = infer_relation(rel.parent_ndf, rel.child_ndf, rel.targets, parent, child, rel.settings, 0, support_z=table)
     with_prior = infer_relation(rel.parent_ndf, rel.child_ndf, rel.targets, parent, child, hyp, 0, support_z=table)
     assert np.allclose(with_prior.child_frame.pose, base.child_frame.pose)
+
+
+def test_distinct_minima_keep_the_best_of_each_place_and_turn():
+    from scipy.spatial.transform import Rotation
+
+    from rndf.geometry import make_pose
+    from rndf.inference.localize import LocalizationResult
+    from rndf.inference.relation import distinct_minima
+
+    turn = Rotation.from_euler("z", 90, degrees=True).as_matrix()
+    poses = np.stack([make_pose(None, (0.0, 0.0, 0.0)), make_pose(None, (0.01, 0.0, 0.0)),     # one place
+                      make_pose(None, (0.2, 0.0, 0.0)),                                          # another
+                      make_pose(turn, (0.0, 0.0, 0.0)), make_pose(None, (0.21, 0.0, 0.0))])   # turned; near 2
+    res = LocalizationResult(poses[1], 0.1, np.array([0.3, 0.1, 0.5, 0.4, 0.2]), poses, 1)
+    assert distinct_minima(res, 5, 0.03, 45.0) == [1, 4, 3]
+    assert distinct_minima(res, 2, 0.03, 45.0) == [1, 4]
+    res.init_scores = np.array([0.3, 0.1, 0.05, 0.4, 0.2])     # a prior re-ranks them
+    assert distinct_minima(res, 5, 0.03, 45.0) == [2, 1, 3]
+
+
+def test_infer_relations_ranks_the_distinct_minima_of_spun_parent_inits(upright_mug_scene):
+    from scipy.spatial.transform import Rotation
+
+    from rndf.inference.relation import CandidateSettings
+
+    rel, parent, child, table = upright_mug_scene
+    one = rel.infer_relations(parent, child, seed=0, support_z=table)
+    assert len(one) == 1 and np.allclose(one[0], rel.infer_relation(parent, child, seed=0, support_z=table))
+    rel.candidates = CandidateSettings(k=3, spin_deg=[90.0, 180.0, 270.0])
+    try:
+        out = rel.infer_relations(parent, child, seed=0, support_z=table)
+        run = rel.last
+        # k in the call: two of them, the settings left as they were
+        assert len(rel.infer_relations(parent, child, k=2, seed=0, support_z=table)) == 2 and rel.candidates.k == 3
+    finally:
+        rel.candidates = None
+    assert len(run.localisation.parent_frame.init_losses) == 4 and len(out) == len(run.candidates) == 3
+    scores = [c["score"] for c in run.candidates]
+    assert scores == sorted(scores) and np.allclose(out[0], run.T_B)
+    frames = [c["parent_frame"] for c in run.candidates]
+    for i in range(3):
+        for j in range(i):
+            apart = np.linalg.norm(frames[i][:3, 3] - frames[j][:3, 3]) >= 0.03
+            turned = Rotation.from_matrix(frames[i][:3, :3].T @ frames[j][:3, :3]).magnitude() >= np.deg2rad(45)
+            assert apart or turned

@@ -140,11 +140,15 @@ def test_the_dvc_task_list_is_the_task_configs_with_their_categories():
 
     from rndf.tasks import load_task
 
-    tasks = yaml.safe_load((REPO / "params.yaml").read_text())["tasks"]
+    params = yaml.safe_load((REPO / "params.yaml").read_text())
+    assert set(params["object_sets"]) == {p.stem for p in (REPO / "conf" / "category").glob("*.yaml")}
+    assert set(params["categories"]) <= set(params["object_sets"])
+    tasks = params["tasks"]
     assert set(tasks) == {p.stem for p in (REPO / "conf" / "task").glob("*.yaml")}
     for name, cats in tasks.items():
         spec = load_task(name)
         assert (cats["parent"], cats["child"]) == (spec.parent, spec.child)
+        assert (cats["parent_ndf"], cats["child_ndf"]) == (spec.parent_ndf, spec.child_ndf)
     methods = yaml.safe_load((REPO / "params.yaml").read_text())["evaluation"]
     assert set(methods["methods"]) | set(methods["reference_methods"]) | set(methods["trained_baselines"]) == \
         {p.stem for p in (REPO / "conf" / "method").glob("*.yaml")}

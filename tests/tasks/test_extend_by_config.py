@@ -58,7 +58,7 @@ def test_a_task_from_config_alone_runs_from_demos_to_evaluation(tmp_path, object
 @pytest.mark.parametrize("key, value, message", [
     ("kind", "screw", "task bowl_in_container: relation.kind 'screw' is not one of hang, rest_on"),
     ("placement", "on_rim", "task bowl_in_container: success.placement 'on_rim' is not one of "
-                            "peg_through_handle, within_rim, inside"),
+                            "peg_through_handle, on_one_peg, within_rim, inside"),
 ])
 def test_an_unknown_relation_kind_or_placement_is_a_one_line_error(key, value, message):
     cfg = yaml.safe_load(BOWL_IN_CONTAINER)

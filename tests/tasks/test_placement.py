@@ -123,3 +123,41 @@ def test_an_artist_made_mug_hangs_by_its_imported_handle_frame(tmp_path, objects
         cp = pp @ oracle_relation(scene, rack, mug, HANG.relation, rng)
         result = check_success(scene, rack, mug, pp, cp, HANG.success, relation=HANG.relation)
         assert result.success and result.placement["handle_to_peg_m"] < 0.01, (rack.name, result.placement)
+
+
+def _multi_rack(tmp_path, **ranges):
+    from omegaconf import OmegaConf
+
+    from rndf.objects.dataset import make_procedural
+
+    base = OmegaConf.to_container(OmegaConf.load("conf/category/multi_rack.yaml").generator)
+    make_procedural("multi_rack", {**base, **ranges}, tmp_path, {"train": 1}, seed=0)
+    return list_instances(tmp_path / "multi_rack")[0]
+
+
+def test_a_mug_on_any_peg_of_a_multi_peg_rack_passes_and_one_touching_two_pegs_fails(tmp_path, objects_dir,
+                                                                                    scene):
+    from dataclasses import replace
+
+    from rndf.tasks.placement import peg_frames
+
+    spec = load_task("mug_on_multi_rack")
+    mug = list_instances(objects_dir / "mug")[1]
+    rack = _multi_rack(tmp_path / "spread", n_pegs=[3, 3])
+    assert peg_frames(spec.relation, rack) == [("peg_base", "peg_tip"), ("peg_base_1", "peg_tip_1"),
+                                               ("peg_base_2", "peg_tip_2")]
+    pp = make_pose(yaw_rotation(0.7), (0.5, 0.0, scene.table_top))
+    for k in (1, 2):     # the demos' relation on another peg than theirs
+        on_k = replace(spec.relation, parent_base_frame=f"peg_base_{k}", parent_frame=f"peg_tip_{k}")
+        cp = pp @ oracle_relation(scene, rack, mug, on_k, np.random.default_rng(k))
+        result = check_success(scene, rack, mug, pp, cp, spec.success, relation=spec.relation)
+        assert result.success and result.placement["peg"] == k, result.placement
+        assert result.placement["other_pegs_touched"] == [] and result.placement["other_peg_gap_m"] > 0.001
+    # two pegs 10 degrees apart at one height: the mug hung on the first also lies on the second
+    close = _multi_rack(tmp_path / "close", n_pegs=[2, 2], peg_height=[0.6, 0.6],
+                        peg_azimuth_jitter_deg=[-170.0, -170.0])
+    cp = pp @ oracle_relation(scene, close, mug, spec.relation, np.random.default_rng(0))
+    alone = check_placement("peg_through_handle", spec.relation, close, mug, pp, cp)
+    both = check_placement("on_one_peg", spec.relation, close, mug, pp, cp)
+    assert alone.in_place, "hung on the first peg"
+    assert not both.in_place and both.detail["other_pegs_touched"] == [1], both.detail
