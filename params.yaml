@@ -20,7 +20,7 @@ profile:
     image_height: 240
   train_ndf:
     max_steps: 4800
-    max_minutes: 300
+    max_minutes: 720
     batch_size: 8
     n_points: 512
     n_query: 512
