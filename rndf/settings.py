@@ -168,6 +168,9 @@ class ClearanceSettings:
     n_points: int = 1500           # each object's tested points near the other (a random subset)
     witnesses: int = 8             # points kept per direction to reject it cheaply at the next length (0: test all)
     seed: int = 0                  # the random subset of tested points
+    # also clear the child from every other object the views name `obstacle` (an unsegmented scene's
+    # clusters neither role got: distractors): the collision cost of supp. A7
+    obstacles: bool = True
 
 
 class RegistrationDof(StrEnum):

@@ -101,10 +101,11 @@ class SceneObserver:
             record[f"{role}_recall"] = float(mine.sum() / max(1, (truth == role_body[role]).sum()))
         record["correct"] = all(record[f"{r}_precision"] > 0.5 for r in ("parent", "child"))
         labels = np.where(cloud.seg >= 0, -1, -2)
-        roles = {"parent": 0, "child": 1}
-        for role, k in assignment.clusters.items():
+        roles = {"parent": 0, "child": 1, "obstacle": 2}
+        named = {k: role for role, k in assignment.clusters.items()}
+        for k in range(len(seg.clusters)):     # the clusters neither role got: the child keeps clear of them
             px = pixels[seg.indices[k]]
-            labels[px[:, 0], px[:, 1], px[:, 2]] = roles[role]
+            labels[px[:, 0], px[:, 1], px[:, 2]] = roles[named.get(k, "obstacle")]
         views = DepthViews(tuple(cams), cloud.depth, labels, roles)
         clouds = {role: seg.clusters[k] for role, k in assignment.clusters.items()}
         return clouds["parent"], clouds["child"], views, record

@@ -9,6 +9,10 @@ points, moved by T_B, are tested against the parent, and the parent's points aga
 (mapped back into the child's observed pose), for candidate translations of growing length in
 `n_directions` directions; the shortest one that leaves every tested point at least `clearance`
 outside the other object is applied (the child then falls the last millimetres when released).
+Views of an unsegmented scene also name the clusters that are neither object `obstacle`
+(distractors): the child is then cleared from those as from the parent (`obstacles`, supp. A7's
+collision cost), its points tested against them (one way: the child's inside, told from its own
+views, would take in a mug's cavity and refuse every push).
 A direction is first tried on the few points that stopped it at the last length (`witnesses`):
 nearly all fail there, and only the others are tested on every point, which gives the same push
 as testing every point everywhere for ~1/7 of the time (benchmarks/clearance_speed.py).
@@ -69,7 +73,9 @@ def _check_cloud(name: str, points) -> np.ndarray:
 
 def resolve_overlap(T_B, parent_points, child_points, views, settings: ClearanceSettings | None = None
                     ) -> ClearanceResult:
-    """The shortest translation (to `settings.step`) after T_B that clears the child from the parent.
+    """The shortest translation (to `settings.step`) after T_B that clears the child from the parent
+    and, with `settings.obstacles` and views that name an `obstacle` (the other objects of an
+    unsegmented scene), from those too.
 
     `views` (`rndf.sim.DepthViews`) must label the objects `parent` and `child`, both as observed
     when `parent_points` and `child_points` (world) were taken. When no tried translation clears
@@ -87,9 +93,24 @@ def resolve_overlap(T_B, parent_points, child_points, views, settings: Clearance
     rng = np.random.default_rng(s.seed)
     placed = transform_points(T_B, child_points)
     reach = s.max_push + s.clearance + 0.005
-    child_test = _near(placed, parent_points, reach, s.n_points, rng)
+    # what the child must keep clear of: the parent and, where the views name them, the other objects
+    fixed = [(parent_points, _SignedDistance(parent_points, views, "parent", s.max_behind))]
+    if s.obstacles and "obstacle" in views.roles:
+        others = views.points_of("obstacle")
+        if len(others):
+            fixed.append((others, _SignedDistance(others, views, "obstacle", s.max_behind)))
+    fixed_points = np.concatenate([f[0] for f in fixed])
+    child_test = _near(placed, fixed_points, reach, s.n_points, rng)
+    # the parent's points against the child too (a peg between the child's observed points); the
+    # obstacles' are not: the child's inside, seen from its own views, would hold a mug's cavity
     parent_test = _near(parent_points, placed, reach, s.n_points, rng) if s.two_way else parent_points[:0]
-    to_parent = _SignedDistance(parent_points, views, "parent", s.max_behind)
+
+    def to_parent(points: np.ndarray, bound: float = np.inf) -> np.ndarray:
+        d = fixed[0][1](points, bound)
+        for _, other in fixed[1:]:
+            d = np.minimum(d, other(points, bound))
+        return d
+
     to_child = _SignedDistance(child_points, views, "child", s.max_behind)
     R_inv, p = T_B[:3, :3].T, T_B[:3, 3]
 

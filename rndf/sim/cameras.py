@@ -80,7 +80,8 @@ class DepthViews:
     """What the cameras saw: per camera the metric depth image and which object each pixel shows.
 
     `labels[k]` holds small integers: `roles[name]` for a named object's pixels, -1 for anything
-    else hit (table, other objects), -2 where the ray hit nothing. Used to tell the observed free
+    else hit (table, other objects; an unsegmented scene names its other objects `obstacle`), -2
+    where the ray hit nothing. Used to tell the observed free
     space from the inside of an object (`inside`): a point one camera saw through is free."""
     cameras: tuple
     depth: np.ndarray               # (K, H, W) metres, inf where nothing was hit
@@ -99,6 +100,21 @@ class DepthViews:
         row = np.floor((1.0 - ndc[:, 1]) * 0.5 * cam.height)
         ok = (z > 0) & (col >= 0) & (col < cam.width) & (row >= 0) & (row < cam.height)
         return np.where(ok, row, -1).astype(int), np.where(ok, col, -1).astype(int), z
+
+    def points_of(self, role: str) -> np.ndarray:
+        """(N, 3) world points of every pixel labelled `role`, from all cameras (the object's cloud
+        as these views saw it)."""
+        if role not in self.roles:
+            raise KeyError(f"no object '{role}' in these views (have {sorted(self.roles)})")
+        out = []
+        for k, cam in enumerate(self.cameras):
+            v, u = np.nonzero((self.labels[k] == self.roles[role]) & np.isfinite(self.depth[k]))
+            z = self.depth[k, v, u]
+            x = (2.0 * (u + 0.5) / cam.width - 1.0 + cam.proj[0, 2]) * z / cam.proj[0, 0]
+            y = (1.0 - 2.0 * (v + 0.5) / cam.height + cam.proj[1, 2]) * z / cam.proj[1, 1]
+            eye = np.stack([x, y, -z, np.ones_like(z)], 1)
+            out.append((eye @ np.linalg.inv(cam.view).T)[:, :3])
+        return np.concatenate(out) if out else np.zeros((0, 3))
 
     def inside(self, points: np.ndarray, role: str, max_behind: float = 0.05) -> np.ndarray:
         """(N,) bool: whether each world point may be inside the object `role`: no camera saw

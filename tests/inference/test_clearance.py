@@ -166,3 +166,39 @@ def test_relation_registers_the_frames_before_the_clearance_step(objects_dir, sc
     assert np.array_equal(placed, resolve_overlap(want, parent_pts, child_pts, views).T_B)
     with pytest.raises(RndfError, match="cannot refine the relation of mug_on_rack"):
         Relation(rel.parent_ndf, rel.child_ndf, rel.targets, patches=DemoPatches.load("models/patches_bowl_on_mug.pt"))
+
+
+def test_views_give_back_each_named_objects_cloud(objects_dir, scene):
+    from scipy.spatial import cKDTree
+
+    *_, parent_pts, child_pts, views = _observed("mug_on_rack", objects_dir, scene)
+    for role, cloud in (("parent", parent_pts), ("child", child_pts)):
+        back = views.points_of(role)
+        assert len(back) > 500
+        assert np.quantile(cKDTree(cloud).query(back)[0], 0.95) < 0.003, role
+
+
+def test_a_child_sunk_into_an_observed_obstacle_is_cleared_from_it_too(objects_dir, scene):
+    """supp. A7's collision cost: a mug hung on the peg that cuts 5 mm into another mug beside it,
+    further along the peg. Cleared from the rack alone it touches that mug; with the obstacle in the
+    views it is pushed clear of both and still hangs."""
+    spec, rack, mug, pp, cp, placed, rack_pts, mug_pts, _ = _observed("mug_on_rack", objects_dir, scene)
+    lo, hi = (np.asarray(b) for b in mug.meta["bounds"])
+    _, peg = rack.frame("peg_tip")
+    along = np.sign(placed[:3, 1] @ (pp[:3, :3] @ peg))     # the mug's y, the handle hole's axis, along the peg
+    beside = placed @ make_pose(None, (0.0, along * (hi[1] - lo[1] - 0.005), 0.0))
+    bodies = {scene.add_object(rack, pp, fixed=True): "parent", scene.add_object(mug, cp, fixed=True): "child",
+              scene.add_object(mug, beside, fixed=True): "obstacle"}
+    try:
+        _, views = scene.observe_views(cameras_from_config(scene.cfg["cameras"]), list(bodies),
+                                       max_dist_from_mean=scene.cfg["max_dist_from_mean"], names=bodies)
+    finally:
+        for b in bodies:
+            scene.remove(b)
+    T_B = placed @ np.linalg.inv(cp)
+    judge = dict(relation=spec.relation, obstacles=[(mug, beside)])
+    alone = resolve_overlap(T_B, rack_pts, mug_pts, views, ClearanceSettings(obstacles=False))
+    assert not check_success(scene, rack, mug, pp, alone.T_B @ cp, spec.success, **judge).no_distractor_contact
+    both = resolve_overlap(T_B, rack_pts, mug_pts, views)
+    result = check_success(scene, rack, mug, pp, both.T_B @ cp, spec.success, **judge)
+    assert result.success and result.no_distractor_contact, result.to_dict()
