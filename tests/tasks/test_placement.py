@@ -153,6 +153,16 @@ def test_a_mug_on_any_peg_of_a_multi_peg_rack_passes_and_one_touching_two_pegs_f
         result = check_success(scene, rack, mug, pp, cp, spec.success, relation=spec.relation)
         assert result.success and result.placement["peg"] == k, result.placement
         assert result.placement["other_pegs_touched"] == [] and result.placement["other_peg_gap_m"] > 0.001
+    # which peg each candidate placement hangs the mug on, as the evaluation records it
+    from rndf.evaluation.relational import TrialSetup, candidate_pegs
+
+    cp0 = make_pose(None, (0.5, 0.3, scene.table_top + 0.1))
+    setup = TrialSetup(rack, mug, pp, cp0, pp)
+    on = [pp @ oracle_relation(scene, rack, mug, replace(spec.relation, parent_base_frame=f"peg_base{sfx}",
+                                                          parent_frame=f"peg_tip{sfx}"), np.random.default_rng(0))
+          for sfx in ("_2", "", "_1")]
+    away = make_pose(None, (0.0, 0.0, 0.3)) @ on[0]
+    assert candidate_pegs(spec, setup, [T @ np.linalg.inv(cp0) for T in (*on, away)]) == [2, 0, 1, None]
     # two pegs 10 degrees apart at one height: the mug hung on the first also lies on the second
     close = _multi_rack(tmp_path / "close", n_pegs=[2, 2], peg_height=[0.6, 0.6],
                         peg_azimuth_jitter_deg=[-170.0, -170.0])
