@@ -169,8 +169,7 @@ def on_one_peg(rel: RelationSpec, parent: ObjectInstance, child: ObjectInstance,
     touching = sorted(k for k, g in gaps.items() if g < touch_margin)
     detail = {"n_pegs": len(pegs), "pegs_through_handle": on, "peg": on[0] if on else None,
               "other_pegs_touched": touching, "other_peg_gap_m": min(gaps.values()) if gaps else None}
-    if on:
-        detail.update(hung[on[0]].detail)
+    detail.update(hung[on[0] if on else 0].detail)    # the hanging peg's measures, else the demos' peg's
     return Placement(len(on) == 1 and not touching, detail)
 
 
