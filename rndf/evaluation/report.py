@@ -19,7 +19,13 @@ from pathlib import Path
 
 from rndf.evaluation.relational import wilson_interval
 
-TASKS = ("mug_on_rack", "bowl_on_mug", "bottle_in_container")
+TASKS = ("mug_on_rack", "bowl_on_mug", "bottle_in_container")   # the report's order of the tasks it knows
+
+
+def matrix_tasks(matrix: Path) -> list[str]:
+    """The tasks the matrix under `matrix` has results of: TASKS's first, then the others by name."""
+    have = sorted(p.name for p in Path(matrix).iterdir() if p.is_dir()) if Path(matrix).is_dir() else []
+    return [t for t in TASKS if t in have] + [t for t in have if t not in TASKS]
 POSES = ("upright", "arbitrary", "both_arbitrary")
 METHODS = ("oracle", "rndf", "rndf_ebm", "patch_match", "pose_regression")
 METHOD_NAMES = {"oracle": "oracle (true poses)", "rndf": "R-NDF", "rndf_ebm": "R-NDF + EBM",
@@ -49,7 +55,7 @@ def matrix_section(matrix: Path) -> list[str]:
              "contact, upright, no penetration and in place; *held* leaves out in place (the child held "
              "by the parent anywhere); *paper rule* is the supplementary's (contact, upright, falls away "
              "from the turned-over parent). The interval is the 95 % Wilson score interval.", ""]
-    for task in TASKS:
+    for task in matrix_tasks(matrix):
         lines += [f"### {task}", "", "| pose | method | success | 95 % interval | held | paper rule | trials | s / trial |",
                   "|---|---|---|---|---|---|---|---|"]
         for pose in POSES:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rndf.evaluation.report import METHOD_NAMES, METHODS, POSES, TASKS, _load
+from rndf.evaluation.report import METHOD_NAMES, METHODS, POSES, _load, matrix_tasks
 
 SOURCE_KEY = "Source"
 
@@ -57,7 +57,7 @@ def _matrix_plot(task: str, data: dict, path: Path) -> Path:
         vals = [data[f"{pose}/{method}"] for pose in POSES]
         ys = [100 * v[0] if v else 0.0 for v in vals]
         err = np.array([[100 * (v[0] - v[1]), 100 * (v[2] - v[0])] if v and v[1] is not None else [0.0, 0.0]
-                        for v in vals]).T
+                        for v in vals]).T.clip(min=0.0)    # an interval's end at 0 or 1 can round past the rate
         ax.bar(x + (i - (len(METHODS) - 1) / 2) * width, ys, width, yerr=err, capsize=2, label=METHOD_NAMES[method])
     ax.set_xticks(x, POSES)
     ax.set_ylim(0, 105)
@@ -98,7 +98,8 @@ def _speed_plot(name: str, data: dict, path: Path) -> Path:
 def plot_sources(metrics: Path) -> dict[str, object]:
     """Each plot's file name and the data it is drawn from."""
     metrics = Path(metrics)
-    out: dict[str, object] = {f"matrix_{t}.png": matrix_data(metrics / "matrix", t) for t in TASKS}
+    out: dict[str, object] = {f"matrix_{t}.png": matrix_data(metrics / "matrix", t)
+                              for t in matrix_tasks(metrics / "matrix")}
     for path in sorted((metrics / "speed").glob("relation_speed_*.json")):
         out[f"speed_{path.stem.removeprefix('relation_speed_')}.png"] = speed_data(path)
     return out
@@ -148,7 +149,7 @@ def dvc_plot_tables(metrics: Path, models: Path) -> dict[str, str]:
 
     metrics, models = Path(metrics), Path(models)
     rows = ["cell,success,lo,hi"]
-    for task in TASKS:
+    for task in matrix_tasks(metrics / "matrix"):
         for cell, v in matrix_data(metrics / "matrix", task).items():
             if v is not None and v[1] is not None:
                 rows.append(f"{task}/{cell},{100 * v[0]:.1f},{100 * v[1]:.1f},{100 * v[2]:.1f}")

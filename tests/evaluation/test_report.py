@@ -86,10 +86,14 @@ def test_plots_record_their_data_and_go_stale_when_it_changes(tmp_path):
     (out).mkdir()
     (out / "matrix_old_task.png").write_bytes(b"")
     names = sorted(p.name for p in write_plots(tmp_path, out))
-    assert names == ["matrix_bottle_in_container.png", "matrix_bowl_on_mug.png", "matrix_mug_on_rack.png"]
+    assert names == ["matrix_mug_on_rack.png"]       # a plot per task with results
     assert not (out / "matrix_old_task.png").exists() and stale_plots(tmp_path, out) == []
     _cell(tmp_path / "matrix", "bowl_on_mug", "upright", "rndf", [True])
     assert stale_plots(tmp_path, out) == ["matrix_bowl_on_mug.png"]
+    _cell(tmp_path / "matrix", "mug_on_multi_rack", "upright", "rndf", [True])   # a task the report did not know
+    write_plots(tmp_path, out)
+    assert sorted(p.name for p in out.glob("*.png"))[-1] == "matrix_mug_on_rack.png"
+    assert (out / "matrix_mug_on_multi_rack.png").is_file() and stale_plots(tmp_path, out) == []
 
 
 def test_the_report_tables_the_ablation_and_the_keypoint_gate(tmp_path):
