@@ -169,8 +169,11 @@ class ClearanceSettings:
     witnesses: int = 8             # points kept per direction to reject it cheaply at the next length (0: test all)
     seed: int = 0                  # the random subset of tested points
     # also clear the child from every other object the views name `obstacle` (an unsegmented scene's
-    # clusters neither role got: distractors): the collision cost of supp. A7
-    obstacles: bool = True
+    # clusters neither role got: distractors): the collision cost of supp. A7 (off until chosen on val trials)
+    obstacles: bool = False
+    # metres: a point this far behind an obstacle's observed surface may be inside it (its max_behind;
+    # small: a distractor is often hollow, a cup whose cavity the views take for its inside)
+    obstacle_max_behind: float = 0.005
 
 
 class RegistrationDof(StrEnum):

@@ -10,7 +10,7 @@ points, moved by T_B, are tested against the parent, and the parent's points aga
 `n_directions` directions; the shortest one that leaves every tested point at least `clearance`
 outside the other object is applied (the child then falls the last millimetres when released).
 Views of an unsegmented scene also name the clusters that are neither object `obstacle`
-(distractors): the child is then cleared from those as from the parent (`obstacles`, supp. A7's
+(distractors): with `obstacles` the child is cleared from those as from the parent (supp. A7's
 collision cost), its points tested against them (one way: the child's inside, told from its own
 views, would take in a mug's cavity and refuse every push).
 A direction is first tried on the few points that stopped it at the last length (`witnesses`):
@@ -98,7 +98,7 @@ def resolve_overlap(T_B, parent_points, child_points, views, settings: Clearance
     if s.obstacles and "obstacle" in views.roles:
         others = views.points_of("obstacle")
         if len(others):
-            fixed.append((others, _SignedDistance(others, views, "obstacle", s.max_behind)))
+            fixed.append((others, _SignedDistance(others, views, "obstacle", s.obstacle_max_behind)))
     fixed_points = np.concatenate([f[0] for f in fixed])
     child_test = _near(placed, fixed_points, reach, s.n_points, rng)
     # the parent's points against the child too (a peg between the child's observed points); the

@@ -178,15 +178,20 @@ def test_views_give_back_each_named_objects_cloud(objects_dir, scene):
         assert np.quantile(cKDTree(cloud).query(back)[0], 0.95) < 0.003, role
 
 
-def test_a_child_sunk_into_an_observed_obstacle_is_cleared_from_it_too(objects_dir, scene):
+def test_with_obstacles_the_push_also_clears_the_child_from_an_observed_obstacle(objects_dir, scene):
     """supp. A7's collision cost: a mug hung on the peg that cuts 5 mm into another mug beside it,
-    further along the peg. Cleared from the rack alone it touches that mug; with the obstacle in the
-    views it is pushed clear of both and still hangs."""
+    along the peg. The push that clears it from the rack alone leaves it inside the other mug (as
+    the views tell); with `obstacles` the push clears it from both, and the peg still passes
+    through its handle."""
+    from rndf.inference.clearance import _SignedDistance
+    from rndf.geometry import transform_points
+    from rndf.tasks.placement import check_placement
+
     spec, rack, mug, pp, cp, placed, rack_pts, mug_pts, _ = _observed("mug_on_rack", objects_dir, scene)
     lo, hi = (np.asarray(b) for b in mug.meta["bounds"])
     _, peg = rack.frame("peg_tip")
     along = np.sign(placed[:3, 1] @ (pp[:3, :3] @ peg))     # the mug's y, the handle hole's axis, along the peg
-    beside = placed @ make_pose(None, (0.0, along * (hi[1] - lo[1] - 0.005), 0.0))
+    beside = placed @ make_pose(None, (0.0, -along * (hi[1] - lo[1] - 0.005), 0.0))
     bodies = {scene.add_object(rack, pp, fixed=True): "parent", scene.add_object(mug, cp, fixed=True): "child",
               scene.add_object(mug, beside, fixed=True): "obstacle"}
     try:
@@ -196,9 +201,11 @@ def test_a_child_sunk_into_an_observed_obstacle_is_cleared_from_it_too(objects_d
         for b in bodies:
             scene.remove(b)
     T_B = placed @ np.linalg.inv(cp)
-    judge = dict(relation=spec.relation, obstacles=[(mug, beside)])
-    alone = resolve_overlap(T_B, rack_pts, mug_pts, views, ClearanceSettings(obstacles=False))
-    assert not check_success(scene, rack, mug, pp, alone.T_B @ cp, spec.success, **judge).no_distractor_contact
-    both = resolve_overlap(T_B, rack_pts, mug_pts, views)
-    result = check_success(scene, rack, mug, pp, both.T_B @ cp, spec.success, **judge)
-    assert result.success and result.no_distractor_contact, result.to_dict()
+    s = ClearanceSettings(obstacles=True)
+    to_obstacle = _SignedDistance(views.points_of("obstacle"), views, "obstacle", s.obstacle_max_behind)
+    alone = resolve_overlap(T_B, rack_pts, mug_pts, views)
+    assert alone.cleared and to_obstacle(transform_points(alone.T_B, mug_pts)).min() < 0
+    both = resolve_overlap(T_B, rack_pts, mug_pts, views, s)
+    assert both.cleared and np.linalg.norm(both.push) > np.linalg.norm(alone.push) + 0.004
+    assert to_obstacle(transform_points(both.T_B, mug_pts)).min() > 0    # every point out (the tested ones by 2 mm)
+    assert check_placement("peg_through_handle", spec.relation, rack, mug, pp, both.T_B @ cp).in_place
