@@ -33,7 +33,9 @@ def main(cfg: DictConfig) -> None:
     recon = reconstruction_metrics(ndf, instances, scene, n_eval=int(cfg.reconstruction_points),
                                    seed=int(cfg.gate.seed))
     out = {"category": cfg.category.name, "checkpoint": cfg.checkpoint,
-           "checkpoint_sha256": sha256_file(cfg.checkpoint), "gate": to_plain(cfg.gate),
+           # the hash of the bytes loaded (the file may be replaced during a long gate)
+           "checkpoint_sha256": ndf.metadata.get("checkpoint_sha256") or sha256_file(cfg.checkpoint),
+           "gate": to_plain(cfg.gate),
            "frames": results, "reconstruction": recon,
            "train_metrics": ndf.metadata["metrics"]}
     write_json(cfg.out_path, out)
