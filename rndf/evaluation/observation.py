@@ -112,7 +112,8 @@ class SceneObserver:
 
 
 def distractor_pool(cfg, task) -> list:
-    """The evaluation split's instances of every category neither role has."""
+    """The evaluation split's instances of every category neither role has nor is described by
+    (a multi-peg rack's task has no rack among its distractors)."""
     from pathlib import Path
 
     from rndf import CATEGORIES
@@ -120,7 +121,7 @@ def distractor_pool(cfg, task) -> list:
 
     pool = []
     for category in CATEGORIES:
-        if category not in (task.parent, task.child):
+        if category not in (task.parent, task.child, task.parent_ndf, task.child_ndf):
             pool += list_instances(Path(cfg.objects_dir) / category, cfg.eval.split)
     return pool
 

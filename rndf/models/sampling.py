@@ -36,11 +36,11 @@ class EpochShuffle(Sampler[int]):
 
 class ResumeEpochShuffle(L.Callback):
     """Keeps a train loader sampled by EpochShuffle in step with the trainer: the process's rank
-    and the world size at set-up; the epoch (the sampler's and the dataset's) and how many of its
-    batches a resumed run has trained on already (the global step past the epoch's first step:
-    every epoch is the loader's full length, so epoch e starts at step e x batches per epoch) when
-    training starts (Lightning calls no epoch-start hook for an epoch it resumes in the middle) and
-    at each epoch's start."""
+    and the world size at set-up; the epoch (the sampler's and the dataset's) at each epoch's start
+    and when training starts, and then the batches of the epoch that Lightning counts as done (its
+    restored batch progress: a run resumed in the middle of an epoch, for which Lightning calls no
+    epoch-start hook, or one that stopped at max_steps mid-epoch and goes on), so that the sampler
+    yields exactly the batches Lightning still runs."""
 
     def __init__(self, loader):
         if not isinstance(loader.sampler, EpochShuffle):
@@ -51,14 +51,13 @@ class ResumeEpochShuffle(L.Callback):
         self.loader.sampler.rank, self.loader.sampler.world = trainer.global_rank, trainer.world_size
 
     def on_train_start(self, trainer, pl_module):
-        self._sync(trainer)
+        done = int(trainer.fit_loop.epoch_loop.batch_progress.current.ready)
+        self._sync(trainer, done if 0 < done < len(self.loader) else 0)
 
     def on_train_epoch_start(self, trainer, pl_module):
-        self._sync(trainer)
+        self._sync(trainer, 0)
 
-    def _sync(self, trainer) -> None:
-        sampler, batches = self.loader.sampler, len(self.loader)
-        sampler.set_epoch(trainer.current_epoch)
+    def _sync(self, trainer, done: int) -> None:
+        self.loader.sampler.set_epoch(trainer.current_epoch)
         self.loader.dataset.epoch = trainer.current_epoch
-        done = trainer.global_step - trainer.current_epoch * batches
-        sampler.skip = done * self.loader.batch_size if 0 < done < batches else 0
+        self.loader.sampler.skip = done * self.loader.batch_size

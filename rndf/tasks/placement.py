@@ -164,8 +164,9 @@ def on_one_peg(rel: RelationSpec, parent: ObjectInstance, child: ObjectInstance,
     hung = [peg_through_handle(replace(rel, parent_base_frame=b, parent_frame=t), parent, child,
                                parent_pose, child_pose) for b, t in pegs]
     on = [k for k, h in enumerate(hung) if h.in_place]
+    # the gaps to the other pegs, where the mug hangs on one (a rack of one peg, an imported one: none)
     gaps = {k: _peg_clearance(parent, child, parent_pose, child_pose, *pegs[k]) for k in range(len(pegs))
-            if k not in on[:1]}
+            if on and k != on[0]}
     touching = sorted(k for k, g in gaps.items() if g < touch_margin)
     detail = {"n_pegs": len(pegs), "pegs_through_handle": on, "peg": on[0] if on else None,
               "other_pegs_touched": touching, "other_peg_gap_m": min(gaps.values()) if gaps else None}

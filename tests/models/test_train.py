@@ -386,3 +386,34 @@ def test_a_run_interrupted_mid_epoch_resumes_to_the_same_weights_as_one_uninterr
     split = load_ndf(tmp_path / "split" / "ndf_mug.ckpt", category="mug").state_dict()
     assert whole.keys() == split.keys()
     assert all(torch.equal(whole[k], split[k]) for k in whole), "the resumed run trained other weights"
+
+
+def test_a_run_stopped_at_max_steps_mid_epoch_goes_on_alike_killed_or_not(tmp_path, ndf_data, monkeypatch):
+    """A run that stopped at its max_steps in the middle of an epoch and goes on with a longer
+    schedule (a warm restart) trains the same weights whether that second part is killed after a
+    checkpoint and resumed or not: the sampler yields the batches Lightning still runs."""
+    from rndf.models import train as train_module
+
+    extra = ["profile.train_ndf.checkpoint_every=3"]
+    for run in ("whole", "split"):
+        assert train(_cfg(tmp_path / run, ndf_data, 5, extra))["steps"] == 5      # 5 of 2-batch epochs: mid-epoch
+
+    class Killed(Exception):
+        pass
+
+    real = train_module._ReleaseSnapshots.on_train_batch_end
+
+    def kill_at_step_10(self, trainer, *args):     # after the step-9 checkpoint, mid-epoch as Lightning counts
+        real(self, trainer, *args)
+        if trainer.global_step == 10:
+            raise Killed
+
+    assert train(_cfg(tmp_path / "whole", ndf_data, 11, extra))["steps"] == 11
+    monkeypatch.setattr(train_module._ReleaseSnapshots, "on_train_batch_end", kill_at_step_10)
+    with pytest.raises(Killed):
+        train(_cfg(tmp_path / "split", ndf_data, 11, extra))
+    monkeypatch.undo()
+    assert train(_cfg(tmp_path / "split", ndf_data, 11, extra))["steps"] == 11
+    whole = load_ndf(tmp_path / "whole" / "ndf_mug.ckpt", category="mug").state_dict()
+    split = load_ndf(tmp_path / "split" / "ndf_mug.ckpt", category="mug").state_dict()
+    assert all(torch.equal(whole[k], split[k]) for k in whole), "the resumed run trained other weights"

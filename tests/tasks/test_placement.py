@@ -171,3 +171,14 @@ def test_a_mug_on_any_peg_of_a_multi_peg_rack_passes_and_one_touching_two_pegs_f
     both = check_placement("on_one_peg", spec.relation, close, mug, pp, cp)
     assert alone.in_place, "hung on the first peg"
     assert not both.in_place and both.detail["other_pegs_touched"] == [1], both.detail
+
+
+def test_a_rack_without_peg_params_fails_a_missed_hang_without_an_error(objects_dir, scene):
+    """An imported rack has no params.peg_radius: a mug that hangs on no peg is a failure, not an error."""
+    from dataclasses import replace
+
+    rack, mug = _rack_and_mug(objects_dir)
+    imported = replace(rack, meta={**rack.meta, "params": {"scaled_by": 1.0}})
+    pp = make_pose(None, (0.5, 0.0, scene.table_top))
+    away = make_pose(None, (0.9, 0.4, scene.table_top + 0.2))
+    assert not check_placement("on_one_peg", HANG.relation, imported, mug, pp, away).in_place
