@@ -119,6 +119,13 @@ def frame_errors(task: TaskSpec, setup: TrialSetup, frames: QueryFrames) -> dict
     return out
 
 
+def _placed_child_frame(task: TaskSpec, setup: TrialSetup, T_B) -> tuple[np.ndarray, np.ndarray]:
+    """The child's relation frame (origin, unit axis) moved by T_B, in the parent's frame."""
+    placed = np.linalg.inv(setup.parent_pose) @ np.asarray(T_B, float) @ setup.child_pose
+    c_origin, c_axis = setup.child.frame(task.relation.child_frame)
+    return placed[:3, :3] @ c_origin + placed[:3, 3], placed[:3, :3] @ (c_axis / np.linalg.norm(c_axis))
+
+
 def relation_errors(task: TaskSpec, setup: TrialSetup, T_B) -> dict:
     """How far moving the child by T_B is from the task's oracle relation, in the parent's frame.
 
@@ -131,10 +138,7 @@ def relation_errors(task: TaskSpec, setup: TrialSetup, T_B) -> dict:
     child frame axis and the peg's axis (either way through) or the parent frame's axis reversed
     (`rest_on`)."""
     rel = task.relation
-    placed = np.linalg.inv(setup.parent_pose) @ np.asarray(T_B, float) @ setup.child_pose
-    c_origin, c_axis = setup.child.frame(rel.child_frame)
-    point = placed[:3, :3] @ c_origin + placed[:3, 3]
-    axis = placed[:3, :3] @ (c_axis / np.linalg.norm(c_axis))
+    point, axis = _placed_child_frame(task, setup, T_B)
     dist, cos = RELATIONS[rel.kind].miss(setup.parent, rel, point, axis)
     return {"relation_err_m": dist, "relation_err_deg": float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))}
 
@@ -147,12 +151,9 @@ def candidate_pegs(task: TaskSpec, setup: TrialSetup, candidates_T_B, within: fl
 
     rel = task.relation
     pegs = peg_frames(rel, setup.parent)
-    c_origin, _ = setup.child.frame(rel.child_frame)
     out = []
     for T_B in candidates_T_B:
-        placed = np.linalg.inv(setup.parent_pose) @ np.asarray(T_B, float) @ setup.child_pose
-        point = placed[:3, :3] @ c_origin + placed[:3, 3]
-        axis = placed[:3, :3] @ np.array([1.0, 0.0, 0.0])
+        point, axis = _placed_child_frame(task, setup, T_B)
         dist = [RELATIONS[rel.kind].miss(setup.parent, replace(rel, parent_base_frame=b, parent_frame=t), point,
                                          axis)[0] for b, t in pegs]
         k = int(np.argmin(dist))

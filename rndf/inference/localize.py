@@ -53,8 +53,13 @@ class LocalizationResult:
     init_poses: np.ndarray         # (n_inits, 4, 4)
     best_init: int
     loss_curve: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))  # (iters, n_inits)
-    init_scores: np.ndarray | None = None   # what picked the result: the final losses plus any prior
     seconds: float = 0.0           # wall time of the localisation (encoding included)
+    init_scores: np.ndarray | None = None   # the final losses plus a prior, where one picked the result
+
+    @property
+    def scores(self) -> np.ndarray:
+        """What ranks the inits: `init_scores` where a prior picked the result, else the final losses."""
+        return np.asarray(self.init_losses if self.init_scores is None else self.init_scores, float)
 
 
 def _as_tensor(x, name: str, dtype: torch.dtype, device: torch.device | str = "cpu") -> torch.Tensor:

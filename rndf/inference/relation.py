@@ -139,7 +139,7 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
     first `s.frame_inits` of them initial poses; with `flips`, each of them turned by each of
     `s.turns_deg` about its x and its y axis too (two more inits per turn). `prior((n, 3, 3)
     rotations) -> (n,)`: costs added to the inits' final losses to pick the result (None: the
-    lowest loss); the scores are kept as `init_scores`. `spins` (degrees): each frame init also
+    lowest loss), kept as `init_scores`. `spins` (degrees): each frame init also
     turned by each of these about the predicted object frame's up axis (before the flips)."""
     rng = np.random.default_rng(seed)
     also = [MatchTerm(m.ndf, _subsample(m.points, s.n_points, rng), m.target, m.weight) for m in also]
@@ -170,22 +170,20 @@ def localize(ndf: NDF, points: np.ndarray, query: np.ndarray, target: np.ndarray
                                       for r in turns])
         n_inits += len(frame_inits) - before
     res = _localize(ndf, points, query, target, s, n_inits, rng, callback, also, frame_inits)
-    res.init_scores = np.asarray(res.init_losses, float).copy()
     if prior is not None:
-        res.init_scores = res.init_scores + np.asarray(prior(res.init_poses[:, :3, :3]), float)
+        res.init_scores = np.asarray(res.init_losses, float) + np.asarray(prior(res.init_poses[:, :3, :3]), float)
         best = int(np.argmin(res.init_scores))
         res.pose, res.loss, res.best_init = res.init_poses[best], float(res.init_losses[best]), best
     return res
 
 
 def distinct_minima(res: LocalizationResult, k: int, min_distance: float, min_angle_deg: float) -> list[int]:
-    """The inits of the `k` best distinct minima of a localisation, best first (by `init_scores`,
-    else the final losses): an init is a new minimum when its query origin lies at least
+    """The inits of the `k` best distinct minima of a localisation, best first (by its `scores`):
+    an init is a new minimum when its query origin lies at least
     `min_distance` (metres) from, or its query frame turns by at least `min_angle_deg` against,
     every better one kept."""
-    scores = np.asarray(res.init_losses if res.init_scores is None else res.init_scores, float)
     keep: list[int] = []
-    for i in np.argsort(scores, kind="stable"):
+    for i in np.argsort(res.scores, kind="stable"):
         P = res.init_poses[i]
         if all(np.linalg.norm(P[:3, 3] - res.init_poses[j][:3, 3]) >= min_distance
                or Rotation.from_matrix(P[:3, :3].T @ res.init_poses[j][:3, :3]).magnitude()
@@ -538,9 +536,8 @@ class Relation:
             res = infer_relation(self.parent_ndf, self.child_ndf, self.targets, parent_points, child_points,
                                  self.settings, seed, recorder, support_z, self.candidates)
             run = RelationRun(res.T_B, res.T_B, {"parent": res.parent_frame.pose, "child": res.child_frame.pose}, res)
-            scores = res.parent_frame.init_scores
-            run.candidates = [{"T_B": T, "parent_frame": res.parent_frame.init_poses[i],
-                               "score": float(scores[i] if scores is not None else res.parent_frame.init_losses[i])}
+            scores = res.parent_frame.scores
+            run.candidates = [{"T_B": T, "parent_frame": res.parent_frame.init_poses[i], "score": float(scores[i])}
                               for i, T in zip(res.candidates, res.candidate_T_B())]
         else:
             T_B, frames = localised
