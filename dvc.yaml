@@ -145,25 +145,34 @@ stages:
   build_targets:
     foreach: ${tasks}
     do:
+      # the relation's target descriptors, then the child's grasp target (the robot's)
       cmd: >-
         python -m pipelines.build_targets params_file=params.yaml task=${key} profile=${profile.name} seed=${seed}
-        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/build_targets/${key}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/build_targets/${key} &&
+        python -m pipelines.build_grasps params_file=params.yaml task=${key} profile=${profile.name} seed=${seed}
+        data_root=${data_root} hydra.run.dir=outputs/hydra/dvc/build_grasps/${key}
       deps:
         - rndf/inference/relation.py
         - rndf/inference/localize.py
         - rndf/inference/objective.py
         - rndf/inference/so3.py
+        - rndf/robot/grasp.py
         - rndf/demos
         - pipelines/build_targets.py
+        - pipelines/build_grasps.py
         - conf/build_targets.yaml
+        - conf/build_grasps.yaml
         - conf/task/${key}.yaml
         - models/ndf_${item.parent_ndf}.ckpt
         - models/ndf_${item.child_ndf}.ckpt
         - ${data_root}/demos/${key}
+        - ${data_root}/objects/${item.child}
       params:
         - seed
       outs:
         - models/targets_${key}.pt:
+            cache: false
+        - models/grasps_${key}.pt:
             cache: false
   build_patches:
     foreach: ${tasks}

@@ -11,6 +11,8 @@ defaults:
   - /schema/local_registration@eval.local_registration
   - /schema/segmentation@eval.segmentation
   - /schema/candidates@eval.candidates
+  - /schema/robot@eval.robot
+  - /schema/grasp@eval.grasp
   - _self_
   # the task's test-time refinement settings (conf/refine/<task>.yaml), merged into eval.refine
   - optional refine: ${task}
@@ -52,6 +54,12 @@ eval:
   # the parent's frame inits spun about its up axis, the best distinct minima kept and recorded)
   candidates: {k: "${oc.select:task.candidates.k,1}", spin_deg: "${oc.select:task.candidates.spin_deg,[]}"}
   observation: segmented
+  # how the prediction is carried out (rndf/evaluation/execution.py): teleport (the child put at T_B and
+  # released), robot (the Panda grasps it, carries it through the demos' approach waypoint, releases it),
+  # grasp (the grasp alone: lifted and held for robot.hold_steps); robot and grasp need eval.pose=upright
+  execution: teleport
+  grasps: models/grasps_${task.name}.pt      # robot, grasp: the child's grasp target (pipelines.build_grasps)
+  # robot: the Panda (rndf.settings.RobotSettings); grasp: localising grasps (rndf.settings.GraspSettings)
   distractors: 0          # scene: other objects on the table (the eval split's instances of the categories neither role has)
   # segmentation (scene): rndf.perception.segment.SegmentationConfig
   predictions_from: null  # an rndf / rndf_ebm run dir of the same setting: its localisations are taken, not redone

@@ -30,7 +30,8 @@ SCHEMAS = {
     "perturbation": "PerturbationConfig",     # train_ebm perturbation
     "pose_regression": "PoseRegressionConfig",   # train_pose_regression model_config
     "gate": "TransferConfig",                 # eval_ndf gate
-    "robot": "RobotSettings",                 # rndf.robot.Panda
+    "robot": "RobotSettings",                 # rndf.robot.Panda, evaluate eval.robot
+    "grasp": "GraspSettings",                 # evaluate eval.grasp (rndf.robot.grasp)
 }
 
 

@@ -320,12 +320,32 @@ class RobotSettings:
     shortcut_steps: int = 200      # steps of OMPL's shortcutting (reduceVertices) of the found path (0: none)
     resolution: float = 0.005      # validity checks along a motion, as a fraction of the joint space's extent
     max_joint_speed: float = 1.0   # rad/s: a trajectory's waypoints are timed so no joint moves faster
+    pre_grasp: float = 0.08        # metres: the hand comes to a grasp straight along its approach axis from this far
+    lift: float = 0.15             # metres: the grasped child is lifted this far up before it is carried
+    hold_steps: int = 480          # the grasp test (eval.execution=grasp): physics steps held after the lift (2 s)
+    drop_tolerance: float = 0.03   # metres: a child that moved this far in the hand since the grasp has dropped
     seed: int = 0
 
 
 # the evaluation's own settings of two inference steps: whether it runs them, on top of the steps' settings
 def _base(step, base: type):
     return base(**{f.name: getattr(step, f.name) for f in fields(base)})
+
+
+@dataclass
+class GraspSettings:
+    """Localising grasps on a new child (rndf.robot.grasp, eval.grasp)."""
+    n_query: int = 300             # query points in the hand's frame (two thirds between the fingers)
+    random_inits: int = 8          # inits besides the demos' query poses on the predicted object frame
+    n_iters: int = 60              # Adam steps
+    lr: float = 1e-2
+    n_points: int = 1000           # the child's cloud subsampled to this many points
+    surface_weight: float = 0.3    # weight of the query points' distances to the cloud (as the relations')
+    k: int = 2                     # distinct candidates per azimuth of the rule, all ranked by score (the retries)
+    min_distance: float = 0.02     # metres: minima closer than this ...
+    min_angle_deg: float = 30.0    # ... and turned by less than this are one candidate
+    collision_weight: float = 1.0  # the A7 cost: x the share of hand points in the table or other objects
+    clearance: float = 0.005       # metres: hand points nearer than this to another object's points collide
 
 
 @dataclass

@@ -11,3 +11,6 @@ targets: {alignment: keypoints, rounds: 0}
 # no local registration of the query frames (chosen on 20 train trials, seed 7, upright): the
 # container's patches are its flat floor, which fixes no horizontal position (docs/relational.md)
 local_registration: false
+# the robot (eval.execution=robot): the demos grasp the bottle across its neck (or cap) 1.2 cm below
+# the top, the hand pointing down; it places from 8 cm above (rndf.robot.grasp.GraspRule)
+grasp: {kind: axis_pinch, frame: top, depth: 0.012, azimuths_deg: [0.0, 90.0], approach: up, approach_distance: 0.08}

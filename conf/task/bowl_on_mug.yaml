@@ -12,3 +12,7 @@ local_registration: true
 # degrees; 0.45 x profile.train_ebm.max_steps (450 in the default profile), up to 3.6 x its
 # max_minutes (docs/ebm.md, "Training")
 ebm_training: {dof: rotation, max_translation: 0.01, steps_scale: 0.45, minutes_scale: 3.6}
+# the robot (eval.execution=robot): the demos grasp the bowl's wall 1 cm below its rim at four places,
+# the hand pointing down, its pads tilted with the wall by up to 15 degrees; it places from 8 cm
+# above (rndf.robot.grasp.GraspRule)
+grasp: {kind: rim_pinch, frame: rim, depth: 0.01, azimuths_deg: [0.0, 90.0, 180.0, 270.0], approach: up, approach_distance: 0.08}

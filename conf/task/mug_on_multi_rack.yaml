@@ -18,3 +18,5 @@ targets: {alignment: keypoints, rounds: 0}
 # several placements (eval.candidates): the rack's frame init also turned by 90, 180 and 270 degrees
 # about the rack's predicted up axis, the 3 best distinct minima kept; the best is executed
 candidates: {k: 3, spin_deg: [90.0, 180.0, 270.0]}
+# the robot (eval.execution=robot): as mug_on_rack, placing off the chosen peg along its axis
+grasp: {kind: rim_pinch, frame: rim, depth: 0.015, azimuths_deg: [180.0, 90.0, 270.0], approach: parent_axis, approach_distance: 0.12}

@@ -13,3 +13,7 @@ success: {settle_steps: 480, flip_steps: 240, upright_deg: null, contact_margin:
 # R-NDF's query frames registered by the demos' patches (eval.local_registration), chosen on 20
 # train trials (seed 7, arbitrary; docs/relational.md, "Local registration of the query frames")
 local_registration: true
+# the robot (eval.execution=robot): the demos grasp the mug's wall 1.5 cm below the rim, on the side
+# away from the handle or beside it (three grasps), the hand pointing down; it places off the peg along the peg's axis, from 12 cm
+# (rndf.robot.grasp.GraspRule)
+grasp: {kind: rim_pinch, frame: rim, depth: 0.015, azimuths_deg: [180.0, 90.0, 270.0], approach: parent_axis, approach_distance: 0.12}

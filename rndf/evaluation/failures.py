@@ -33,19 +33,24 @@ from rndf.errors import RndfError
 from rndf.evaluation.records import Judgement, TrialRecord
 from rndf.evaluation.relational import RELATION_ERRORS, medians, spec_success_rate
 
-MODES = ("error", "segmentation", "no_penetration", "contact", "upright", "in_place", "no_distractor_contact")
+MODES = ("error", "segmentation", "planning", "grasp", "dropped", "no_penetration", "contact", "upright", "in_place",
+         "no_distractor_contact")
 
 
-def failure_mode(judged: Judgement, error: str | None = None, segmentation: dict | None = None) -> str | None:
+def failure_mode(judged: Judgement, error: str | None = None, segmentation: dict | None = None,
+                 execution: dict | None = None) -> str | None:
     """The first criterion a judged pose failed, in the check's order; None for a success. A trial
     of an unsegmented scene (`segmentation`, its record) whose parent or child cluster was mostly
-    another object fails as `segmentation`."""
+    another object fails as `segmentation`; a robot that did not get to release the child
+    (`execution`, its record) fails as planning, grasp or dropped."""
     if judged.success:
         return None
     if error is not None:
         return "error"
     if segmentation is not None and not segmentation["correct"]:
         return "segmentation"
+    if execution is not None and execution.get("failed"):
+        return execution["failed"]
     for c in ("no_penetration", "contact", "upright", "in_place", "no_distractor_contact"):
         if not judged.criterion(c):
             return c
@@ -103,7 +108,7 @@ def task_of(run_dir: str | Path) -> str:
 def _summary(rows: Sequence[tuple[Judgement, TrialRecord, str | None]], near: float) -> dict:
     """Counts per mode and localised failures of judged poses, each with its trial's record (the
     localisation errors) and the error that left it unjudged."""
-    modes = [failure_mode(j, e, r.steps.segmentation) for j, r, e in rows]
+    modes = [failure_mode(j, e, r.steps.segmentation, r.execution) for j, r, e in rows]
     fails = [r for (_, r, _), m in zip(rows, modes) if m is not None]
     localised = sum(r.parent_frame_err_m is not None and r.child_frame_err_m is not None
                     and r.parent_frame_err_m <= near and r.child_frame_err_m <= near for r in fails)

@@ -137,6 +137,8 @@ class TrialRecord:
     error: str | None = None            # why the trial has no judged prediction
     traceback: str | None = None
     recordings: list[str] = field(default_factory=list)
+    # eval.execution robot / grasp: what the robot did (rndf.evaluation.execution; None: teleported)
+    execution: dict | None = None
 
     @property
     def success(self) -> bool:
@@ -152,7 +154,10 @@ class TrialRecord:
         return {**out, **({"error": self.error} if self.error else {})}
 
     def to_json(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        if d["execution"] is None:      # a teleported trial's record as it always was
+            del d["execution"]
+        return d
 
     @classmethod
     def from_json(cls, d: Mapping) -> "TrialRecord":

@@ -219,7 +219,8 @@ def held_success_rate(judged: Sequence[Judgement]) -> float | None:
 
 
 def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, parents, children,
-              seed: int, index: int, recorder=None, place: Placer | None = None, observer=None) -> TrialRecord:
+              seed: int, index: int, recorder=None, place: Placer | None = None, observer=None,
+              execute=None) -> TrialRecord:
     """One trial; any failure (bad cloud, failed inference) is recorded, never raised.
 
     `place`, when given, is applied to the prediction before it is judged (`poses.placed`) and to a
@@ -229,7 +230,8 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
     clouds, the optimisation (for predictors that record: `records`), the prediction, the
     physics of the success check and the outcome are recorded. `observer`
     (`rndf.evaluation.observation.SceneObserver`): what the method observes instead of the two
-    segmented clouds (None: those)."""
+    segmented clouds (None: those). `execute` (`rndf.evaluation.execution.RobotExecution`): how the
+    prediction is carried out before it is judged (None: teleported)."""
     rng = rng_for(seed, "evaluate", task.name, mode, index)
     t0 = time.perf_counter()
     record = TrialRecord(trial=index, seed=int(seed))
@@ -276,7 +278,13 @@ def run_trial(scene: Scene, task: TaskSpec, mode: str, predict: Predictor, paren
                 recorder.prediction(T_B)
             trace = getattr(recorder, "sim_trace", None)
         t2 = time.perf_counter()
-        record.judged = judgement(scene, task, setup, T_B, trace, getattr(recorder, "trace_every", 10))
+        if execute is None:
+            record.judged = judgement(scene, task, setup, T_B, trace, getattr(recorder, "trace_every", 10))
+        else:
+            exec_seed = int(rng_for(seed, "evaluate", task.name, mode, index, "execution").integers(1 << 30))
+            record.judged, record.execution = execute(scene, task, setup, T_B, parent_points, child_points,
+                                                      exec_seed, trace, getattr(recorder, "trace_every", 10),
+                                                      getattr(recorder, "robot_trace", None))
         record.judge_seconds = time.perf_counter() - t2
         candidates = (steps.localisation or {}).get("candidates")
         if candidates and task.relation.kind == "hang":
@@ -414,13 +422,13 @@ def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children,
                recorder_for: Callable[[int], object] | None = None,
                done: Mapping[int, TrialRecord] | None = None, place: Placer | None = None,
                map_trials: Callable[[list[int]], Iterable[TrialRecord]] | None = None,
-               indices: Sequence[int] | None = None, observer=None) -> list[TrialRecord]:
+               indices: Sequence[int] | None = None, observer=None, execute=None) -> list[TrialRecord]:
     """Trials 0..n_trials-1; those in `done` (index -> record, from an interrupted run of the same
     setting) are taken as they are: a trial's randomness depends only on (seed, task, mode, index).
     `place`: see `run_trial`. `map_trials(indices)`, when given, judges the trials elsewhere (other
     processes, `pipelines.evaluate`'s `eval.workers`) and yields their records in that order;
     `predict`, `recorder_for` and `place` are then unused. `indices` (of 0..n_trials-1) judges
-    those trials only (a shard of the run). `observer`: see `run_trial`."""
+    those trials only (a shard of the run). `observer`, `execute`: see `run_trial`."""
     if mode not in POSE_MODES:
         raise RndfError(f"eval.pose must be one of {', '.join(POSE_MODES)}, not '{mode}'")
     done = done or {}
@@ -439,7 +447,8 @@ def run_trials(task: TaskSpec, mode: str, predict: Predictor, parents, children,
     else:
         with Scene(scene_cfg) as scene:
             judged(run_trial(scene, task, mode, predict, parents, children, seed, i,
-                             recorder_for(i) if recorder_for is not None else None, place, observer) for i in todo)
+                             recorder_for(i) if recorder_for is not None else None, place, observer, execute)
+                    for i in todo)
     return [done[i] if i in done else fresh[i] for i in wanted]
 
 

@@ -134,6 +134,9 @@ def evaluate(cfg: DictConfig) -> dict:
         parents, children = evaluation_instances(cfg, "parent"), evaluation_instances(cfg, "child")
         observer = build_observer(cfg, task) if workers == 1 else None
     predict = build_predictor(cfg, task)
+    from rndf.evaluation.execution import build_execution
+
+    execute = build_execution(cfg, task)
     scene_cfg = to_plain(cfg.scene)
     out = ensure_dir(cfg.eval.out_dir)
     prov = provenance(cfg, task, parents, children)
@@ -155,7 +158,8 @@ def evaluate(cfg: DictConfig) -> dict:
 
         records = run_trials(task, cfg.eval.pose, predict, parents, children, scene_cfg, n_trials,
                              int(cfg.eval.seed), on_trial=on_trial, recorder_for=recorder_for, done=done,
-                             place=placer(cfg), map_trials=map_trials, indices=indices, observer=observer)
+                             place=placer(cfg), map_trials=map_trials, indices=indices, observer=observer,
+                             execute=execute)
     # what made the figures, beside them (so that `dvc metrics show` tables only figures)
     run_prov = {**prov, "resume_key": key, "objects_dir": str(cfg.objects_dir)}
     if cfg.eval.predictions_from:
@@ -241,8 +245,10 @@ def _worker_init(resolved: dict, threads: int, parents, children) -> None:
 
     with reading_test_split("rndf.evaluation.runner"):
         observer = build_observer(cfg, task)
+    from rndf.evaluation.execution import build_execution
+
     _WORKER.update(cfg=cfg, task=task, parents=parents, children=children, predict=predict, place=placer(cfg),
-                   scene=Scene(scene_cfg), observer=observer)
+                   scene=Scene(scene_cfg), observer=observer, execute=build_execution(cfg, task))
 
 
 def _worker_trial(index: int) -> TrialRecord:
@@ -250,7 +256,7 @@ def _worker_trial(index: int) -> TrialRecord:
 
     w = _WORKER
     return run_trial(w["scene"], w["task"], w["cfg"].eval.pose, w["predict"], w["parents"], w["children"],
-                     int(w["cfg"].eval.seed), index, None, w["place"], w["observer"])
+                     int(w["cfg"].eval.seed), index, None, w["place"], w["observer"], w["execute"])
 
 
 # Each judged trial is appended to PARTIAL as it ends, so a killed run resumes; a finished run's

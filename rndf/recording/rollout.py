@@ -8,7 +8,10 @@ t = 1 s on the physics time step, the upside-down check after a 1 s gap):
     /relation/T_B                  foxglove.FrameTransform  predicted T_B, world -> child_goal (t = 0)
     /parent/pose, /child/pose      foxglove.PoseInFrame     canonical frames over the settle and the
                                                             upside-down check, every `every` steps
-    /check/phase                   foxglove.Log             "settle" / "upside_down" at their starts
+    /robot/joints                  foxglove.Log             eval.execution robot / grasp: the Panda's 7 joint
+                                                            angles and finger opening (JSON), every `every`
+                                                            physics steps from t = 1 s; the check follows
+    /check/phase                   foxglove.Log             "robot" / "settle" / "upside_down" at their starts
     /outcome                       foxglove.Log             the trial record's criteria (JSON), last
 
 Metadata records: `trial` (task, method, pose mode, index, instances), `outcome` (criteria) and
@@ -70,6 +73,17 @@ class RolloutWriter:
         self._write("/parent/pose", pose_in_frame(parent_pose, t), t)
         self._write("/child/pose", pose_in_frame(child_pose, t), t)
 
+    def robot_trace(self, joints: np.ndarray, fingers: np.ndarray, dt: float) -> None:
+        """The robot's motion (T, 7) joint angles and (T,) finger openings, one per physics step,
+        before the success check (which then starts a gap after it)."""
+        self._write("/check/phase", log_msg("robot", RELEASE_NS, "check"), RELEASE_NS)
+        for k in range(0, len(joints), self.trace_every):
+            t = RELEASE_NS + int(round(k * dt * 1e9))
+            msg = json.dumps({"q": np.round(np.asarray(joints[k], float), 5).tolist(),
+                              "fingers": round(float(fingers[k]), 5)})
+            self._write("/robot/joints", log_msg(msg, t, "robot"), t)
+        self._phase_start["settle"] = self._t_last + PHASE_GAP_NS
+
     def outcome(self, T_B, child_points, record: dict) -> None:
         out = {k: record[k] for k in OUTCOME_KEYS if k in record}
         t = self._t_last + 1
@@ -128,6 +142,10 @@ class TrialRecording:
     def sim_trace(self, phase, step, dt, parent_pose, child_pose) -> None:
         for f in self._each("sim_trace"):
             f(phase, step, dt, parent_pose, child_pose)
+
+    def robot_trace(self, joints, fingers, dt) -> None:
+        for f in self._each("robot_trace"):
+            f(joints, fingers, dt)
 
     def outcome(self, T_B, child_points, record: dict) -> None:
         for f in self._each("outcome"):

@@ -40,23 +40,27 @@ def _efforts(panda: Panda, joints) -> list[float]:
     return [float(p.getJointInfo(panda.body, j, physicsClientId=panda.client)[10]) for j in joints]
 
 
-def follow(panda: Panda, waypoints: np.ndarray, hold_fingers: float | None = None) -> tuple[Rollout, bool]:
+def follow(panda: Panda, waypoints: np.ndarray, hold_fingers: float | None = None,
+           settle_steps: int | None = None) -> tuple[Rollout, bool]:
     """Drive the arm along `waypoints` (K, 7); the fingers hold their target meanwhile (a grasp
-    keeps squeezing). Returns the rollout and whether the arm settled at the last waypoint."""
+    keeps squeezing). Returns the rollout and whether the arm settled at the last waypoint.
+    `settle_steps`: hold the last target exactly this many steps (None: until settled, at most
+    SETTLE_STEPS)."""
     dt = float(p.getPhysicsEngineParameters(physicsClientId=panda.client)["fixedTimeStep"])
     targets = densify(np.asarray(waypoints, float), panda.s.max_joint_speed * dt)
     forces = _efforts(panda, ARM_JOINTS)
     out = Rollout()
-    for q in list(targets) + [targets[-1]] * SETTLE_STEPS:
+    settle = SETTLE_STEPS if settle_steps is None else int(settle_steps)
+    for q in list(targets) + [targets[-1]] * settle:
         p.setJointMotorControlArray(panda.body, list(ARM_JOINTS), p.POSITION_CONTROL, targetPositions=q.tolist(),
                                     forces=forces, physicsClientId=panda.client)
         if hold_fingers is not None:
             _finger_targets(panda, hold_fingers)
         p.stepSimulation(physicsClientId=panda.client)
         out.record(panda)
-        if np.array_equal(q, targets[-1]) and np.abs(panda.joints() - q).max() < SETTLE_TOLERANCE:
+        if settle_steps is None and np.array_equal(q, targets[-1]) and np.abs(panda.joints() - q).max() < SETTLE_TOLERANCE:
             return out, True
-    return out, False
+    return out, bool(np.abs(panda.joints() - targets[-1]).max() < SETTLE_TOLERANCE)
 
 
 def _finger_targets(panda: Panda, opening: float) -> None:

@@ -26,6 +26,7 @@ ARM_JOINTS = tuple(range(7))
 FINGER_JOINTS = (9, 10)
 GRASP_TARGET_LINK = 11
 FINGER_OPEN = 0.04              # metres per finger (the URDF's limit)
+FINGER_FRICTION = 1.0           # the pads' friction coefficient (PyBullet multiplies it by the object's)
 
 
 class Unreachable(RndfError):
@@ -52,6 +53,8 @@ class Panda:
         self.home = np.asarray(self.s.home, float)
         if self.home.shape != (7,) or not self.within_limits(self.home):
             raise RndfError(f"robot.home must be 7 joint angles within the Panda's limits, not {self.s.home}")
+        for j in FINGER_JOINTS:
+            p.changeDynamics(self.body, j, lateralFriction=FINGER_FRICTION, physicsClientId=self.client)
         self._self_pairs = set(self._distant_link_pairs())
         self.set_joints(self.home)
         self.set_fingers(FINGER_OPEN)
@@ -85,10 +88,11 @@ class Panda:
 
     # -- kinematics ----------------------------------------------------------------------------
     def ik(self, target: np.ndarray, obstacles: Sequence[int] = (), attached: Sequence[tuple[int, np.ndarray]] = (),
-           mounted_on: int | None = None, seed: int | None = None) -> np.ndarray:
+           mounted_on: int | None = None, seed: int | None = None, near=None) -> np.ndarray:
         """Joint angles within the limits that put the grasp target frame at `target` (4x4), within
         `ik_position_tol` and `ik_rotation_tol_deg`, and touch nothing (`in_collision` with these
-        obstacles): PyBullet's damped least squares from home, then from random seeds;
+        obstacles): PyBullet's damped least squares from `near` (joint angles: a solution near them,
+        for a straight motion from there; None: from home), then from random seeds;
         `Unreachable` (with the closest miss, or how many solutions collided) when none does."""
         pos, quat = pose_to_pos_quat(np.asarray(target, float))
         rng = np.random.default_rng(self.s.seed if seed is None else seed)
@@ -96,12 +100,13 @@ class Panda:
         best, colliding = (np.inf, np.inf), 0
         try:
             for k in range(self.s.ik_tries):
-                self.set_joints(self.home if k == 0 else rng.uniform(self.lower, self.upper))
+                first = self.home if near is None else np.asarray(near, float)
+                self.set_joints(first if k == 0 else rng.uniform(self.lower, self.upper))
                 for _ in range(10):     # re-linearised from where the last solve ended
                     q = np.array(p.calculateInverseKinematics(
                         self.body, GRASP_TARGET_LINK, list(pos), list(quat), lowerLimits=self.lower.tolist(),
                         upperLimits=self.upper.tolist(), jointRanges=(self.upper - self.lower).tolist(),
-                        restPoses=self.home.tolist(), maxNumIterations=200, residualThreshold=1e-6,
+                        restPoses=first.tolist(), maxNumIterations=200, residualThreshold=1e-6,
                         physicsClientId=self.client))[:7]
                     q = np.clip(q, self.lower, self.upper)
                     dp, dr = self._error(q, pos, quat)
@@ -148,8 +153,19 @@ class Panda:
 
     def in_collision(self, q, obstacles: Sequence[int] = (), attached: Sequence[tuple[int, np.ndarray]] = (),
                      mounted_on: int | None = None) -> bool:
-        """Whether the arm at `q` (with `attached` bodies, each at ee_pose @ its 4x4 offset) touches
+        """Whether the arm at `q` (with `attached` bodies, each with its PyBullet base frame at
+        ee_pose @ its 4x4 offset) touches
         an obstacle or itself; `mounted_on` (the table) may touch the base and the first link."""
+        saved = [(b, p.getBasePositionAndOrientation(b, physicsClientId=self.client),
+                  p.getBaseVelocity(b, physicsClientId=self.client)) for b, _ in attached]
+        try:
+            return self._in_collision(q, obstacles, attached, mounted_on)
+        finally:      # a held body is put back where it was (a query never moves a body in the physics)
+            for b, (pos, quat), (lin, ang) in saved:
+                p.resetBasePositionAndOrientation(b, pos, quat, physicsClientId=self.client)
+                p.resetBaseVelocity(b, lin, ang, physicsClientId=self.client)
+
+    def _in_collision(self, q, obstacles, attached, mounted_on) -> bool:
         T = self.ee_pose(q)
         m = self.s.collision_margin
         for body, offset in attached:

@@ -47,6 +47,9 @@ class TaskSpec:
     # another for an object set of a category's variants, e.g. the multi-peg racks described by the rack's)
     parent_ndf_category: str | None = None
     child_ndf_category: str | None = None
+    # how a demonstration grasps the child and the placing hand's approach (rndf.robot.grasp.GraspRule;
+    # None: the task declares none, and the robot cannot execute it)
+    grasp: object = None
 
     @property
     def parent_ndf(self) -> str:
@@ -67,7 +70,8 @@ class TaskSpec:
                        child=str(cfg["child"]["category"]), relation=RelationSpec(**rel),
                        success=SuccessSpec(**dict(cfg.get("success") or {})),
                        local_registration=bool(cfg.get("local_registration", cls.local_registration)),
-                       parent_ndf_category=cfg["parent"].get("ndf"), child_ndf_category=cfg["child"].get("ndf"))
+                       parent_ndf_category=cfg["parent"].get("ndf"), child_ndf_category=cfg["child"].get("ndf"),
+                       grasp=_grasp_rule(cfg.get("grasp")))
         except (KeyError, TypeError) as exc:
             raise RndfError(f"task config is incomplete or malformed ({exc}); see conf/task/") from None
         try:
@@ -84,6 +88,21 @@ class TaskSpec:
             raise RndfError(f"relation.kind={self.relation.kind} needs relation.{', relation.'.join(missing)}")
         if self.success.placement is not None:
             PLACEMENTS[self.success.placement]   # an unknown name raises
+        if self.grasp is not None:
+            self.grasp.check()
+            if self.grasp.approach == "parent_axis" and self.relation.parent_base_frame is None:
+                raise RndfError("grasp.approach=parent_axis needs relation.parent_base_frame (the axis's base)")
+
+
+def _grasp_rule(cfg: Mapping | None):
+    if cfg is None:
+        return None
+    from rndf.robot.grasp import GraspRule
+
+    cfg = dict(cfg)
+    if "azimuths_deg" in cfg:
+        cfg["azimuths_deg"] = tuple(float(a) for a in cfg["azimuths_deg"])
+    return GraspRule(**cfg)
 
 
 def load_task(name: str) -> TaskSpec:

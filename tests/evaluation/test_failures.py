@@ -35,7 +35,8 @@ def test_each_failure_has_one_mode_in_the_checks_order():
     assert [failure_mode(r.judged, r.error) for r in RECORDS] == [None, "no_penetration", "upright", "contact",
                                                                   "error", "in_place"]
     m = failure_modes(RECORDS, near=0.015)
-    assert m["successes"] == 1 and m["failures"] == {"error": 1, "segmentation": 0, "no_penetration": 1, "contact": 1,
+    assert m["successes"] == 1 and m["failures"] == {"error": 1, "segmentation": 0, "planning": 0, "grasp": 0,
+                                                     "dropped": 0, "no_penetration": 1, "contact": 1,
                                                      "upright": 1, "in_place": 1, "no_distractor_contact": 0}
     assert m["localised_failures"] == 2     # only trials 1 and 5 had both frames within 1.5 cm
     assert failure_modes(RECORDS, near=0.06)["localised_failures"] == 4
