@@ -57,6 +57,14 @@ class GraspRule:
     # `parent_frame` of the task's relation (`parent_axis`: off a peg along the peg)
     approach: str = "up"
 
+    @classmethod
+    def from_dict(cls, d) -> "GraspRule":
+        """From a task file's `grasp:` or a saved rule (azimuths as a list there)."""
+        d = dict(d)
+        if "azimuths_deg" in d:
+            d["azimuths_deg"] = tuple(float(a) for a in d["azimuths_deg"])
+        return cls(**d)
+
     def check(self) -> None:
         if self.kind not in GRASP_KINDS:
             raise RndfError(f"grasp.kind must be one of {', '.join(GRASP_KINDS)}, not '{self.kind}'")
@@ -165,9 +173,7 @@ class GraspTargets:
                               "build them (python -m pipelines.build_grasps task=<task>)", task)
         arr = {k: (p[k].double().numpy() if k in p else None)
                for k in ("query", "target", "distance", "frame_query", "place_offset")}
-        rule = dict(p["rule"])
-        rule["azimuths_deg"] = tuple(rule["azimuths_deg"])
-        return cls(p["task"], p["category"], GraspRule(**rule), meta=p["meta"], **arr)
+        return cls(p["task"], p["category"], GraspRule.from_dict(p["rule"]), meta=p["meta"], **arr)
 
     def check_model(self, ndf: NDF) -> None:
         if ndf.category != self.category:

@@ -99,10 +99,7 @@ def _grasp_rule(cfg: Mapping | None):
         return None
     from rndf.robot.grasp import GraspRule
 
-    cfg = dict(cfg)
-    if "azimuths_deg" in cfg:
-        cfg["azimuths_deg"] = tuple(float(a) for a in cfg["azimuths_deg"])
-    return GraspRule(**cfg)
+    return GraspRule.from_dict(cfg)
 
 
 def load_task(name: str) -> TaskSpec:
